@@ -1,0 +1,78 @@
+# flume: the staged pipeline, one folder per case under $(RUNS)/<case>/.
+#
+#   make runs/case4/rao.csv        build just what is missing for case 4
+#   make run                       the default case, end to end
+#   make test                      the test suite (release mode)
+#   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
+#   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
+#
+# Stages: gencase -> particles.bin; wavegen -> wave.csv, inlet.bin; sph -> run.csv, body_<name>.csv;
+# motion -> motion.csv; rao -> rao.csv. See README.md and docs/formats.md.
+
+CARGO ?= cargo
+# Job launcher prefix for the heavy stages (e.g. RUN="srun -c 16" or RUN="sbatch --wait ...").
+RUN ?=
+# Resolution overrides; empty means the case's own default.
+DP ?=
+COEFH ?=
+RUNS ?= runs
+DEFAULT_CASE ?= case4
+SEAKEEPING := case1 case2 case3 case4 case5
+
+BIN := target/release
+RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
+
+.PHONY: help build run test lint bench clean distclean rao-all
+.SECONDARY:
+.DELETE_ON_ERROR:
+.SECONDEXPANSION:
+
+help:
+	@sed -n '2,12p' Makefile
+
+build:
+	$(CARGO) build --release --workspace
+
+# Does cases/<case>.toml have an [inlet]? Then sph needs the inlet grid.
+inlet_of = $(if $(shell grep -qs '^\[inlet\]' cases/$(1).toml && echo y),$(RUNS)/$(1)/inlet.bin)
+
+$(RUNS)/%/particles.bin: cases/%.toml | build
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/gencase $< -o $(@D) $(RES)
+
+$(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: cases/%.toml | build
+	@mkdir -p $(@D)
+	$(RUN) $(BIN)/wavegen $< -o $(@D) $(RES)
+
+$(RUNS)/%/run.csv: cases/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
+	$(RUN) $(BIN)/sph $< -o $(@D) $(RES)
+
+$(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
+	$(BIN)/motion $(@D)/body_hull.csv --wave $(@D)/wave.csv -o $@
+
+$(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
+	$(BIN)/rao $(@D) -o $@ --cost
+
+# All five seakeeping cases in one table and plot.
+rao-all: $(RUNS)/rao.csv
+$(RUNS)/rao.csv: $(SEAKEEPING:%=$(RUNS)/%/motion.csv) | build
+	$(BIN)/rao $(SEAKEEPING:%=$(RUNS)/%) -o $@ --md $(RUNS)/rao.md --plot $(RUNS)/rao.png --cost
+
+run: $(RUNS)/$(DEFAULT_CASE)/rao.csv
+
+test:
+	$(CARGO) test --release --workspace
+
+lint:
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
+
+bench: build
+	@echo "make bench: the solver benchmark (3D dam break, particle-steps per second) arrives with sph, issue #4" >&2
+	@exit 1
+
+clean:
+	rm -rf $(RUNS)
+
+distclean: clean
+	$(CARGO) clean

@@ -1,0 +1,192 @@
+//! The one place that knows the binary encoding (docs/formats.md, "Binary files").
+//!
+//! Layout: 8 magic bytes naming the kind of file, the format version (u32 little endian), the
+//! payload length in bytes (u64 little endian), then the payload, currently bincode 2 (standard
+//! configuration) of a serde value. bincode is unmaintained and 3.0.0 is a tombstone, so nothing
+//! outside this module may name it: swapping the encoding means changing `encode`/`decode` here
+//! and bumping the format versions.
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::path::{Path, PathBuf};
+
+/// Size of the fixed header: magic, version, payload length.
+pub const HEADER_LEN: usize = 8 + 4 + 8;
+
+/// The identity of a binary file kind.
+#[derive(Debug, Clone, Copy)]
+pub struct Kind {
+    pub magic: [u8; 8],
+    pub version: u32,
+    /// Human name used in messages ("inlet grid", "particle file").
+    pub what: &'static str,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BinError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a {what} file (magic bytes {found:?}, expected {expected:?})")]
+    Magic {
+        path: PathBuf,
+        what: &'static str,
+        found: String,
+        expected: String,
+    },
+    #[error(
+        "{path}: {what} format version {found}, but this build reads version {expected}; regenerate the file with this version of the tools"
+    )]
+    Version {
+        path: PathBuf,
+        what: &'static str,
+        found: u32,
+        expected: u32,
+    },
+    #[error("{path}: truncated {what} file: header says {expected} payload bytes, found {found}")]
+    Truncated {
+        path: PathBuf,
+        what: &'static str,
+        expected: u64,
+        found: u64,
+    },
+    #[error("{path}: corrupt {what} payload: {message}")]
+    Corrupt {
+        path: PathBuf,
+        what: &'static str,
+        message: String,
+    },
+}
+
+fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>, String> {
+    bincode::serde::encode_to_vec(value, bincode::config::standard()).map_err(|e| e.to_string())
+}
+
+fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, usize), String> {
+    bincode::serde::decode_from_slice(bytes, bincode::config::standard()).map_err(|e| e.to_string())
+}
+
+/// Serialises `value` with its header into bytes.
+pub fn to_bytes<T: Serialize>(kind: Kind, value: &T) -> Vec<u8> {
+    let payload = encode(value).expect("serialising plain data into memory cannot fail");
+    let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+    out.extend_from_slice(&kind.magic);
+    out.extend_from_slice(&kind.version.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&payload);
+    out
+}
+
+/// Parses bytes written by [`to_bytes`]; `path` is only used in messages.
+pub fn from_bytes<T: DeserializeOwned>(
+    kind: Kind,
+    path: &Path,
+    bytes: &[u8],
+) -> Result<T, BinError> {
+    let p = || path.to_path_buf();
+    if bytes.len() < 8 || bytes[..8] != kind.magic {
+        let n = bytes.len().min(8);
+        return Err(BinError::Magic {
+            path: p(),
+            what: kind.what,
+            found: String::from_utf8_lossy(&bytes[..n]).into_owned(),
+            expected: String::from_utf8_lossy(&kind.magic).into_owned(),
+        });
+    }
+    if bytes.len() < HEADER_LEN {
+        return Err(BinError::Truncated {
+            path: p(),
+            what: kind.what,
+            expected: 0,
+            found: 0,
+        });
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
+    if version != kind.version {
+        return Err(BinError::Version {
+            path: p(),
+            what: kind.what,
+            found: version,
+            expected: kind.version,
+        });
+    }
+    let expected = u64::from_le_bytes(bytes[12..20].try_into().unwrap());
+    let payload = &bytes[HEADER_LEN..];
+    if payload.len() as u64 != expected {
+        return Err(BinError::Truncated {
+            path: p(),
+            what: kind.what,
+            expected,
+            found: payload.len() as u64,
+        });
+    }
+    let (value, used) = decode::<T>(payload).map_err(|message| BinError::Corrupt {
+        path: p(),
+        what: kind.what,
+        message,
+    })?;
+    if used != payload.len() {
+        return Err(BinError::Corrupt {
+            path: p(),
+            what: kind.what,
+            message: format!("{} trailing bytes after the payload", payload.len() - used),
+        });
+    }
+    Ok(value)
+}
+
+/// Writes `value` to `path` atomically.
+pub fn write<T: Serialize>(kind: Kind, path: &Path, value: &T) -> Result<(), BinError> {
+    crate::atomic::write_bytes_atomic(path, &to_bytes(kind, value)).map_err(|source| BinError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads a file written by [`write`], refusing another kind, another version or a truncated file.
+pub fn read<T: DeserializeOwned>(kind: Kind, path: &Path) -> Result<T, BinError> {
+    let bytes = std::fs::read(path).map_err(|source| BinError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    from_bytes(kind, path, &bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const K: Kind = Kind {
+        magic: *b"FLUMETST",
+        version: 3,
+        what: "test",
+    };
+
+    #[test]
+    fn round_trip_and_refusals() {
+        let v: Vec<f64> = (0..100).map(|i| i as f64 * 0.5).collect();
+        let bytes = to_bytes(K, &v);
+        let p = Path::new("x.bin");
+        assert_eq!(from_bytes::<Vec<f64>>(K, p, &bytes).unwrap(), v);
+
+        let short = &bytes[..bytes.len() - 3];
+        let e = from_bytes::<Vec<f64>>(K, p, short).unwrap_err();
+        assert!(matches!(e, BinError::Truncated { .. }), "{e}");
+        assert!(e.to_string().contains("truncated"));
+
+        let mut other = bytes.clone();
+        other[8] = 4;
+        let e = from_bytes::<Vec<f64>>(K, p, &other).unwrap_err();
+        assert!(e.to_string().contains("version 4"), "{e}");
+
+        let mut wrong = bytes.clone();
+        wrong[0] = b'X';
+        let e = from_bytes::<Vec<f64>>(K, p, &wrong).unwrap_err();
+        assert!(e.to_string().contains("not a test file"), "{e}");
+
+        let e = from_bytes::<Vec<f64>>(K, p, b"FLU").unwrap_err();
+        assert!(matches!(e, BinError::Magic { .. }));
+    }
+}

@@ -1,0 +1,1317 @@
+//! The case file: one TOML file describes one scene (docs/cases.md).
+//!
+//! Loading is two steps: serde parses the text with `deny_unknown_fields` (typos and wrong types
+//! are refused with the file and line), then [`Case::validate`] refuses physically unusable input
+//! with the field, the value and the allowed range. Files a case points at (hull STL) are checked
+//! by [`Case::check_bodies`], which only the stages that use them call: a stage that has no use for
+//! the hull (wavegen) does not need it to exist.
+
+use crate::locate;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// The case-file format version this build reads.
+pub const CASE_VERSION: u32 = 1;
+
+/// Miche's deep-water breaking limit on H/lambda.
+pub const BREAKING_STEEPNESS: f64 = 1.0 / 7.0;
+/// Depth-limited breaking: H/d above this breaks (McCowan).
+pub const BREAKING_DEPTH_RATIO: f64 = 0.78;
+/// Fewest particles across a wave height that can represent the wave at all.
+pub const MIN_PARTICLES_PER_WAVE_HEIGHT: f64 = 2.0;
+/// Relative mismatch between a given frequency and the one the dispersion relation gives for the
+/// given wavenumber that still counts as "consistent". The paper's table rounds to 4 digits
+/// (mismatch up to 0.03 %); 0.5 % leaves room for hand rounding and refuses real mistakes.
+pub const DISPERSION_TOLERANCE: f64 = 5e-3;
+/// Weak compressibility: c0 must be at least this many times the fastest expected flow speed
+/// (Mach < 0.1, density variations below about 1 %).
+pub const MACH_FACTOR: f64 = 10.0;
+
+/// A validated case. Fields mirror the TOML tables; see docs/cases.md for each key.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub version: u32,
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// 2 (x-z plane) or 3.
+    pub dimension: u8,
+    pub resolution: Resolution,
+    #[serde(default)]
+    pub fluid: Fluid,
+    pub domain: Domain,
+    #[serde(default)]
+    pub fluid_block: Vec<Block>,
+    pub time: Time,
+    #[serde(default)]
+    pub output: Output,
+    pub walls: Option<Walls>,
+    pub wave: Option<Wave>,
+    pub current: Option<Current>,
+    pub inlet: Option<Inlet>,
+    pub outlet: Option<Outlet>,
+    pub relaxation: Option<Relaxation>,
+    #[serde(default)]
+    pub periodic_y: bool,
+    #[serde(default)]
+    pub symmetry_y0: bool,
+    #[serde(default)]
+    pub sponge: Vec<Sponge>,
+    #[serde(default)]
+    pub gauge: Vec<Gauge>,
+    #[serde(default)]
+    pub body: Vec<Body>,
+    /// Where the case was read from (relative paths in it are relative to its folder).
+    #[serde(skip)]
+    pub path: PathBuf,
+    #[serde(skip)]
+    source: String,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Initial inter-particle distance [m].
+    pub dp: f64,
+    /// h = coefh sqrt(D dp^2).
+    pub coefh: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiffusionKind {
+    /// Fourtakas et al. (2019): diffusion of the density minus its hydrostatic part.
+    Fourtakas,
+    /// Molteni and Colagrossi (2009).
+    MolteniColagrossi,
+    None,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    #[serde(default = "d_rho0")]
+    pub rho0: f64,
+    #[serde(default = "d_gamma")]
+    pub gamma: f64,
+    /// Numerical speed of sound [m/s]; default: the smallest the Mach limit allows.
+    pub c0: Option<f64>,
+    #[serde(default = "d_gravity")]
+    pub gravity: f64,
+    /// Monaghan artificial viscosity coefficient.
+    #[serde(default = "d_alpha")]
+    pub alpha: f64,
+    #[serde(default = "d_diffusion")]
+    pub density_diffusion: DiffusionKind,
+    #[serde(default = "d_delta")]
+    pub delta: f64,
+}
+
+fn d_rho0() -> f64 {
+    1000.0
+}
+fn d_gamma() -> f64 {
+    7.0
+}
+fn d_gravity() -> f64 {
+    9.81
+}
+fn d_alpha() -> f64 {
+    0.01
+}
+fn d_diffusion() -> DiffusionKind {
+    DiffusionKind::Fourtakas
+}
+fn d_delta() -> f64 {
+    0.1
+}
+fn d_true() -> bool {
+    true
+}
+
+impl Default for Fluid {
+    fn default() -> Self {
+        Fluid {
+            rho0: d_rho0(),
+            gamma: d_gamma(),
+            c0: None,
+            gravity: d_gravity(),
+            alpha: d_alpha(),
+            density_diffusion: d_diffusion(),
+            delta: d_delta(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub x: [f64; 2],
+    /// 3D only.
+    pub y: Option<[f64; 2]>,
+    /// Bottom and top of the domain; with still water, z = 0 is its surface.
+    pub z: [f64; 2],
+    /// Fill the domain with water from its bottom up to z = 0.
+    #[serde(default = "d_true")]
+    pub still_water: bool,
+}
+
+/// An extra box of fluid (a dam-break column). Coordinates [x, z] in 2D, [x, y, z] in 3D.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    pub min: Vec<f64>,
+    pub max: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// Simulated time [s].
+    pub end: f64,
+    #[serde(default = "d_cfl")]
+    pub cfl: f64,
+}
+fn d_cfl() -> f64 {
+    0.2
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Interval between snapshots [s]; 0 writes none.
+    #[serde(default)]
+    pub snapshot_interval: f64,
+    /// Interval between gauge and body samples [s]; 0 samples every step.
+    #[serde(default = "d_gauge_interval")]
+    pub gauge_interval: f64,
+    /// Interval between checkpoints [s] of simulated time; 0 writes only on a signal.
+    #[serde(default)]
+    pub checkpoint_interval: f64,
+    /// Also write snapshots as VTK for ParaView.
+    #[serde(default = "d_true")]
+    pub vtk: bool,
+}
+fn d_gauge_interval() -> f64 {
+    0.01
+}
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            snapshot_interval: 0.0,
+            gauge_interval: d_gauge_interval(),
+            checkpoint_interval: 0.0,
+            vtk: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Bottom,
+    Top,
+    XMin,
+    XMax,
+    YMin,
+    YMax,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryMethod {
+    /// Dynamic boundary particles (Crespo et al. 2007).
+    Dbc,
+    /// Modified DBC (English et al. 2022): ghost nodes mirrored across the wall.
+    Mdbc,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Walls {
+    pub sides: Vec<Side>,
+    #[serde(default = "d_method")]
+    pub method: BoundaryMethod,
+}
+fn d_method() -> BoundaryMethod {
+    BoundaryMethod::Dbc
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dispersion {
+    /// omega^2 = g kappa (the paper's choice; vertical profile e^{kappa z}).
+    Deep,
+    /// omega^2 = g kappa tanh(kappa d) (profile cosh(kappa (d + z)) / sinh(kappa d)).
+    Finite,
+}
+
+/// A regular wave as generated in still water (the towing tank's wave), before the current.
+/// Give one of omega_gen / period / frequency and/or one of kappa / wavelength.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wave {
+    pub omega_gen: Option<f64>,
+    pub period: Option<f64>,
+    pub frequency: Option<f64>,
+    pub kappa: Option<f64>,
+    pub wavelength: Option<f64>,
+    /// Wave height H, crest to trough [m].
+    pub height: f64,
+    /// Water depth of the wave theory [m]; default: the flume's still-water depth.
+    pub depth: Option<f64>,
+    #[serde(default = "d_dispersion")]
+    pub dispersion: Dispersion,
+}
+impl Dispersion {
+    pub fn name(self) -> &'static str {
+        match self {
+            Dispersion::Deep => "deep",
+            Dispersion::Finite => "finite",
+        }
+    }
+}
+
+fn d_dispersion() -> Dispersion {
+    Dispersion::Finite
+}
+
+/// A wave with every parameter resolved through the dispersion relation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResolvedWave {
+    /// Intrinsic (generated) angular frequency [rad/s].
+    pub omega_gen: f64,
+    pub kappa: f64,
+    pub height: f64,
+    pub depth: f64,
+    pub dispersion: Dispersion,
+    pub gravity: f64,
+}
+
+impl ResolvedWave {
+    pub fn lambda(&self) -> f64 {
+        2.0 * std::f64::consts::PI / self.kappa
+    }
+    pub fn amplitude(&self) -> f64 {
+        0.5 * self.height
+    }
+    /// Steepness kappa H / 2 (computed, never read from a table).
+    pub fn steepness(&self) -> f64 {
+        self.kappa * self.amplitude()
+    }
+    /// Doppler-shifted frequency seen in the frame where the current U0 flows towards +x and
+    /// the wave travels with it: omega_enc = omega_gen + kappa U0, i.e. f_enc = f_gen + U0/lambda.
+    pub fn omega_enc(&self, u0: f64) -> f64 {
+        self.omega_gen + self.kappa * u0
+    }
+    /// Peak orbital speed at the surface, a omega (coth(kappa d) for finite depth).
+    pub fn orbital_speed(&self) -> f64 {
+        let s = match self.dispersion {
+            Dispersion::Deep => 1.0,
+            Dispersion::Finite => 1.0 / (self.kappa * self.depth).tanh(),
+        };
+        self.amplitude() * self.omega_gen * s
+    }
+}
+
+/// omega from kappa through the dispersion relation.
+pub fn dispersion_omega(kappa: f64, depth: f64, g: f64, d: Dispersion) -> f64 {
+    match d {
+        Dispersion::Deep => (g * kappa).sqrt(),
+        Dispersion::Finite => (g * kappa * (kappa * depth).tanh()).sqrt(),
+    }
+}
+
+/// kappa from omega through the dispersion relation (Newton's method on the finite-depth form,
+/// started from the deep-water root; it converges monotonically since tanh is concave).
+pub fn dispersion_kappa(omega: f64, depth: f64, g: f64, d: Dispersion) -> f64 {
+    let deep = omega * omega / g;
+    if d == Dispersion::Deep {
+        return deep;
+    }
+    let mut k = deep.max(omega / (g * depth).sqrt());
+    for _ in 0..100 {
+        let t = (k * depth).tanh();
+        let f = g * k * t - omega * omega;
+        let df = g * t + g * k * depth * (1.0 - t * t);
+        let step = f / df;
+        k -= step;
+        if step.abs() < 1e-15 * k {
+            break;
+        }
+    }
+    k
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Current {
+    /// Steady current towards +x [m/s] (the towing speed).
+    pub u0: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Inlet {
+    /// Buffer depth along x from the domain's x_min [m]; at least one kernel support (2h).
+    pub length: f64,
+    /// Time samples of the inlet grid over one encounter period.
+    #[serde(default = "d_grid_nt")]
+    pub grid_nt: usize,
+}
+fn d_grid_nt() -> usize {
+    128
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outlet {
+    /// Buffer depth along x up to the domain's x_max [m]; at least one kernel support (2h).
+    pub length: f64,
+}
+
+/// Relaxation zone: a half-bell weight C(x; psi, beta) rising from `from` to its maximum at `to`,
+/// blending the velocity towards the steady current.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Relaxation {
+    pub from: f64,
+    pub to: f64,
+    #[serde(default = "d_psi")]
+    pub psi: f64,
+    #[serde(default = "d_beta")]
+    pub beta: f64,
+}
+fn d_psi() -> f64 {
+    0.1
+}
+fn d_beta() -> f64 {
+    6.0
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    X,
+    Y,
+}
+
+/// A damping layer: no damping at `from`, full `rate` [1/s] at `to` (the wall side).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sponge {
+    pub axis: Axis,
+    pub from: f64,
+    pub to: f64,
+    pub rate: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GaugeKind {
+    Elevation,
+    Pressure,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gauge {
+    pub name: String,
+    pub kind: GaugeKind,
+    pub x: f64,
+    #[serde(default)]
+    pub y: f64,
+    /// Probe height, for pressure gauges.
+    pub z: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dof {
+    Surge,
+    Sway,
+    Heave,
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+/// A rigid body from a closed STL surface.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    pub name: String,
+    /// STL path, relative to the case file's folder.
+    pub stl: PathBuf,
+    pub mass: f64,
+    /// Centre of gravity in the STL's own coordinates [m].
+    pub cog: [f64; 3],
+    /// Principal moments of inertia about the CG [kg m^2]: I_xx, I_yy, I_zz.
+    pub inertia: [f64; 3],
+    /// Free degrees of freedom; the others are held.
+    pub dof: Vec<Dof>,
+    /// Where the CG is placed in the domain at t = 0 [m].
+    pub position: [f64; 3],
+    /// Initial attitude [rad]: roll about x, pitch (trim, bow up positive) about y, yaw about z.
+    #[serde(default)]
+    pub rotation: [f64; 3],
+}
+
+/// A case-file error: the file, the line when known, the field and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseError {
+    pub file: PathBuf,
+    pub line: Option<usize>,
+    pub field: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for CaseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if let Some(field) = &self.field {
+            write!(f, ": {field}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for CaseError {}
+
+/// A validation finding before the file and line are attached.
+#[derive(Debug)]
+struct Issue {
+    field: String,
+    message: String,
+}
+
+fn issue(field: impl Into<String>, message: impl Into<String>) -> Issue {
+    Issue {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+type Check = Result<(), Issue>;
+
+fn finite_positive(field: &str, v: f64) -> Check {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(issue(field, format!("= {v}: must be a finite number > 0")))
+    }
+}
+
+fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Check {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(issue(
+            field,
+            format!("= {v}: allowed range is [{lo}, {hi}]"),
+        ))
+    }
+}
+
+fn interval(field: &str, r: [f64; 2]) -> Check {
+    if r[0].is_finite() && r[1].is_finite() && r[0] < r[1] {
+        Ok(())
+    } else {
+        Err(issue(
+            field,
+            format!("= {r:?}: needs [min, max] with min < max"),
+        ))
+    }
+}
+
+impl Case {
+    /// Reads and validates a case file.
+    pub fn load(path: &Path) -> Result<Case, CaseError> {
+        let source = std::fs::read_to_string(path).map_err(|e| CaseError {
+            file: path.to_path_buf(),
+            line: None,
+            field: None,
+            message: format!("cannot read case file: {e}"),
+        })?;
+        Case::from_str_at(&source, path)
+    }
+
+    /// Parses and validates case text; `path` names it in errors and anchors relative paths.
+    pub fn from_str_at(source: &str, path: &Path) -> Result<Case, CaseError> {
+        let mut case: Case = toml::from_str(source).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| source[..s.start.min(source.len())].matches('\n').count() + 1);
+            CaseError {
+                file: path.to_path_buf(),
+                line,
+                field: line.and_then(|l| locate::field_at_line(source, l)),
+                message: e.message().trim().replace('\n', " "),
+            }
+        })?;
+        case.path = path.to_path_buf();
+        case.source = source.to_string();
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// Overrides the resolution (the Makefile's DP and COEFH) and validates again.
+    pub fn with_resolution(
+        mut self,
+        dp: Option<f64>,
+        coefh: Option<f64>,
+    ) -> Result<Case, CaseError> {
+        if let Some(dp) = dp {
+            self.resolution.dp = dp;
+        }
+        if let Some(c) = coefh {
+            self.resolution.coefh = c;
+        }
+        self.validate()?;
+        Ok(self)
+    }
+
+    fn error(&self, i: Issue) -> CaseError {
+        CaseError {
+            file: self.path.clone(),
+            line: locate::find_line(&self.source, &i.field),
+            field: Some(i.field),
+            message: i.message,
+        }
+    }
+
+    /// Folder that relative paths in the case are taken from.
+    pub fn dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// Smoothing length h = coefh sqrt(D dp^2).
+    pub fn h(&self) -> f64 {
+        self.resolution.coefh * (self.dimension as f64).sqrt() * self.resolution.dp
+    }
+
+    /// Kernel support radius 2h.
+    pub fn support(&self) -> f64 {
+        2.0 * self.h()
+    }
+
+    /// Still-water depth of the flume (0 when the domain starts dry).
+    pub fn water_depth(&self) -> f64 {
+        if self.domain.still_water {
+            -self.domain.z[0]
+        } else {
+            0.0
+        }
+    }
+
+    /// Tallest column of fluid at rest: the still water or the highest fluid block.
+    pub fn fluid_height(&self) -> f64 {
+        let zi = self.dimension as usize - 1;
+        self.fluid_block
+            .iter()
+            .map(|b| b.max[zi] - self.domain.z[0])
+            .fold(self.water_depth(), f64::max)
+    }
+
+    pub fn current_u0(&self) -> f64 {
+        self.current.as_ref().map_or(0.0, |c| c.u0)
+    }
+
+    /// The wave with all parameters resolved, if the case has one.
+    pub fn resolved_wave(&self) -> Option<ResolvedWave> {
+        self.wave
+            .as_ref()
+            .map(|w| self.resolve(w).expect("validated"))
+    }
+
+    fn resolve(&self, w: &Wave) -> Result<ResolvedWave, Issue> {
+        let g = self.fluid.gravity;
+        let depth = w.depth.unwrap_or(self.water_depth());
+        finite_positive("wave.depth", depth)?;
+        let given: Vec<(&str, f64)> = [
+            ("omega_gen", w.omega_gen),
+            ("period", w.period.map(|t| 2.0 * std::f64::consts::PI / t)),
+            (
+                "frequency",
+                w.frequency.map(|f| 2.0 * std::f64::consts::PI * f),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+        .collect();
+        let kappas: Vec<(&str, f64)> = [
+            ("kappa", w.kappa),
+            (
+                "wavelength",
+                w.wavelength.map(|l| 2.0 * std::f64::consts::PI / l),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+        .collect();
+        for (k, v) in [
+            ("omega_gen", w.omega_gen),
+            ("period", w.period),
+            ("frequency", w.frequency),
+            ("kappa", w.kappa),
+            ("wavelength", w.wavelength),
+        ] {
+            if let Some(v) = v {
+                finite_positive(&format!("wave.{k}"), v)?;
+            }
+        }
+        if given.len() > 1 {
+            return Err(issue(
+                format!("wave.{}", given[1].0),
+                format!(
+                    "give only one of omega_gen, period, frequency (found {} and {})",
+                    given[0].0, given[1].0
+                ),
+            ));
+        }
+        if kappas.len() > 1 {
+            return Err(issue(
+                "wave.wavelength",
+                "give only one of kappa, wavelength",
+            ));
+        }
+        let (omega, kappa) = match (given.first(), kappas.first()) {
+            (None, None) => {
+                return Err(issue(
+                    "wave",
+                    "needs a frequency (omega_gen, period or frequency) or a wavenumber (kappa or wavelength)",
+                ));
+            }
+            (Some(&(_, om)), None) => (om, dispersion_kappa(om, depth, g, w.dispersion)),
+            (None, Some(&(_, k))) => (dispersion_omega(k, depth, g, w.dispersion), k),
+            (Some(&(name, om)), Some(&(kname, k))) => {
+                let om_d = dispersion_omega(k, depth, g, w.dispersion);
+                let rel = (om - om_d).abs() / om_d;
+                if rel > DISPERSION_TOLERANCE {
+                    return Err(issue(
+                        format!("wave.{name}"),
+                        format!(
+                            "inconsistent with wave.{kname}: the {} dispersion relation gives omega = {om_d:.4} rad/s for kappa = {k:.4} 1/m, the case gives {om:.4} ({:.2} % off, allowed {:.1} %)",
+                            w.dispersion.name(),
+                            100.0 * rel,
+                            100.0 * DISPERSION_TOLERANCE
+                        ),
+                    ));
+                }
+                (om, k)
+            }
+        };
+        Ok(ResolvedWave {
+            omega_gen: omega,
+            kappa,
+            height: w.height,
+            depth,
+            dispersion: w.dispersion,
+            gravity: g,
+        })
+    }
+
+    /// The smallest c0 the Mach limit allows: 10 times the fastest expected speed, the larger
+    /// of U0 plus the wave's orbital speed and sqrt(g H_fluid) (hydrostatic column, dam break).
+    pub fn c0_min(&self) -> f64 {
+        let wave = self.resolved_wave().map_or(0.0, |w| w.orbital_speed());
+        let flow = self.current_u0().abs() + wave;
+        let column = (self.fluid.gravity * self.fluid_height()).sqrt();
+        MACH_FACTOR * flow.max(column)
+    }
+
+    /// The speed of sound in use: the case's c0, or [`Case::c0_min`].
+    pub fn c0(&self) -> f64 {
+        self.fluid.c0.unwrap_or_else(|| self.c0_min())
+    }
+
+    /// The effects the scene calls for, in the order the solver applies them.
+    pub fn effects(&self) -> Vec<String> {
+        let mut e = vec![format!("{}d", self.dimension), "gravity".to_string()];
+        match self.fluid.density_diffusion {
+            DiffusionKind::None => {}
+            k => e.push(format!(
+                "density_diffusion({k:?}, delta={})",
+                self.fluid.delta
+            )),
+        }
+        if let Some(w) = &self.walls {
+            let sides: Vec<String> = w.sides.iter().map(|s| format!("{s:?}")).collect();
+            e.push(format!("walls({:?}: {})", w.method, sides.join(",")));
+        }
+        if !self.body.is_empty() {
+            e.push(format!("bodies({})", self.body.len()));
+        }
+        if self.current.is_some() {
+            e.push("current".into());
+        }
+        if self.wave.is_some() {
+            e.push("wave".into());
+        }
+        if self.inlet.is_some() {
+            e.push("inlet".into());
+        }
+        if self.outlet.is_some() {
+            e.push("outlet".into());
+        }
+        if self.relaxation.is_some() {
+            e.push("relaxation".into());
+        }
+        if self.periodic_y {
+            e.push("periodic_y".into());
+        }
+        if self.symmetry_y0 {
+            e.push("symmetry_y0".into());
+        }
+        if !self.sponge.is_empty() {
+            e.push(format!("sponge({})", self.sponge.len()));
+        }
+        if !self.gauge.is_empty() {
+            e.push(format!("gauges({})", self.gauge.len()));
+        }
+        e
+    }
+
+    /// Checks every rule that needs only the case text. Called by `load`.
+    pub fn validate(&self) -> Result<(), CaseError> {
+        self.check().map_err(|i| self.error(i))
+    }
+
+    fn check(&self) -> Check {
+        if self.version != CASE_VERSION {
+            return Err(issue(
+                "version",
+                format!(
+                    "= {}: this build reads case version {CASE_VERSION}",
+                    self.version
+                ),
+            ));
+        }
+        if self.name.trim().is_empty() {
+            return Err(issue("name", "must not be empty"));
+        }
+        if self.dimension != 2 && self.dimension != 3 {
+            return Err(issue(
+                "dimension",
+                format!("= {}: allowed values are 2 and 3", self.dimension),
+            ));
+        }
+        let three_d = self.dimension == 3;
+        let r = &self.resolution;
+        finite_positive("resolution.dp", r.dp)?;
+        in_range("resolution.coefh", r.coefh, 0.5, 3.0)?;
+
+        let f = &self.fluid;
+        finite_positive("fluid.rho0", f.rho0)?;
+        in_range("fluid.gamma", f.gamma, 1.0, 10.0)?;
+        in_range("fluid.gravity", f.gravity, 0.0, 100.0)?;
+        in_range("fluid.alpha", f.alpha, 0.0, 1.0)?;
+        in_range("fluid.delta", f.delta, 0.0, 1.0)?;
+
+        let d = &self.domain;
+        interval("domain.x", d.x)?;
+        interval("domain.z", d.z)?;
+        match (three_d, d.y) {
+            (true, None) => return Err(issue("domain", "a 3D case needs domain.y = [min, max]")),
+            (false, Some(_)) => {
+                return Err(issue(
+                    "domain.y",
+                    "a 2D case lies in the x-z plane: remove domain.y",
+                ));
+            }
+            (true, Some(y)) => interval("domain.y", y)?,
+            _ => {}
+        }
+        let min_extent = 4.0 * r.dp;
+        for (name, ext) in [("domain.x", d.x[1] - d.x[0]), ("domain.z", d.z[1] - d.z[0])]
+            .into_iter()
+            .chain(d.y.map(|y| ("domain.y", y[1] - y[0])))
+        {
+            if ext < min_extent {
+                return Err(issue(
+                    name,
+                    format!("extent {ext} m is under 4 particles (4 dp = {min_extent} m)"),
+                ));
+            }
+        }
+        if d.still_water && !(d.z[0] < 0.0 && d.z[1] > 0.0) {
+            return Err(issue(
+                "domain.z",
+                format!(
+                    "= {:?}: still water fills from the bottom to z = 0, so needs z_min < 0 < z_max (or still_water = false)",
+                    d.z
+                ),
+            ));
+        }
+        if d.still_water && -d.z[0] < 2.0 * r.dp {
+            return Err(issue("domain.z", "still water shallower than 2 dp"));
+        }
+        self.check_blocks()?;
+        if !d.still_water && self.fluid_block.is_empty() {
+            return Err(issue(
+                "domain.still_water",
+                "= false and no fluid_block: the scene has no fluid",
+            ));
+        }
+
+        finite_positive("time.end", self.time.end)?;
+        in_range("time.cfl", self.time.cfl, 1e-3, 1.0)?;
+        let o = &self.output;
+        in_range(
+            "output.snapshot_interval",
+            o.snapshot_interval,
+            0.0,
+            f64::MAX,
+        )?;
+        in_range("output.gauge_interval", o.gauge_interval, 0.0, f64::MAX)?;
+        in_range(
+            "output.checkpoint_interval",
+            o.checkpoint_interval,
+            0.0,
+            f64::MAX,
+        )?;
+
+        if let Some(c) = &self.current {
+            in_range("current.u0", c.u0, 0.0, 100.0)?;
+        }
+        self.check_wave()?;
+        self.check_walls()?;
+        self.check_open_boundaries()?;
+        self.check_y_treatment()?;
+        self.check_sponges()?;
+        self.check_gauges()?;
+        self.check_body_fields()?;
+
+        if let Some(c0) = f.c0 {
+            finite_positive("fluid.c0", c0)?;
+            let min = self.c0_min();
+            if c0 < min * (1.0 - 1e-9) {
+                return Err(issue(
+                    "fluid.c0",
+                    format!(
+                        "= {c0}: below {min:.2} m/s, 10 times the fastest expected speed (Mach < 0.1 keeps density variations under 1 %)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_blocks(&self) -> Check {
+        let n = self.dimension as usize;
+        for (i, b) in self.fluid_block.iter().enumerate() {
+            let f = format!("fluid_block[{i}]");
+            if b.min.len() != n || b.max.len() != n {
+                return Err(issue(
+                    format!("{f}.min"),
+                    format!(
+                        "needs {n} coordinates ({}) in a {n}D case",
+                        if n == 2 { "x, z" } else { "x, y, z" }
+                    ),
+                ));
+            }
+            let ranges = self.domain_ranges();
+            for (k, range) in ranges.iter().enumerate() {
+                if !(b.min[k] < b.max[k]) {
+                    return Err(issue(
+                        format!("{f}.max"),
+                        format!("max must exceed min in coordinate {k}"),
+                    ));
+                }
+                if b.min[k] < range[0] - 1e-12 || b.max[k] > range[1] + 1e-12 {
+                    return Err(issue(
+                        format!("{f}.max"),
+                        format!("block {:?}..{:?} leaves the domain", b.min, b.max),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Domain ranges per coordinate in file order: [x, z] in 2D, [x, y, z] in 3D.
+    pub fn domain_ranges(&self) -> Vec<[f64; 2]> {
+        let d = &self.domain;
+        match d.y {
+            Some(y) if self.dimension == 3 => vec![d.x, y, d.z],
+            _ => vec![d.x, d.z],
+        }
+    }
+
+    fn check_wave(&self) -> Check {
+        let Some(w) = &self.wave else { return Ok(()) };
+        finite_positive("wave.height", w.height)?;
+        let rw = self.resolve(w)?;
+        if self.domain.still_water
+            && w.dispersion == Dispersion::Finite
+            && rw.depth < self.water_depth() - 1e-9
+        {
+            return Err(issue(
+                "wave.depth",
+                format!(
+                    "= {}: the finite-depth profile is undefined below z = -{} but the flume is {} m deep",
+                    rw.depth,
+                    rw.depth,
+                    self.water_depth()
+                ),
+            ));
+        }
+        let hl = w.height / rw.lambda();
+        if hl > BREAKING_STEEPNESS {
+            return Err(issue(
+                "wave.height",
+                format!(
+                    "= {} m: breaking wave, H/lambda = {hl:.3} exceeds 1/7 = {BREAKING_STEEPNESS:.3} (lambda = {:.3} m)",
+                    w.height,
+                    rw.lambda()
+                ),
+            ));
+        }
+        if w.height > BREAKING_DEPTH_RATIO * rw.depth {
+            return Err(issue(
+                "wave.height",
+                format!(
+                    "= {} m: depth-limited breaking, H/d = {:.3} exceeds {BREAKING_DEPTH_RATIO}",
+                    w.height,
+                    w.height / rw.depth
+                ),
+            ));
+        }
+        let per_h = w.height / self.resolution.dp;
+        if per_h < MIN_PARTICLES_PER_WAVE_HEIGHT {
+            return Err(issue(
+                "resolution.dp",
+                format!(
+                    "= {}: only {per_h:.2} particles per wave height H = {} m (need at least {MIN_PARTICLES_PER_WAVE_HEIGHT}; the literature recommends 10)",
+                    self.resolution.dp, w.height
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_walls(&self) -> Check {
+        let Some(w) = &self.walls else { return Ok(()) };
+        for (i, s) in w.sides.iter().enumerate() {
+            let f = "walls.sides";
+            if w.sides[..i].contains(s) {
+                return Err(issue(f, format!("{s:?} listed twice")));
+            }
+            let y_side = matches!(s, Side::YMin | Side::YMax);
+            if y_side && self.dimension == 2 {
+                return Err(issue(f, format!("{s:?}: a 2D case has no y walls")));
+            }
+            if y_side && self.periodic_y {
+                return Err(issue(f, format!("{s:?}: periodic_y replaces the y walls")));
+            }
+            if *s == Side::YMin && self.symmetry_y0 {
+                return Err(issue(
+                    f,
+                    "y_min: the symmetry plane replaces the y_min wall",
+                ));
+            }
+            if *s == Side::XMin && self.inlet.is_some() {
+                return Err(issue(f, "x_min: the inlet is there"));
+            }
+            if *s == Side::XMax && self.outlet.is_some() {
+                return Err(issue(f, "x_max: the outlet is there"));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_open_boundaries(&self) -> Check {
+        let support = self.support();
+        let len = self.domain.x[1] - self.domain.x[0];
+        if let Some(i) = &self.inlet {
+            if !(i.length >= support) {
+                return Err(issue(
+                    "inlet.length",
+                    format!(
+                        "= {}: the buffer must be at least one kernel support deep (2h = {support:.4} m)",
+                        i.length
+                    ),
+                ));
+            }
+            if i.length > 0.5 * len {
+                return Err(issue(
+                    "inlet.length",
+                    format!("= {}: longer than half the domain", i.length),
+                ));
+            }
+            if i.grid_nt < 8 {
+                return Err(issue(
+                    "inlet.grid_nt",
+                    format!("= {}: at least 8 samples per period", i.grid_nt),
+                ));
+            }
+            if self.wave.is_none() && self.current.is_none() {
+                return Err(issue(
+                    "inlet",
+                    "an inlet needs a [wave] or a [current] to impose",
+                ));
+            }
+            if !self.domain.still_water {
+                return Err(issue(
+                    "inlet",
+                    "an inlet feeds still water: domain.still_water must be true",
+                ));
+            }
+        }
+        if let Some(o) = &self.outlet {
+            if !(o.length >= support) {
+                return Err(issue(
+                    "outlet.length",
+                    format!(
+                        "= {}: the buffer must be at least one kernel support deep (2h = {support:.4} m)",
+                        o.length
+                    ),
+                ));
+            }
+            if o.length > 0.5 * len {
+                return Err(issue(
+                    "outlet.length",
+                    format!("= {}: longer than half the domain", o.length),
+                ));
+            }
+        }
+        if let Some(r) = &self.relaxation {
+            let x = self.domain.x;
+            if !(r.from < r.to) || r.from < x[0] || r.to > x[1] {
+                return Err(issue(
+                    "relaxation.to",
+                    format!(
+                        "zone [{}, {}] must satisfy from < to inside the domain x = {x:?}",
+                        r.from, r.to
+                    ),
+                ));
+            }
+            in_range("relaxation.psi", r.psi, 1e-3, 1.0)?;
+            in_range("relaxation.beta", r.beta, 0.1, 50.0)?;
+        }
+        Ok(())
+    }
+
+    fn check_y_treatment(&self) -> Check {
+        if self.dimension == 2 && self.periodic_y {
+            return Err(issue("periodic_y", "a 2D case has no y direction"));
+        }
+        if self.dimension == 2 && self.symmetry_y0 {
+            return Err(issue("symmetry_y0", "a 2D case has no y direction"));
+        }
+        if self.symmetry_y0 {
+            let y = self.domain.y.expect("3D");
+            if y[0] != 0.0 {
+                return Err(issue(
+                    "domain.y",
+                    format!(
+                        "= {y:?}: with symmetry_y0 the domain is the y >= 0 half, so y_min must be 0"
+                    ),
+                ));
+            }
+            if self.periodic_y {
+                return Err(issue(
+                    "symmetry_y0",
+                    "cannot combine the y = 0 symmetry plane with periodic_y",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_sponges(&self) -> Check {
+        for (i, s) in self.sponge.iter().enumerate() {
+            let f = format!("sponge[{i}]");
+            let range = match s.axis {
+                Axis::X => self.domain.x,
+                Axis::Y => match self.domain.y {
+                    Some(y) => y,
+                    None => return Err(issue(format!("{f}.axis"), "a 2D case has no y axis")),
+                },
+            };
+            let (lo, hi) = (s.from.min(s.to), s.from.max(s.to));
+            if s.from == s.to || lo < range[0] - 1e-12 || hi > range[1] + 1e-12 {
+                return Err(issue(
+                    format!("{f}.to"),
+                    format!(
+                        "layer [{}, {}] must have from != to inside {range:?}",
+                        s.from, s.to
+                    ),
+                ));
+            }
+            finite_positive(&format!("{f}.rate"), s.rate)?;
+        }
+        Ok(())
+    }
+
+    fn check_gauges(&self) -> Check {
+        for (i, g) in self.gauge.iter().enumerate() {
+            let f = format!("gauge[{i}]");
+            if self.gauge[..i].iter().any(|o| o.name == g.name) {
+                return Err(issue(
+                    format!("{f}.name"),
+                    format!("{:?} is used twice", g.name),
+                ));
+            }
+            if !(g.x >= self.domain.x[0] && g.x <= self.domain.x[1]) {
+                return Err(issue(
+                    format!("{f}.x"),
+                    format!("= {}: outside the domain x = {:?}", g.x, self.domain.x),
+                ));
+            }
+            if let Some(y) = self.domain.y
+                && !(g.y >= y[0] && g.y <= y[1])
+            {
+                return Err(issue(
+                    format!("{f}.y"),
+                    format!("= {}: outside the domain y = {y:?}", g.y),
+                ));
+            }
+            match (g.kind, g.z) {
+                (GaugeKind::Pressure, None) => return Err(issue(f, "a pressure gauge needs z")),
+                (GaugeKind::Pressure, Some(z))
+                    if !(z >= self.domain.z[0] && z <= self.domain.z[1]) =>
+                {
+                    return Err(issue(
+                        format!("{f}.z"),
+                        format!("= {z}: outside the domain z = {:?}", self.domain.z),
+                    ));
+                }
+                (GaugeKind::Elevation, Some(_)) => {
+                    return Err(issue(
+                        format!("{f}.z"),
+                        "an elevation gauge spans the water column: remove z",
+                    ));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    fn check_body_fields(&self) -> Check {
+        for (i, b) in self.body.iter().enumerate() {
+            let f = format!("body[{i}]");
+            if self.body[..i].iter().any(|o| o.name == b.name) {
+                return Err(issue(
+                    format!("{f}.name"),
+                    format!("{:?} is used twice", b.name),
+                ));
+            }
+            finite_positive(&format!("{f}.mass"), b.mass)?;
+            for (k, v) in b.inertia.iter().enumerate() {
+                if !(v.is_finite() && *v > 0.0) {
+                    return Err(issue(
+                        format!("{f}.inertia"),
+                        format!("component {k} = {v}: must be > 0"),
+                    ));
+                }
+            }
+            for (k, v) in b
+                .cog
+                .iter()
+                .chain(&b.position)
+                .chain(&b.rotation)
+                .enumerate()
+            {
+                if !v.is_finite() {
+                    return Err(issue(
+                        format!("{f}.position"),
+                        format!("value {k} = {v} is not finite"),
+                    ));
+                }
+            }
+            if b.rotation
+                .iter()
+                .any(|a| a.abs() > std::f64::consts::FRAC_PI_2)
+            {
+                return Err(issue(
+                    format!("{f}.rotation"),
+                    format!("= {:?}: angles are in radians, at most pi/2", b.rotation),
+                ));
+            }
+            for (k, dof) in b.dof.iter().enumerate() {
+                if b.dof[..k].contains(dof) {
+                    return Err(issue(format!("{f}.dof"), format!("{dof:?} listed twice")));
+                }
+                if self.dimension == 2 && matches!(dof, Dof::Sway | Dof::Roll | Dof::Yaw) {
+                    return Err(issue(
+                        format!("{f}.dof"),
+                        format!("{dof:?} is out of the x-z plane of a 2D case"),
+                    ));
+                }
+                if self.symmetry_y0 && matches!(dof, Dof::Sway | Dof::Roll | Dof::Yaw) {
+                    return Err(issue(
+                        format!("{f}.dof"),
+                        format!("{dof:?} breaks the y = 0 symmetry"),
+                    ));
+                }
+            }
+            if self.dimension == 2 && b.position[1] != 0.0 {
+                return Err(issue(
+                    format!("{f}.position"),
+                    "a 2D case cuts the body at y = 0: position[1] must be 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Path of a body's STL, resolved against the case folder.
+    pub fn body_stl(&self, i: usize) -> PathBuf {
+        let p = &self.body[i].stl;
+        if p.is_absolute() {
+            p.clone()
+        } else {
+            self.dir().join(p)
+        }
+    }
+
+    /// Checks the files the bodies name: the STL exists and reads, and the placed body lies inside
+    /// the domain. Stages that use bodies (gencase, sph) call this; others need not.
+    pub fn check_bodies(&self) -> Result<(), CaseError> {
+        for (i, b) in self.body.iter().enumerate() {
+            let path = self.body_stl(i);
+            let field = format!("body[{i}].stl");
+            if !path.is_file() {
+                return Err(self.error(issue(
+                    field,
+                    format!("STL file not found: {}", path.display()),
+                )));
+            }
+            let mesh = crate::mesh::Mesh::read(&path)
+                .map_err(|e| self.error(issue(field.clone(), e.to_string())))?;
+            let (lo, hi) = mesh.placed_bounds(b.cog, b.position, b.rotation);
+            let d = &self.domain;
+            let y = d.y.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+            // In 2D the body is cut at y = 0, so only x and z must fit.
+            let ranges = [d.x, y, d.z];
+            for k in 0..3 {
+                if lo[k] < ranges[k][0] || hi[k] > ranges[k][1] {
+                    let axis = ["x", "y", "z"][k];
+                    let sym = if k == 1 && self.symmetry_y0 {
+                        " (with symmetry_y0 the body is cut at y = 0 first)"
+                    } else {
+                        ""
+                    };
+                    if k == 1 && self.symmetry_y0 && hi[1] <= y[1] {
+                        continue;
+                    }
+                    return Err(self.error(issue(
+                        format!("body[{i}].position"),
+                        format!(
+                            "hull outside the domain: it spans {axis} = [{:.4}, {:.4}] but the domain is [{}, {}]{sym}",
+                            lo[k], hi[k], ranges[k][0], ranges[k][1]
+                        ),
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,165 @@
+//! CSV contract helpers (docs/formats.md, "CSV files"): a header row of snake_case names that
+//! carry the unit, numbers written with enough digits to round-trip f64, files written atomically.
+
+use std::io::{self, Write};
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CsvError {
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error("{path}: missing column `{column}` (header has: {header})")]
+    MissingColumn {
+        path: String,
+        column: String,
+        header: String,
+    },
+    #[error("{path}:{line}: column `{column}`: cannot read {value:?} as a number")]
+    BadNumber {
+        path: String,
+        line: usize,
+        column: String,
+        value: String,
+    },
+    #[error("{path}:{line}: {message}")]
+    Row {
+        path: String,
+        line: usize,
+        message: String,
+    },
+}
+
+/// A table of named columns of text cells, as read from a CSV file.
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub path: String,
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Reads a CSV file (`-` for standard input).
+    pub fn read(path: &Path) -> Result<Table, CsvError> {
+        let name = path.display().to_string();
+        let text = if name == "-" {
+            io::read_to_string(io::stdin())
+        } else {
+            std::fs::read_to_string(path)
+        }
+        .map_err(|e| CsvError::Io {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        Table::parse(&text, &name)
+    }
+
+    pub fn parse(text: &str, name: &str) -> Result<Table, CsvError> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let io_err = |e: csv::Error| CsvError::Io {
+            path: name.to_string(),
+            message: e.to_string(),
+        };
+        let header: Vec<String> = rdr
+            .headers()
+            .map_err(io_err)?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut rows = Vec::new();
+        for rec in rdr.records() {
+            let rec = rec.map_err(io_err)?;
+            rows.push(rec.iter().map(str::to_string).collect());
+        }
+        Ok(Table {
+            path: name.to_string(),
+            header,
+            rows,
+        })
+    }
+
+    pub fn column_index(&self, column: &str) -> Result<usize, CsvError> {
+        self.header
+            .iter()
+            .position(|h| h == column)
+            .ok_or_else(|| CsvError::MissingColumn {
+                path: self.path.clone(),
+                column: column.to_string(),
+                header: self.header.join(", "),
+            })
+    }
+
+    pub fn has_column(&self, column: &str) -> bool {
+        self.header.iter().any(|h| h == column)
+    }
+
+    /// Line in the file of data row `i` (the header is line 1; comment lines are not counted).
+    pub fn line_of(&self, i: usize) -> usize {
+        i + 2
+    }
+
+    /// A numeric column; empty cells and non-numbers are errors naming the line.
+    pub fn f64_column(&self, column: &str) -> Result<Vec<f64>, CsvError> {
+        let c = self.column_index(column)?;
+        self.rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let cell = r.get(c).map(String::as_str).unwrap_or("");
+                cell.parse::<f64>().map_err(|_| CsvError::BadNumber {
+                    path: self.path.clone(),
+                    line: self.line_of(i),
+                    column: column.to_string(),
+                    value: cell.to_string(),
+                })
+            })
+            .collect()
+    }
+
+    /// A text column.
+    pub fn str_column(&self, column: &str) -> Result<Vec<String>, CsvError> {
+        let c = self.column_index(column)?;
+        Ok(self
+            .rows
+            .iter()
+            .map(|r| r.get(c).cloned().unwrap_or_default())
+            .collect())
+    }
+}
+
+/// Writes one CSV row of numbers in shortest round-trip form.
+pub fn write_row(w: &mut dyn Write, values: &[f64]) -> io::Result<()> {
+    let mut first = true;
+    for v in values {
+        if !first {
+            w.write_all(b",")?;
+        }
+        first = false;
+        write!(w, "{v}")?;
+    }
+    w.write_all(b"\n")
+}
+
+/// Writes a whole numeric table atomically: a header and rows.
+pub fn write_table(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> io::Result<()> {
+    crate::atomic::write_atomic(path, |w| {
+        writeln!(w, "{}", header.join(","))?;
+        for r in rows {
+            write_row(w, r)?;
+        }
+        Ok(())
+    })
+}
+
+/// Writes one named record (`name,value` pairs as a one-row table) of mixed cells atomically.
+pub fn write_record(path: &Path, fields: &[(&str, String)]) -> io::Result<()> {
+    crate::atomic::write_atomic(path, |w| {
+        let names: Vec<&str> = fields.iter().map(|f| f.0).collect();
+        let values: Vec<&str> = fields.iter().map(|f| f.1.as_str()).collect();
+        writeln!(w, "{}", names.join(","))?;
+        writeln!(w, "{}", values.join(","))
+    })
+}

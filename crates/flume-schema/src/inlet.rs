@@ -1,0 +1,294 @@
+//! The inlet grid (docs/formats.md, "inlet.bin"): eta(x, t), u(x, z, t) and w(x, z, t) sampled on
+//! a regular space-time grid over exactly one encounter period, written by `wavegen` and read by
+//! `sph`. Time is periodic: sample k is at t_k = k T / nt, k = 0..nt-1, and t_nt = T wraps to t_0.
+//! Its CSV twin (`inlet.csv`, columns t_s, x_m, z_m, u_m_s, w_m_s, eta_m) is accepted too, so a
+//! user's own wave code can feed the solver.
+
+use crate::binfile::{self, BinError, Kind};
+use crate::csvio::{CsvError, Table};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+pub const KIND: Kind = Kind {
+    magic: *b"FLUMEINL",
+    version: 1,
+    what: "inlet grid",
+};
+
+pub const CSV_HEADER: [&str; 6] = ["t_s", "x_m", "z_m", "u_m_s", "w_m_s", "eta_m"];
+
+#[derive(Debug, thiserror::Error)]
+pub enum InletError {
+    #[error(transparent)]
+    Bin(#[from] BinError),
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    #[error("{path}: not a regular grid: {message}")]
+    Grid { path: String, message: String },
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InletGrid {
+    /// Encounter period T [s].
+    pub period: f64,
+    /// Number of time samples over one period.
+    pub nt: usize,
+    /// Grid abscissae [m], increasing.
+    pub x: Vec<f64>,
+    /// Grid heights [m], increasing; z = 0 (still water level) is one of them.
+    pub z: Vec<f64>,
+    /// Surface elevation, index [t][x].
+    pub eta: Vec<f64>,
+    /// Horizontal velocity including the current, index [t][x][z].
+    pub u: Vec<f64>,
+    /// Vertical velocity, index [t][x][z].
+    pub w: Vec<f64>,
+}
+
+/// Linear interpolation weights of `v` in the increasing array `a` (clamped at the ends).
+fn bracket(a: &[f64], v: f64) -> (usize, usize, f64) {
+    if a.len() == 1 || v <= a[0] {
+        return (0, 0, 0.0);
+    }
+    let n = a.len();
+    if v >= a[n - 1] {
+        return (n - 1, n - 1, 0.0);
+    }
+    let j = a.partition_point(|&x| x <= v).min(n - 1);
+    let i = j - 1;
+    (i, j, (v - a[i]) / (a[j] - a[i]))
+}
+
+impl InletGrid {
+    pub fn nx(&self) -> usize {
+        self.x.len()
+    }
+    pub fn nz(&self) -> usize {
+        self.z.len()
+    }
+    pub fn dt(&self) -> f64 {
+        self.period / self.nt as f64
+    }
+    pub fn idx_eta(&self, k: usize, i: usize) -> usize {
+        k * self.nx() + i
+    }
+    pub fn idx(&self, k: usize, i: usize, j: usize) -> usize {
+        (k * self.nx() + i) * self.nz() + j
+    }
+    /// Time sample index k of t (periodic), with k + 1 wrapped.
+    pub fn time_bracket(&self, t: f64) -> (usize, usize, f64) {
+        let s = (t / self.dt()).rem_euclid(self.nt as f64);
+        let k0 = (s.floor() as usize).min(self.nt - 1);
+        (k0, (k0 + 1) % self.nt, s - k0 as f64)
+    }
+
+    /// Surface elevation at (x, t): linear in x and periodic-linear in t; x is clamped to the grid.
+    pub fn eta_at(&self, x: f64, t: f64) -> f64 {
+        let (k0, k1, ft) = self.time_bracket(t);
+        let (i0, i1, fx) = bracket(&self.x, x);
+        let at = |k| {
+            let a = self.eta[self.idx_eta(k, i0)];
+            let b = self.eta[self.idx_eta(k, i1)];
+            a + fx * (b - a)
+        };
+        at(k0) + ft * (at(k1) - at(k0))
+    }
+
+    /// (u, w) at (x, z, t): trilinear, periodic in t, clamped in x and z.
+    pub fn velocity_at(&self, x: f64, z: f64, t: f64) -> (f64, f64) {
+        let (k0, k1, ft) = self.time_bracket(t);
+        let (i0, i1, fx) = bracket(&self.x, x);
+        let (j0, j1, fz) = bracket(&self.z, z);
+        let field = |f: &[f64]| {
+            let at = |k| {
+                let c = |i| {
+                    let a = f[self.idx(k, i, j0)];
+                    a + fz * (f[self.idx(k, i, j1)] - a)
+                };
+                c(i0) + fx * (c(i1) - c(i0))
+            };
+            at(k0) + ft * (at(k1) - at(k0))
+        };
+        (field(&self.u), field(&self.w))
+    }
+
+    /// Checks the array sizes against the axes.
+    pub fn check_shape(&self) -> Result<(), String> {
+        let (nt, nx, nz) = (self.nt, self.nx(), self.nz());
+        if nt == 0 || nx == 0 || nz == 0 {
+            return Err(format!("empty grid (nt = {nt}, nx = {nx}, nz = {nz})"));
+        }
+        if !(self.period > 0.0 && self.period.is_finite()) {
+            return Err(format!("period {} is not positive", self.period));
+        }
+        if self.eta.len() != nt * nx || self.u.len() != nt * nx * nz || self.w.len() != nt * nx * nz
+        {
+            return Err("array lengths do not match nt, nx, nz".into());
+        }
+        for (name, a) in [("x", &self.x), ("z", &self.z)] {
+            if a.windows(2).any(|p| !(p[1] > p[0])) {
+                return Err(format!("{name} axis is not strictly increasing"));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn write_bin(&self, path: &Path) -> Result<(), InletError> {
+        Ok(binfile::write(KIND, path, self)?)
+    }
+
+    /// Reads `inlet.bin`, or its CSV twin when the name ends in `.csv`.
+    pub fn read(path: &Path) -> Result<InletGrid, InletError> {
+        let grid: InletGrid = if path.extension().is_some_and(|e| e == "csv") {
+            Self::from_table(&Table::read(path)?)?
+        } else {
+            binfile::read(KIND, path)?
+        };
+        grid.check_shape().map_err(|message| InletError::Grid {
+            path: path.display().to_string(),
+            message,
+        })?;
+        Ok(grid)
+    }
+
+    /// Writes the CSV twin, one row per (t, x, z) node with eta at that (x, t).
+    pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "{}", CSV_HEADER.join(","))?;
+        for k in 0..self.nt {
+            let t = k as f64 * self.dt();
+            for i in 0..self.nx() {
+                let eta = self.eta[self.idx_eta(k, i)];
+                for j in 0..self.nz() {
+                    let n = self.idx(k, i, j);
+                    crate::csvio::write_row(
+                        out,
+                        &[t, self.x[i], self.z[j], self.u[n], self.w[n], eta],
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Rebuilds a grid from CSV rows. The rows may come in any order but must fill a regular
+    /// (t, x, z) grid with uniform time steps; the period is nt times the time step.
+    pub fn from_table(t: &Table) -> Result<InletGrid, InletError> {
+        let cols: Vec<Vec<f64>> = CSV_HEADER
+            .iter()
+            .map(|c| t.f64_column(c))
+            .collect::<Result<_, _>>()?;
+        let grid_err = |message: String| InletError::Grid {
+            path: t.path.clone(),
+            message,
+        };
+        let axis = |v: &[f64]| {
+            let mut a = v.to_vec();
+            a.sort_by(f64::total_cmp);
+            a.dedup();
+            a
+        };
+        let (ts, xs, zs) = (axis(&cols[0]), axis(&cols[1]), axis(&cols[2]));
+        let (nt, nx, nz) = (ts.len(), xs.len(), zs.len());
+        if nt * nx * nz != t.rows.len() {
+            return Err(grid_err(format!(
+                "{} rows but {nt} times x {nx} x x {nz} z = {} nodes",
+                t.rows.len(),
+                nt * nx * nz
+            )));
+        }
+        if nt < 2 {
+            return Err(grid_err("needs at least 2 time samples".into()));
+        }
+        let dt = ts[1] - ts[0];
+        if ts
+            .windows(2)
+            .any(|p| ((p[1] - p[0]) - dt).abs() > 1e-9 * dt.max(1.0))
+            || ts[0].abs() > 1e-12
+        {
+            return Err(grid_err(
+                "times must start at 0 and be evenly spaced".into(),
+            ));
+        }
+        let mut g = InletGrid {
+            period: dt * nt as f64,
+            nt,
+            x: xs,
+            z: zs,
+            eta: vec![f64::NAN; nt * nx],
+            u: vec![f64::NAN; nt * nx * nz],
+            w: vec![f64::NAN; nt * nx * nz],
+        };
+        let find = |a: &[f64], v: f64| a.binary_search_by(|p| p.total_cmp(&v)).unwrap();
+        #[allow(clippy::needless_range_loop)] // r indexes six parallel columns
+        for r in 0..t.rows.len() {
+            let k = find(&ts, cols[0][r]);
+            let i = find(&g.x, cols[1][r]);
+            let j = find(&g.z, cols[2][r]);
+            let n = g.idx(k, i, j);
+            if !g.u[n].is_nan() {
+                return Err(grid_err(format!("line {}: node given twice", t.line_of(r))));
+            }
+            g.u[n] = cols[3][r];
+            g.w[n] = cols[4][r];
+            let e = g.idx_eta(k, i);
+            if !g.eta[e].is_nan() && g.eta[e] != cols[5][r] {
+                return Err(grid_err(format!(
+                    "line {}: eta differs between heights at the same (t, x)",
+                    t.line_of(r)
+                )));
+            }
+            g.eta[e] = cols[5][r];
+        }
+        Ok(g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> InletGrid {
+        let (nt, x, z) = (4, vec![0.0, 0.5], vec![-1.0, 0.0, 0.1]);
+        let n = nt * x.len() * z.len();
+        InletGrid {
+            period: 2.0,
+            nt,
+            eta: (0..nt * x.len()).map(|i| i as f64 * 0.01).collect(),
+            u: (0..n).map(|i| 1.0 + i as f64).collect(),
+            w: (0..n).map(|i| -(i as f64)).collect(),
+            x,
+            z,
+        }
+    }
+
+    #[test]
+    fn csv_twin_round_trips_and_time_wraps() {
+        let g = sample();
+        let mut buf = Vec::new();
+        g.write_csv(&mut buf).unwrap();
+        let t = Table::parse(std::str::from_utf8(&buf).unwrap(), "mem.csv").unwrap();
+        let back = InletGrid::from_table(&t).unwrap();
+        assert_eq!(back, g);
+        // Periodic in t: t and t + T interpolate identically, and the last interval blends into sample 0.
+        assert!((g.eta_at(0.2, 0.3) - g.eta_at(0.2, 2.3)).abs() < 1e-12);
+        let mid = g.eta_at(0.0, 1.75); // halfway between sample 3 (t=1.5) and sample 0 (t=2.0)
+        assert!((mid - 0.5 * (g.eta[g.idx_eta(3, 0)] + g.eta[g.idx_eta(0, 0)])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn truncated_bin_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("inlet.bin");
+        sample().write_bin(&p).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+        let e = InletGrid::read(&p).unwrap_err().to_string();
+        assert!(e.contains("truncated"), "{e}");
+    }
+}

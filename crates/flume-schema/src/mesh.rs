@@ -1,0 +1,94 @@
+//! Triangle meshes from STL files (binary or ASCII), in f64.
+
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error("{path}: cannot read STL: {message}")]
+    Read { path: String, message: String },
+    #[error("{path}: the STL has no triangles")]
+    Empty { path: String },
+}
+
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// Rotation matrix for roll (x), pitch (y), yaw (z), applied in the order roll, pitch, yaw
+/// (R = Rz Ry Rx). Pitch is positive about +y; with the bow at -x, a positive pitch raises the bow.
+pub fn rotation_matrix(rot: [f64; 3]) -> [[f64; 3]; 3] {
+    let (sr, cr) = rot[0].sin_cos();
+    let (sp, cp) = rot[1].sin_cos();
+    let (sy, cy) = rot[2].sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+impl Mesh {
+    pub fn read(path: &Path) -> Result<Mesh, MeshError> {
+        let name = path.display().to_string();
+        let mut file = std::fs::File::open(path).map_err(|e| MeshError::Read {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        let m = stl_io::read_stl(&mut file).map_err(|e| MeshError::Read {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        if m.faces.is_empty() {
+            return Err(MeshError::Empty { path: name });
+        }
+        Ok(Mesh {
+            vertices: m
+                .vertices
+                .iter()
+                .map(|v| [v.0[0] as f64, v.0[1] as f64, v.0[2] as f64])
+                .collect(),
+            triangles: m.faces.iter().map(|f| f.vertices).collect(),
+        })
+    }
+
+    /// Maps a point of the STL frame into the domain: p' = position + R (p - cog).
+    pub fn place(p: [f64; 3], cog: [f64; 3], position: [f64; 3], rot: [f64; 3]) -> [f64; 3] {
+        let r = rotation_matrix(rot);
+        let d = [p[0] - cog[0], p[1] - cog[1], p[2] - cog[2]];
+        std::array::from_fn(|i| position[i] + r[i][0] * d[0] + r[i][1] * d[1] + r[i][2] * d[2])
+    }
+
+    /// Bounding box of the mesh placed in the domain.
+    pub fn placed_bounds(
+        &self,
+        cog: [f64; 3],
+        position: [f64; 3],
+        rot: [f64; 3],
+    ) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in &self.vertices {
+            let q = Self::place(*v, cog, position, rot);
+            for k in 0..3 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positive_pitch_raises_the_bow() {
+        // Bow at -x: a point 1 m ahead of the CG must go up under a positive pitch.
+        let q = Mesh::place([-1.0, 0.0, 0.0], [0.0; 3], [0.0; 3], [0.0, 0.1, 0.0]);
+        assert!(q[2] > 0.0, "{q:?}");
+        assert!((q[2] - 0.1f64.sin()).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,323 @@
+//! The shipped cases against the paper's tables, and every kind of bad input refused with the
+//! file, line and field.
+
+use flume_schema::case::{Dispersion, Dof, dispersion_kappa};
+use flume_schema::{Case, CaseError, reference};
+use std::path::{Path, PathBuf};
+
+fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases")
+}
+
+fn load(name: &str) -> Case {
+    Case::load(&cases_dir().join(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn every_shipped_case_validates() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(cases_dir()).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            Case::load(&p).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(
+        n >= 10,
+        "expected the 5 seakeeping, 3 flume, roll decay and dam break cases, found {n}"
+    );
+}
+
+#[test]
+fn seakeeping_cases_match_tables_1_and_2() {
+    let lwl = reference::hull("length_waterline").unwrap();
+    let bwl = reference::hull("beam_waterline").unwrap();
+    for row in reference::wave_cases().unwrap() {
+        let c = load(&format!("case{}.toml", row.case));
+        assert_eq!(c.dimension, 3);
+        let w = c.resolved_wave().unwrap();
+        assert_eq!(w.omega_gen, row.omega_gen, "case {}", row.case);
+        assert_eq!(w.kappa, row.kappa);
+        assert_eq!(w.height, row.height);
+        assert_eq!(w.depth, row.depth);
+        assert_eq!(c.current_u0(), row.towing_speed);
+        // Relative wavelength lambda / L_WL as printed (3 decimals in Table 2).
+        assert!(
+            (w.lambda() / lwl - row.lambda_over_lwl).abs() < 2e-3,
+            "case {}",
+            row.case
+        );
+        let b = &c.body[0];
+        assert_eq!(b.mass, reference::hull("mass").unwrap());
+        assert_eq!(
+            b.inertia[0],
+            reference::hull("roll_moment_of_inertia").unwrap()
+        );
+        assert_eq!(
+            b.inertia[1],
+            reference::hull("pitch_moment_of_inertia").unwrap()
+        );
+        assert_eq!(b.dof, vec![Dof::Heave, Dof::Pitch]);
+        // CG in the STL frame (origin at the keel at the transom, bow to -x).
+        assert!(
+            (-b.cog[0] / lwl - reference::hull("longitudinal_cg_over_lwl").unwrap()).abs() < 1e-4
+        );
+        assert!((b.cog[2] / bwl - reference::hull("vertical_cg_over_bwl").unwrap()).abs() < 1e-4);
+        // At least two particles per wave height at the default resolution.
+        assert!(row.height / c.resolution.dp >= 2.0);
+    }
+}
+
+#[test]
+fn flume_cases_are_2d_cases_2_3_4_without_hull() {
+    let table = reference::wave_cases().unwrap();
+    for n in [2, 3, 4] {
+        let c = load(&format!("flume2d_case{n}.toml"));
+        assert_eq!(c.dimension, 2);
+        assert!(c.body.is_empty() && c.inlet.is_some() && c.outlet.is_some());
+        let row = &table[n - 1];
+        let w = c.resolved_wave().unwrap();
+        assert_eq!(
+            (w.omega_gen, w.kappa, w.height),
+            (row.omega_gen, row.kappa, row.height)
+        );
+    }
+}
+
+#[test]
+fn effects_list_only_what_the_scene_has() {
+    let e = load("dambreak2d.toml").effects();
+    assert!(e.iter().any(|s| s.starts_with("walls")));
+    assert!(
+        !e.iter()
+            .any(|s| s == "inlet" || s == "outlet" || s.starts_with("bodies"))
+    );
+    let e = load("case4.toml").effects();
+    for want in [
+        "inlet",
+        "outlet",
+        "relaxation",
+        "periodic_y",
+        "current",
+        "wave",
+    ] {
+        assert!(e.iter().any(|s| s == want), "{want} missing from {e:?}");
+    }
+}
+
+// ---- bad input --------------------------------------------------------------------------------
+
+const BASE: &str = "flume2d_case2.toml";
+
+fn base_text() -> String {
+    std::fs::read_to_string(cases_dir().join(BASE)).unwrap()
+}
+
+/// Loads `text` as if it were a file named bad.toml in the cases folder.
+fn try_text(text: &str) -> Result<Case, CaseError> {
+    Case::from_str_at(text, &cases_dir().join("bad.toml"))
+}
+
+fn replaced(from: &str, to: &str) -> String {
+    let t = base_text();
+    assert!(t.contains(from), "base case lacks {from:?}");
+    t.replacen(from, to, 1)
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.trim_start().starts_with(needle))
+        .unwrap()
+        + 1
+}
+
+fn expect_err(text: &str, field: &str, needle: &str, at: &str) {
+    let Err(e) = try_text(text) else {
+        panic!("must be refused: {needle}")
+    };
+    let msg = e.to_string();
+    assert_eq!(e.field.as_deref(), Some(field), "{msg}");
+    assert!(msg.contains(needle), "{msg:?} should contain {needle:?}");
+    assert_eq!(e.line, Some(line_of(text, at)), "{msg}");
+    assert!(!msg.contains('\n'), "one line: {msg:?}");
+    assert!(msg.starts_with(&cases_dir().join("bad.toml").display().to_string()));
+}
+
+#[test]
+fn unknown_key_is_refused_with_its_line() {
+    let t = replaced("coefh = 1.5", "coefh = 1.5\ncoefhh = 2");
+    expect_err(&t, "resolution.coefhh", "unknown field `coefhh`", "coefhh");
+}
+
+#[test]
+fn wrong_type_is_refused() {
+    let t = replaced("\ndp = 0.01", "\ndp = \"fine\"");
+    expect_err(&t, "resolution.dp", "invalid type", "dp = \"fine\"");
+}
+
+#[test]
+fn non_positive_dp_is_refused() {
+    let t = replaced("\ndp = 0.01", "\ndp = -0.01");
+    expect_err(
+        &t,
+        "resolution.dp",
+        "must be a finite number > 0",
+        "dp = -0.01",
+    );
+    let t = replaced("\ndp = 0.01", "\ndp = 0.0");
+    expect_err(&t, "resolution.dp", "> 0", "dp = 0.0");
+}
+
+#[test]
+fn breaking_wave_is_refused() {
+    let t = replaced("height = 0.044", "height = 0.7");
+    expect_err(&t, "wave.height", "breaking wave", "height = 0.7");
+}
+
+#[test]
+fn too_few_particles_per_wave_height_are_refused() {
+    let t = replaced("\ndp = 0.01", "\ndp = 0.025");
+    expect_err(
+        &t,
+        "resolution.dp",
+        "particles per wave height",
+        "dp = 0.025",
+    );
+}
+
+#[test]
+fn inconsistent_frequency_and_wavenumber_are_refused() {
+    let t = replaced("omega_gen = 3.77", "omega_gen = 3.9");
+    expect_err(
+        &t,
+        "wave.omega_gen",
+        "inconsistent with wave.kappa",
+        "omega_gen = 3.9",
+    );
+    let t = replaced("omega_gen = 3.77", "omega_gen = 3.77\nperiod = 1.6");
+    expect_err(&t, "wave.period", "give only one of", "period = 1.6");
+}
+
+#[test]
+fn other_physically_unusable_input_is_refused() {
+    let t = replaced("version = 1", "version = 2");
+    expect_err(&t, "version", "case version 1", "version = 2");
+    let t = replaced("z = [-2.0, 0.6]", "z = [-2.0, 0.6]\ny = [0.0, 1.0]");
+    expect_err(&t, "domain.y", "2D case", "y = [0.0, 1.0]");
+    let t = replaced("[inlet]\nlength = 0.1", "[inlet]\nlength = 0.02");
+    expect_err(&t, "inlet.length", "kernel support", "length = 0.02");
+    let t = replaced("c0 = 45.0", "c0 = 20.0");
+    expect_err(&t, "fluid.c0", "Mach", "c0 = 20.0");
+    let t = replaced("x = [0.0, ", "x = [9.0, ");
+    let e = try_text(&t).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("domain.x"), "{e}");
+}
+
+/// A closed ASCII STL box, written by the test.
+fn box_stl(path: &Path, lo: [f64; 3], hi: [f64; 3]) {
+    let v = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut s = String::from("solid box\n");
+    for q in quads {
+        for tri in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            s += "facet normal 0 0 0\nouter loop\n";
+            for i in tri {
+                let p = v(i);
+                s += &format!("vertex {} {} {}\n", p[0], p[1], p[2]);
+            }
+            s += "endloop\nendfacet\n";
+        }
+    }
+    s += "endsolid box\n";
+    std::fs::write(path, s).unwrap();
+}
+
+fn case_with_body(dir: &Path, position: &str) -> Case {
+    box_stl(&dir.join("box.stl"), [-0.2, -0.1, 0.0], [0.2, 0.1, 0.2]);
+    let text = std::fs::read_to_string(cases_dir().join("case4.toml"))
+        .unwrap()
+        .replace("hull/c2s_parametric.stl", "box.stl")
+        .replace("cog = [-0.5674, 0.0, 0.1984]", "cog = [0.0, 0.0, 0.1]")
+        .lines()
+        .map(|l| {
+            if l.starts_with("position = ") {
+                format!("position = {position}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let p = dir.join("withbox.toml");
+    std::fs::write(&p, text).unwrap();
+    Case::load(&p).unwrap()
+}
+
+#[test]
+fn missing_stl_and_hull_outside_domain_are_refused() {
+    let e = load("case1.toml");
+    if !e.body_stl(0).exists() {
+        let err = e.check_bodies().unwrap_err();
+        assert!(err.to_string().contains("STL file not found"), "{err}");
+        assert_eq!(err.field.as_deref(), Some("body[0].stl"));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    case_with_body(dir.path(), "[3.0, 0.0, 0.0]")
+        .check_bodies()
+        .unwrap();
+    let err = case_with_body(dir.path(), "[3.0, 0.0, 0.55]")
+        .check_bodies()
+        .unwrap_err();
+    assert!(err.to_string().contains("hull outside the domain"), "{err}");
+    assert!(err.to_string().contains("z = ["), "{err}");
+    let err = case_with_body(dir.path(), "[-0.1, 0.0, 0.0]")
+        .check_bodies()
+        .unwrap_err();
+    assert!(err.to_string().contains("x = ["), "{err}");
+}
+
+#[test]
+fn wave_accepts_any_consistent_parameter_pair() {
+    let g = 9.81;
+    let with = |wave: &str| {
+        let t = base_text();
+        let start = t.find("[wave]").unwrap();
+        let end = t[start..].find("\n\n").unwrap() + start;
+        try_text(&format!("{}[wave]\n{wave}{}", &t[..start], &t[end..]))
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    // Period only, finite depth: kappa solves omega^2 = g kappa tanh(kappa d).
+    let c = with("period = 1.5\nheight = 0.05\ndispersion = \"finite\"\n");
+    let w = c.resolved_wave().unwrap();
+    let om = 2.0 * std::f64::consts::PI / 1.5;
+    assert!((g * w.kappa * (w.kappa * 2.0).tanh() - om * om).abs() < 1e-10);
+    assert_eq!(w.depth, 2.0, "depth defaults to the flume's");
+    // Wavelength only, deep: omega = sqrt(g kappa).
+    let c = with("wavelength = 3.0\nheight = 0.05\ndispersion = \"deep\"\n");
+    let w = c.resolved_wave().unwrap();
+    assert!((w.omega_gen - (g * 2.0 * std::f64::consts::PI / 3.0).sqrt()).abs() < 1e-12);
+    // Frequency and wavelength together, consistent.
+    let k = dispersion_kappa(2.0 * std::f64::consts::PI * 0.8, 2.0, g, Dispersion::Finite);
+    let c = with(&format!(
+        "frequency = 0.8\nwavelength = {}\nheight = 0.05\n",
+        2.0 * std::f64::consts::PI / k
+    ));
+    assert!((c.resolved_wave().unwrap().kappa - k).abs() < 1e-12);
+    // Shallow water: the finite-depth root differs from the deep one.
+    let ks = dispersion_kappa(2.0, 0.3, g, Dispersion::Finite);
+    assert!((g * ks * (ks * 0.3).tanh() - 4.0).abs() < 1e-10 && ks > 4.0 / g);
+}

@@ -1,0 +1,15 @@
+//! motion (issue #5, not implemented yet).
+use anyhow::{Result, bail};
+use std::path::PathBuf;
+
+/// motion: not implemented yet (issue #5).
+#[derive(Debug, clap::Parser)]
+#[command(version, about)]
+pub struct Args {
+    /// Input file.
+    pub input: PathBuf,
+}
+
+pub fn run(_args: &Args) -> Result<()> {
+    bail!("motion is not implemented yet (issue #5)")
+}
