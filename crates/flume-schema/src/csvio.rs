@@ -163,3 +163,58 @@ pub fn write_record(path: &Path, fields: &[(&str, String)]) -> io::Result<()> {
         writeln!(w, "{}", values.join(","))
     })
 }
+
+/// A `quantity,value` table: one row per named quantity, the name carrying the unit
+/// (`heave_amplitude_m`). Used by `motion.csv`.
+#[derive(Debug, Clone)]
+pub struct Quantities {
+    pub path: String,
+    pub rows: Vec<(String, String)>,
+}
+
+impl Quantities {
+    pub fn read(path: &Path) -> Result<Quantities, CsvError> {
+        let t = Table::read(path)?;
+        let names = t.str_column("quantity")?;
+        let values = t.str_column("value")?;
+        Ok(Quantities {
+            path: t.path,
+            rows: names.into_iter().zip(values).collect(),
+        })
+    }
+
+    pub fn get(&self, name: &str) -> Option<&str> {
+        self.rows.iter().find(|r| r.0 == name).map(|r| r.1.as_str())
+    }
+
+    /// A numeric quantity; a missing row or an empty value is None, a non-number an error.
+    pub fn f64(&self, name: &str) -> Result<Option<f64>, CsvError> {
+        match self.get(name) {
+            None | Some("") => Ok(None),
+            Some(v) => v.parse().map(Some).map_err(|_| CsvError::BadNumber {
+                path: self.path.clone(),
+                line: self.rows.iter().position(|r| r.0 == name).unwrap() + 2,
+                column: name.to_string(),
+                value: v.to_string(),
+            }),
+        }
+    }
+
+    /// Writes the table to `out`.
+    pub fn write(rows: &[(&str, String)], out: &mut dyn Write) -> io::Result<()> {
+        writeln!(out, "quantity,value")?;
+        for (k, v) in rows {
+            writeln!(out, "{k},{v}")?;
+        }
+        Ok(())
+    }
+}
+
+impl Table {
+    /// A numeric column where empty cells are None (missing values).
+    pub fn f64_column_opt(&self, column: &str) -> Vec<Option<f64>> {
+        self.str_column(column)
+            .map(|c| c.iter().map(|s| s.parse().ok()).collect())
+            .unwrap_or_default()
+    }
+}

@@ -12,6 +12,7 @@
 
 pub mod atomic;
 pub mod binfile;
+pub mod body;
 pub mod case;
 pub mod csvio;
 pub mod inlet;

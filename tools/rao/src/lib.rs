@@ -1,15 +1,82 @@
-//! rao (issue #5, not implemented yet).
-use anyhow::{Result, bail};
-use std::path::PathBuf;
+//! rao: heave and pitch RAO of one or many runs against the experiment (Table 4 of the paper).
 
-/// rao: not implemented yet (issue #5).
+pub mod plot;
+pub mod table;
+
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+use table::Amplitude;
+
+/// rao: response amplitude operators against the towing-tank experiment.
+///
+/// For each run folder (holding wave.csv from wavegen and motion.csv from motion), computes
+/// heave RAO = heave amplitude / (H/2) and pitch RAO = pitch amplitude / (kappa H/2), with the
+/// steepness computed from kappa and H, and the error e = (RAO - RAO_exp) / RAO_exp beside the
+/// errors of STAR-CCM+ and of the paper's DualSPHysics (Table 4). Every case of Table 4 is listed;
+/// one without a result is shown as missing (empty cell, "—"), never as zero.
+///
+/// Writes the CSV table (-o), and optionally a Markdown table (--md) and a PNG plot of RAO
+/// against lambda/L_WL (--plot). With --cost, adds each run's particles, steps, wall time and
+/// particle-steps per second from its run.csv, so the table shows what accuracy costs in time.
+///
+/// Example:
+///   rao runs/case1 runs/case2 runs/case3 runs/case4 runs/case5 -o runs/rao.csv --md runs/rao.md --plot runs/rao.png --cost
 #[derive(Debug, clap::Parser)]
-#[command(version, about)]
+#[command(version, about, long_about, verbatim_doc_comment)]
 pub struct Args {
-    /// Input file.
-    pub input: PathBuf,
+    /// Run folders (each with wave.csv and motion.csv).
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// CSV output.
+    #[arg(short, long, default_value = "rao.csv")]
+    pub output: PathBuf,
+    /// Also write the table as Markdown.
+    #[arg(long)]
+    pub md: Option<PathBuf>,
+    /// Also draw RAO against lambda/L_WL as a PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Add each run's cost (particles, steps, wall time) from its run.csv.
+    #[arg(long)]
+    pub cost: bool,
+    /// Which motion amplitude the RAO uses.
+    #[arg(long, value_enum, default_value_t = Amplitude::FirstHarmonic)]
+    pub amplitude: Amplitude,
 }
 
-pub fn run(_args: &Args) -> Result<()> {
-    bail!("rao is not implemented yet (issue #5)")
+pub fn run(args: &Args) -> Result<()> {
+    let mut runs = Vec::new();
+    for dir in &args.runs {
+        if !dir.is_dir() {
+            bail!("{}: not a run folder", dir.display());
+        }
+        runs.push(table::read_run(dir, args.amplitude, args.cost)?);
+    }
+    let rows = table::assemble(runs)?;
+    let header = table::csv_header(args.cost);
+    flume_schema::atomic::write_atomic(&args.output, |w| {
+        writeln!(w, "{}", header.join(","))?;
+        for r in &rows {
+            writeln!(
+                w,
+                "{}",
+                table::csv_cells(r, args.amplitude, args.cost).join(",")
+            )?;
+        }
+        Ok(())
+    })
+    .with_context(|| format!("writing {}", args.output.display()))?;
+    let md = table::markdown(&rows, args.amplitude, args.cost);
+    if let Some(p) = &args.md {
+        flume_schema::atomic::write_bytes_atomic(p, md.as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.plot {
+        // Draw to a temporary sibling, then rename: the PNG appears whole or not at all.
+        let tmp = p.with_extension("tmp.png");
+        plot::draw(&tmp, &rows).map_err(anyhow::Error::msg)?;
+        std::fs::rename(&tmp, p).with_context(|| format!("writing {}", p.display()))?;
+    }
+    eprint!("{md}");
+    Ok(())
 }

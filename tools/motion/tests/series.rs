@@ -1,0 +1,196 @@
+//! motion on synthetic body series written by the test: known harmonics, a decaying transient,
+//! uneven time steps like the solver's variable dt, and every kind of bad series.
+
+use flume_schema::body::{self, BodySample, HeavePitch};
+use flume_schema::csvio::Quantities;
+use motion::analysis::Transient;
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::Command;
+
+const F: f64 = 2.234; // case 4's encounter frequency
+const Z_REST: f64 = 0.1084;
+
+/// heave = s + A1 cos(w t - p1) + A2 cos(2 w t - p2) + A3 cos(3 w t - p3) + transient, pitch alike.
+fn signal(t: f64, transient: f64) -> (f64, f64) {
+    let w = 2.0 * PI * F;
+    let decay = transient * (-t / 0.6).exp() * (2.0 * PI * 1.3 * t).cos();
+    let heave = -0.004
+        + 0.0125 * (w * t - 0.7).cos()
+        + 0.002 * (2.0 * w * t - 0.2).cos()
+        + 0.0007 * (3.0 * w * t - 1.9).cos()
+        + decay;
+    let pitch =
+        0.035 + 0.06 * (w * t + 0.9).cos() + 0.008 * (2.0 * w * t - 2.5).cos() + 0.5 * decay;
+    (heave, pitch)
+}
+
+/// Samples with uneven steps (a solver's variable dt between 0.6 and 1.4 of 2 ms).
+fn samples(t_end: f64, transient: f64) -> Vec<BodySample> {
+    let mut out = Vec::new();
+    let (mut t, mut i) = (0.0, 0u64);
+    while t <= t_end {
+        let (h, p) = signal(t, transient);
+        out.push(BodySample {
+            time: t,
+            position: [1.9, 0.0, Z_REST + h],
+            rotation: [0.0, p, 0.0],
+            ..Default::default()
+        });
+        i += 1;
+        t += 0.002 * (1.0 + 0.4 * ((i as f64) * 0.731).sin());
+    }
+    out
+}
+
+fn series(s: &[BodySample]) -> HeavePitch {
+    HeavePitch {
+        path: "synthetic".into(),
+        time: s.iter().map(|b| b.time).collect(),
+        z: s.iter().map(|b| b.position[2]).collect(),
+        pitch: s.iter().map(|b| b.rotation[1]).collect(),
+    }
+}
+
+#[test]
+fn recovers_amplitudes_phases_means_and_harmonics() {
+    let s = series(&samples(8.0, 0.0));
+    let a = motion::analyse_series(&s, F, Transient::Periods(2.0), Some(Z_REST)).unwrap();
+    // Clean signal, integer periods: least squares is exact to rounding, whatever the sampling.
+    let close = |x: f64, y: f64| (x - y).abs() < 1e-9;
+    assert!(close(a.heave.mean, -0.004), "{}", a.heave.mean);
+    assert!(close(a.heave.amplitude[0], 0.0125) && close(a.heave.phase[0], 0.7));
+    assert!(close(a.heave.amplitude[1], 0.002) && close(a.heave.amplitude[2], 0.0007));
+    assert!(
+        close(a.pitch.mean, 0.035)
+            && close(a.pitch.amplitude[0], 0.06)
+            && close(a.pitch.phase[0], -0.9)
+    );
+    assert!(close(a.pitch.amplitude[1], 0.008) && a.pitch.amplitude[2] < 1e-9);
+    // Integer number of periods, ending at the last sample.
+    let n = a.periods as f64;
+    assert!(((a.window.1 - a.window.0) - n / F).abs() < 1e-12);
+    assert_eq!(
+        a.periods,
+        ((s.time.last().unwrap() - 2.0 / F) * F).floor() as usize
+    );
+    // Half peak-to-trough of a multi-harmonic signal: compare with a dense evaluation of one period.
+    let dense = (0..20000).map(|i| signal(i as f64 / 20000.0 / F, 0.0).0);
+    let (lo, hi) = dense.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
+    // Samples every ~2 ms miss the extremum by at most (w dt)^2 / 2 of the amplitude.
+    assert!((a.heave.half_peak_to_trough - 0.5 * (hi - lo)).abs() < 2e-4 * 0.0125 * 4.0);
+}
+
+#[test]
+fn automatic_transient_cut_finds_the_settled_part() {
+    let s = series(&samples(10.0, 0.02));
+    let a =
+        motion::analyse_series(&s, F, Transient::Auto { tolerance: 0.05 }, Some(Z_REST)).unwrap();
+    // The transient 0.02 e^{-t/0.6} cos(2 pi 1.3 t) starts larger than the response (0.0125) and
+    // decays to under 10 % of it after 1.2 s. The detector compares per-period half peak-to-trough
+    // heights, which the transient moves by less than its own amplitude, so the cut must come after
+    // the first second and leave most of the 10 s series.
+    assert!(
+        a.transient_end > 1.0 && a.transient_end < 5.0,
+        "cut at {}",
+        a.transient_end
+    );
+    assert!(
+        (a.heave.amplitude[0] - 0.0125).abs() < 0.01 * 0.0125,
+        "{}",
+        a.heave.amplitude[0]
+    );
+    assert!((a.pitch.amplitude[0] - 0.06).abs() < 0.01 * 0.06);
+    // Without the cut the transient would bias the mean half peak-to-trough.
+    let early = motion::analyse_series(&s, F, Transient::Time(0.0), Some(Z_REST)).unwrap();
+    assert!(early.heave.half_peak_to_trough > a.heave.half_peak_to_trough);
+}
+
+fn refused(s: &HeavePitch, needle: &str) {
+    let e = motion::analyse_series(s, F, Transient::Auto { tolerance: 0.05 }, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(needle), "{e:?} should mention {needle:?}");
+}
+
+#[test]
+fn refuses_short_gappy_nan_and_unordered_series() {
+    let base = series(&samples(6.0, 0.0));
+    let mut s = base.clone();
+    s.z[100] = f64::NAN;
+    refused(&s, "z_m is NaN");
+    let mut s = base.clone();
+    s.time.swap(200, 201);
+    refused(&s, "does not increase");
+    let mut s = base.clone();
+    let cut = s.time.len() / 2;
+    for t in &mut s.time[cut..] {
+        *t += 0.5;
+    }
+    refused(&s, "gap in the series");
+    let short = series(&samples(1.5 / F, 0.0));
+    refused(&short, "at least 2 are needed");
+    let e = motion::analyse_series(&base, F, Transient::Time(5.5), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least 2 are needed"), "{e}");
+}
+
+#[test]
+fn cli_reads_stdin_and_writes_motion_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let body_csv = dir.path().join("body_hull.csv");
+    body::write(&body_csv, &samples(8.0, 0.0)).unwrap();
+    let wave = dir.path().join("wave.csv");
+    std::fs::write(&wave, format!("case,f_enc_hz\ncase4,{F}\n")).unwrap();
+    let out = dir.path().join("motion.csv");
+    let run = Command::new(env!("CARGO_BIN_EXE_motion"))
+        .args([
+            "-".as_ref(),
+            "--wave".as_ref(),
+            wave.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ])
+        .stdin(std::fs::File::open(&body_csv).unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let q = Quantities::read(&out).unwrap();
+    assert_eq!(q.get("case"), Some("case4"));
+    assert!(q.get("transient_method").unwrap().starts_with("auto"));
+    let amp = q.f64("heave_amplitude_m").unwrap().unwrap();
+    assert!((amp - 0.0125).abs() < 1e-9);
+    // Heave is relative to the first sample by default: the mean shifts by -heave(0).
+    let mean = q.f64("heave_mean_m").unwrap().unwrap();
+    assert!(
+        (mean - (-0.004 - signal(0.0, 0.0).0)).abs() < 1e-9,
+        "{mean}"
+    );
+    assert!(q.f64("periods_used").unwrap().unwrap() >= 2.0);
+
+    // A bad series: non-zero exit and a one-line message naming the line.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "time_s,z_m,pitch_rad\n0,0,0\n0.1,0,0\n0.05,0,0\n").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_motion"))
+        .args([
+            bad.as_os_str(),
+            "--f-enc".as_ref(),
+            "2".as_ref(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("line 4") && err.contains("does not increase"),
+        "{err}"
+    );
+    assert!(Path::new(&out).exists(), "the earlier output is kept");
+}

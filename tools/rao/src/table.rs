@@ -1,0 +1,308 @@
+//! RAO rows: from a run folder's wave.csv, motion.csv and run.csv to RAO, error against the
+//! experiment and the paper's errors side by side.
+
+use anyhow::{Context, Result};
+use flume_schema::csvio::{Quantities, Table};
+use flume_schema::reference::{self, ErrPct, RaoRow};
+use std::path::Path;
+
+/// Which amplitude the RAO uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Amplitude {
+    /// First-harmonic amplitude at the encounter frequency (least squares).
+    FirstHarmonic,
+    /// Mean half peak-to-trough height per period (the paper's averaging).
+    HalfPeakToTrough,
+}
+
+impl Amplitude {
+    pub fn suffix(self) -> (&'static str, &'static str) {
+        match self {
+            Amplitude::FirstHarmonic => ("heave_amplitude_m", "pitch_amplitude_rad"),
+            Amplitude::HalfPeakToTrough => (
+                "heave_half_peak_to_trough_m",
+                "pitch_half_peak_to_trough_rad",
+            ),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Amplitude::FirstHarmonic => "first_harmonic",
+            Amplitude::HalfPeakToTrough => "half_peak_to_trough",
+        }
+    }
+}
+
+/// Cost of a run, from the solver's run log.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Cost {
+    pub particles: Option<f64>,
+    pub steps: Option<f64>,
+    pub wall_time_s: Option<f64>,
+    pub particle_steps_per_s: Option<f64>,
+}
+
+/// One case of the table; None is "no result yet", never zero.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Row {
+    pub case: String,
+    /// Paper case number (1..5) when the case is one of Table 2.
+    pub number: Option<u32>,
+    pub lambda_over_lwl: Option<f64>,
+    pub wave_height: Option<f64>,
+    pub kappa: Option<f64>,
+    pub heave_amplitude: Option<f64>,
+    pub pitch_amplitude: Option<f64>,
+    pub paper: Option<RaoRow>,
+    pub cost: Option<Cost>,
+}
+
+impl Row {
+    pub fn steepness(&self) -> Option<f64> {
+        Some(self.kappa? * self.wave_height? / 2.0)
+    }
+    /// Heave RAO = heave amplitude / (H / 2).
+    pub fn heave_rao(&self) -> Option<f64> {
+        Some(self.heave_amplitude? / (self.wave_height? / 2.0))
+    }
+    /// Pitch RAO = pitch amplitude [rad] / (kappa H / 2).
+    pub fn pitch_rao(&self) -> Option<f64> {
+        Some(self.pitch_amplitude? / self.steepness()?)
+    }
+    pub fn heave_err_pct(&self) -> Option<f64> {
+        let e = self.paper.as_ref()?.exp_heave;
+        Some(100.0 * (self.heave_rao()? - e) / e)
+    }
+    pub fn pitch_err_pct(&self) -> Option<f64> {
+        let e = self.paper.as_ref()?.exp_pitch;
+        Some(100.0 * (self.pitch_rao()? - e) / e)
+    }
+}
+
+/// The paper case number in a name such as `case4` (the digits after the last "case").
+pub fn case_number(name: &str) -> Option<u32> {
+    let i = name.rfind("case")?;
+    let n: u32 = name[i + 4..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect::<String>()
+        .parse()
+        .ok()?;
+    (1..=5).contains(&n).then_some(n)
+}
+
+fn first_f64(t: &Table, col: &str) -> Option<f64> {
+    t.f64_column(col).ok()?.first().copied()
+}
+
+/// Reads one run folder. A missing motion.csv or run.csv means no result (or no cost) yet.
+pub fn read_run(dir: &Path, amplitude: Amplitude, cost: bool) -> Result<Row> {
+    let wave_path = dir.join("wave.csv");
+    let wave = if wave_path.exists() {
+        Some(Table::read(&wave_path).with_context(|| format!("reading {}", wave_path.display()))?)
+    } else {
+        None
+    };
+    let dir_name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let case = wave
+        .as_ref()
+        .and_then(|w| w.str_column("case").ok()?.first().cloned())
+        .filter(|c| !c.is_empty())
+        .unwrap_or(dir_name);
+    let mut row = Row {
+        number: case_number(&case),
+        case,
+        ..Default::default()
+    };
+    if let Some(w) = &wave {
+        row.wave_height = first_f64(w, "wave_height_m");
+        row.kappa = first_f64(w, "kappa_1_m");
+        let lwl = reference::hull("length_waterline").expect("Table 1 has L_WL");
+        row.lambda_over_lwl = first_f64(w, "lambda_m").map(|l| l / lwl);
+    }
+    let motion_path = dir.join("motion.csv");
+    if motion_path.exists() {
+        let q = Quantities::read(&motion_path)?;
+        let (h, p) = amplitude.suffix();
+        row.heave_amplitude = q.f64(h)?;
+        row.pitch_amplitude = q.f64(p)?;
+    }
+    let run_path = dir.join("run.csv");
+    if cost && run_path.exists() {
+        let t = Table::read(&run_path)?;
+        row.cost = Some(Cost {
+            particles: first_f64(&t, "particles"),
+            steps: first_f64(&t, "steps"),
+            wall_time_s: first_f64(&t, "wall_time_s"),
+            particle_steps_per_s: first_f64(&t, "particle_steps_per_s"),
+        });
+    }
+    Ok(row)
+}
+
+/// Rows for the given runs, completed with every case of Table 4 that was not given (missing),
+/// sorted by paper case and then by name; the experiment and the paper's errors attached.
+pub fn assemble(mut runs: Vec<Row>) -> Result<Vec<Row>> {
+    let table = reference::rao_table4()?;
+    let waves = reference::wave_cases()?;
+    for paper in &table {
+        if !runs.iter().any(|r| r.number == Some(paper.case)) {
+            runs.push(Row {
+                case: format!("case{}", paper.case),
+                number: Some(paper.case),
+                ..Default::default()
+            });
+        }
+    }
+    for r in &mut runs {
+        let Some(n) = r.number else { continue };
+        r.paper = table.iter().find(|p| p.case == n).cloned();
+        if let Some(w) = waves.iter().find(|w| w.case == n) {
+            // A run without wave.csv still has the paper's wave.
+            r.wave_height = r.wave_height.or(Some(w.height));
+            r.kappa = r.kappa.or(Some(w.kappa));
+        }
+        if r.lambda_over_lwl.is_none() {
+            r.lambda_over_lwl = r.paper.as_ref().map(|p| p.lambda_over_lwl);
+        }
+    }
+    runs.sort_by(|a, b| {
+        (a.number.unwrap_or(u32::MAX), &a.case).cmp(&(b.number.unwrap_or(u32::MAX), &b.case))
+    });
+    Ok(runs)
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map(|v| format!("{v}")).unwrap_or_default()
+}
+
+fn err_cell(e: Option<ErrPct>) -> String {
+    e.map(|e| e.to_string()).unwrap_or_default()
+}
+
+pub fn csv_header(cost: bool) -> Vec<&'static str> {
+    let mut h = vec![
+        "case",
+        "lambda_over_lwl",
+        "wave_height_m",
+        "kappa_1_m",
+        "steepness",
+        "amplitude_kind",
+        "heave_amplitude_m",
+        "heave_rao",
+        "exp_heave_rao",
+        "heave_err_pct",
+        "star_heave_err_pct",
+        "paper_sph_heave_err_pct",
+        "pitch_amplitude_rad",
+        "pitch_rao",
+        "exp_pitch_rao",
+        "pitch_err_pct",
+        "star_pitch_err_pct",
+        "paper_sph_pitch_err_pct",
+    ];
+    if cost {
+        h.extend(["particles", "steps", "wall_time_s", "particle_steps_per_s"]);
+    }
+    h
+}
+
+/// CSV cells of a row, in [`csv_header`] order. Missing values are empty cells.
+pub fn csv_cells(r: &Row, amplitude: Amplitude, cost: bool) -> Vec<String> {
+    let p = r.paper.as_ref();
+    let mut c = vec![
+        r.case.clone(),
+        cell(r.lambda_over_lwl),
+        cell(r.wave_height),
+        cell(r.kappa),
+        cell(r.steepness()),
+        amplitude.name().to_string(),
+        cell(r.heave_amplitude),
+        cell(r.heave_rao()),
+        cell(p.map(|p| p.exp_heave)),
+        cell(r.heave_err_pct()),
+        err_cell(p.map(|p| p.star_heave_err)),
+        err_cell(p.map(|p| p.sph_heave_err)),
+        cell(r.pitch_amplitude),
+        cell(r.pitch_rao()),
+        cell(p.map(|p| p.exp_pitch)),
+        cell(r.pitch_err_pct()),
+        err_cell(p.map(|p| p.star_pitch_err)),
+        err_cell(p.map(|p| p.sph_pitch_err)),
+    ];
+    if cost {
+        let k = r.cost.unwrap_or_default();
+        c.extend([k.particles, k.steps, k.wall_time_s, k.particle_steps_per_s].map(cell));
+    }
+    c
+}
+
+fn fmt(v: Option<f64>, digits: usize) -> String {
+    v.map(|v| format!("{v:.digits$}"))
+        .unwrap_or_else(|| "—".to_string())
+}
+
+fn fmt_err(e: Option<ErrPct>) -> String {
+    e.map(|e| e.to_string()).unwrap_or_else(|| "—".to_string())
+}
+
+/// The Markdown table: this project's RAO and error beside the experiment and the paper's errors.
+pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
+    let mut s = String::new();
+    s += &format!(
+        "RAO from the {} amplitude; errors e = (RAO - RAO_exp) / RAO_exp in %. \"—\" = no result yet.\n\n",
+        amplitude.name().replace('_', " ")
+    );
+    let mut head = vec![
+        "case",
+        "λ/L_WL",
+        "heave RAO exp",
+        "heave RAO",
+        "e heave",
+        "e STAR",
+        "e paper SPH",
+        "pitch RAO exp",
+        "pitch RAO",
+        "e pitch",
+        "e STAR",
+        "e paper SPH",
+    ];
+    if cost {
+        head.extend(["particles", "steps", "wall time [s]", "particle-steps/s"]);
+    }
+    s += &format!("| {} |\n", head.join(" | "));
+    s += &format!("|{}\n", " --- |".repeat(head.len()));
+    for r in rows {
+        let p = r.paper.as_ref();
+        let mut c = vec![
+            r.case.clone(),
+            fmt(r.lambda_over_lwl, 2),
+            fmt(p.map(|p| p.exp_heave), 2),
+            fmt(r.heave_rao(), 3),
+            fmt(r.heave_err_pct(), 1),
+            fmt_err(p.map(|p| p.star_heave_err)),
+            fmt_err(p.map(|p| p.sph_heave_err)),
+            fmt(p.map(|p| p.exp_pitch), 2),
+            fmt(r.pitch_rao(), 3),
+            fmt(r.pitch_err_pct(), 1),
+            fmt_err(p.map(|p| p.star_pitch_err)),
+            fmt_err(p.map(|p| p.sph_pitch_err)),
+        ];
+        if cost {
+            let k = r.cost.unwrap_or_default();
+            c.extend([
+                fmt(k.particles, 0),
+                fmt(k.steps, 0),
+                fmt(k.wall_time_s, 1),
+                k.particle_steps_per_s
+                    .map(|v| format!("{v:.3e}"))
+                    .unwrap_or_else(|| "—".into()),
+            ]);
+        }
+        s += &format!("| {} |\n", c.join(" | "));
+    }
+    s
+}

@@ -1,0 +1,141 @@
+//! rao on synthetic run folders written by the test: known amplitudes give known RAO errors,
+//! cases without results stay missing, and the plot is drawn without system fonts.
+
+use flume_schema::csvio::{Quantities, Table};
+use flume_schema::reference;
+use std::path::Path;
+use std::process::Command;
+
+/// A run folder for paper case `n` whose motion amplitudes are the experiment's RAO times
+/// (1 + err): heave = RAO (H/2) (1 + e_h), pitch = RAO (kappa H / 2) (1 + e_p).
+fn run_folder(root: &Path, n: u32, e_h: f64, e_p: f64, cost: bool) {
+    let w = &reference::wave_cases().unwrap()[n as usize - 1];
+    let r = &reference::rao_table4().unwrap()[n as usize - 1];
+    let dir = root.join(format!("case{n}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lambda = 2.0 * std::f64::consts::PI / w.kappa;
+    std::fs::write(
+        dir.join("wave.csv"),
+        format!(
+            "case,kappa_1_m,lambda_m,wave_height_m\ncase{n},{},{lambda},{}\n",
+            w.kappa, w.height
+        ),
+    )
+    .unwrap();
+    let heave = r.exp_heave * w.height / 2.0 * (1.0 + e_h);
+    let pitch = r.exp_pitch * w.kappa * w.height / 2.0 * (1.0 + e_p);
+    let rows = [
+        ("case", format!("case{n}")),
+        ("heave_amplitude_m", format!("{heave}")),
+        ("pitch_amplitude_rad", format!("{pitch}")),
+        ("heave_half_peak_to_trough_m", format!("{}", 1.1 * heave)),
+        ("pitch_half_peak_to_trough_rad", format!("{}", 1.1 * pitch)),
+    ];
+    let mut buf = Vec::new();
+    Quantities::write(&rows, &mut buf).unwrap();
+    std::fs::write(dir.join("motion.csv"), buf).unwrap();
+    if cost {
+        std::fs::write(
+            dir.join("run.csv"),
+            "particles,steps,wall_time_s,particle_steps_per_s\n250000,40000,1800,5.5e6\n",
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn rao_errors_missing_cases_markdown_and_plot() {
+    let root = tempfile::tempdir().unwrap();
+    run_folder(root.path(), 1, 0.05, -0.02, true);
+    run_folder(root.path(), 4, -0.10, 0.08, false);
+    std::fs::create_dir_all(root.path().join("case2")).unwrap(); // a run with no result yet
+    let out = root.path().join("rao.csv");
+    let md = root.path().join("rao.md");
+    let png = root.path().join("rao.png");
+    let status = Command::new(env!("CARGO_BIN_EXE_rao"))
+        .args([
+            "case1", "case2", "case4", "-o", "rao.csv", "--md", "rao.md", "--plot", "rao.png",
+            "--cost",
+        ])
+        .current_dir(root.path())
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+
+    let t = Table::read(&out).unwrap();
+    let cases = t.str_column("case").unwrap();
+    assert_eq!(
+        cases,
+        ["case1", "case2", "case3", "case4", "case5"],
+        "every Table 4 case, in order"
+    );
+    let he = t.str_column("heave_err_pct").unwrap();
+    let pe = t.str_column("pitch_err_pct").unwrap();
+    let close = |s: &str, v: f64| (s.parse::<f64>().unwrap() - v).abs() < 1e-9;
+    assert!(close(&he[0], 5.0) && close(&pe[0], -2.0), "{he:?} {pe:?}");
+    assert!(close(&he[3], -10.0) && close(&pe[3], 8.0));
+    for i in [1, 2, 4] {
+        assert_eq!(he[i], "", "case {} has no result: missing, not zero", i + 1);
+        assert_eq!(t.str_column("heave_rao").unwrap()[i], "");
+    }
+    // Steepness computed: case 4 is kappa H / 2 = 0.063, not the table's 0.052.
+    assert!(close(
+        &t.str_column("steepness").unwrap()[3],
+        2.575 * 0.0489 / 2.0
+    ));
+    // The paper's errors side by side, as printed.
+    assert_eq!(t.str_column("star_heave_err_pct").unwrap()[0], "<1.0");
+    assert_eq!(t.str_column("paper_sph_pitch_err_pct").unwrap()[3], "6.1");
+    // Cost from run.csv where there is one.
+    assert_eq!(t.str_column("wall_time_s").unwrap()[0], "1800");
+    assert_eq!(t.str_column("wall_time_s").unwrap()[3], "");
+    // lambda / L_WL from the run's wavelength.
+    assert!((t.f64_column("lambda_over_lwl").unwrap()[0] - 3.585).abs() < 2e-3);
+
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("| case3 |") && text.contains("—"), "{text}");
+    assert!(text.contains("| 5.0 |") || text.contains("| 5.0"), "{text}");
+
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        bytes.len() > 20_000,
+        "a drawn plot, not an empty canvas ({} bytes)",
+        bytes.len()
+    );
+}
+
+#[test]
+fn peak_to_trough_amplitude_option_and_bad_folder() {
+    let root = tempfile::tempdir().unwrap();
+    run_folder(root.path(), 5, 0.0, 0.0, false);
+    let out = root.path().join("rao.csv");
+    let run = Command::new(env!("CARGO_BIN_EXE_rao"))
+        .args([
+            root.path().join("case5").as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+            "--amplitude".as_ref(),
+            "half-peak-to-trough".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let t = Table::read(&out).unwrap();
+    let e = t.f64_column_opt("heave_err_pct");
+    assert!((e[4].unwrap() - 10.0).abs() < 1e-9, "{e:?}");
+    let run = Command::new(env!("CARGO_BIN_EXE_rao"))
+        .args(["/no/such/run"])
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("not a run folder"));
+}
