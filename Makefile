@@ -22,7 +22,7 @@ SEAKEEPING := case1 case2 case3 case4 case5
 BIN := target/release
 RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all
+.PHONY: help build run test lint bench clean distclean rao-all hull
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -59,6 +59,10 @@ $(RUNS)/rao.csv: $(SEAKEEPING:%=$(RUNS)/%/motion.csv) | build
 	$(BIN)/rao $(SEAKEEPING:%=$(RUNS)/%) -o $@ --md $(RUNS)/rao.md --plot $(RUNS)/rao.png --cost
 
 run: $(RUNS)/$(DEFAULT_CASE)/rao.csv
+
+# Regenerate the default hull (a test checks the shipped STL is what the code makes).
+hull: build
+	$(BIN)/gencase hull -o cases/hull/c2s_parametric.stl
 
 test:
 	$(CARGO) test --release --workspace

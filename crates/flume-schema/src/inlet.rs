@@ -225,7 +225,6 @@ impl InletGrid {
             w: vec![f64::NAN; nt * nx * nz],
         };
         let find = |a: &[f64], v: f64| a.binary_search_by(|p| p.total_cmp(&v)).unwrap();
-        #[allow(clippy::needless_range_loop)] // r indexes six parallel columns
         for r in 0..t.rows.len() {
             let k = find(&ts, cols[0][r]);
             let i = find(&g.x, cols[1][r]);

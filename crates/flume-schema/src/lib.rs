@@ -18,6 +18,7 @@ pub mod csvio;
 pub mod inlet;
 mod locate;
 pub mod mesh;
+pub mod particles;
 pub mod reference;
 
 pub use case::{Case, CaseError};

@@ -30,6 +30,45 @@ pub fn rotation_matrix(rot: [f64; 3]) -> [[f64; 3]; 3] {
 }
 
 impl Mesh {
+    /// The closed, outward-oriented box [lo, hi] as 12 triangles (tests, simple bodies).
+    pub fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+        let v = |i: usize| -> [f64; 3] {
+            std::array::from_fn(|k| if (i >> k) & 1 == 0 { lo[k] } else { hi[k] })
+        };
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        Mesh {
+            vertices: (0..8).map(v).collect(),
+            triangles: quads
+                .iter()
+                .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+                .collect(),
+        }
+    }
+
+    /// The mesh as ASCII STL text (facet normals left zero: readers recompute them).
+    pub fn to_ascii_stl(&self) -> String {
+        let mut s = String::from("solid flume\n");
+        for t in &self.triangles {
+            s += "facet normal 0 0 0\nouter loop\n";
+            for &i in t {
+                let p = self.vertices[i];
+                s += &format!(
+                    "vertex {:e} {:e} {:e}\n",
+                    p[0] as f32, p[1] as f32, p[2] as f32
+                );
+            }
+            s += "endloop\nendfacet\n";
+        }
+        s + "endsolid flume\n"
+    }
+
     pub fn read(path: &Path) -> Result<Mesh, MeshError> {
         let name = path.display().to_string();
         let mut file = std::fs::File::open(path).map_err(|e| MeshError::Read {
@@ -83,6 +122,17 @@ impl Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cuboid_is_closed_and_reads_back_from_ascii() {
+        let m = Mesh::cuboid([0.0; 3], [1.0, 2.0, 3.0]);
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("box.stl");
+        std::fs::write(&p, m.to_ascii_stl()).unwrap();
+        let back = Mesh::read(&p).unwrap();
+        assert_eq!(back.triangles.len(), 12);
+        assert_eq!(back.vertices.len(), 8);
+    }
 
     #[test]
     fn positive_pitch_raises_the_bow() {

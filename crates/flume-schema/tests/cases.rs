@@ -216,34 +216,11 @@ fn other_physically_unusable_input_is_refused() {
 
 /// A closed ASCII STL box, written by the test.
 fn box_stl(path: &Path, lo: [f64; 3], hi: [f64; 3]) {
-    let v = |i: usize| {
-        [
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    };
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut s = String::from("solid box\n");
-    for q in quads {
-        for tri in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-            s += "facet normal 0 0 0\nouter loop\n";
-            for i in tri {
-                let p = v(i);
-                s += &format!("vertex {} {} {}\n", p[0], p[1], p[2]);
-            }
-            s += "endloop\nendfacet\n";
-        }
-    }
-    s += "endsolid box\n";
-    std::fs::write(path, s).unwrap();
+    std::fs::write(
+        path,
+        flume_schema::mesh::Mesh::cuboid(lo, hi).to_ascii_stl(),
+    )
+    .unwrap();
 }
 
 fn case_with_body(dir: &Path, position: &str) -> Case {

@@ -1,22 +1,55 @@
-//! gencase: particles from the case's domain and the hull STL (issue #3, not implemented yet).
+//! gencase: the particles of a scene from its case file and hull STL, and the default hull.
 //!
-//! Today it validates the case and the files it names (the hull STL exists, reads, and lies inside
-//! the domain), then refuses to go on with a clear "not implemented yet".
+//! `gencase CASE.toml -o DIR` writes DIR/particles.bin, DIR/particles.vtk and DIR/summary.csv;
+//! `gencase hull -o FILE.stl` writes the parametric planing hull fitted to Table 1.
 
-use anyhow::{Result, bail};
+pub mod geom;
+pub mod hull;
+pub mod hydrostatics;
+pub mod scene;
+pub mod section;
+pub mod surface;
+pub mod vtk;
+
+use anyhow::{Context, Result, bail};
 use flume_schema::Case;
-use std::path::PathBuf;
+use flume_schema::atomic::write_atomic;
+use flume_schema::csvio::Quantities;
+use flume_schema::mesh::Mesh;
+use flume_schema::particles::{ParticleKind, ParticleSet};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use surface::Surface;
 
-/// gencase: turn a case's domain and hull into SPH particles.
+/// gencase: particles from a case's domain and hull, and the default planing hull.
 ///
-/// Reads CASE.toml (and the hull STL it names), writes DIR/particles.bin (the particle file),
-/// DIR/particles.vtk (ParaView preview) and DIR/summary.csv. Particle generation is not
-/// implemented yet: today gencase checks the case and its hull, then exits with an error.
+/// gencase CASE.toml -o DIR writes
+///   DIR/particles.bin  every particle at t = 0 (docs/formats.md), fluid on a lattice at spacing
+///                      dp with hydrostatic density, wall layers completing the kernel support,
+///                      body particles inside each hull's STL with surface points and normals;
+///   DIR/particles.vtk  a ParaView preview with kind, body, density, normal, velocity;
+///   DIR/summary.csv    counts per kind, dp, h, domain, mesh and particle volume of each body,
+///                      and the time taken.
+/// The STL must be a closed mesh: open edges are reported with where they are and refused unless
+/// --allow-open; triangles oriented against their neighbours are turned and degenerate ones
+/// dropped, with counts.
+///
+/// gencase hull -o FILE.stl writes the default hull (docs/default_hull.md) and reports how it
+/// floats. gencase --dump FILE prints a particle file as CSV.
 #[derive(Debug, clap::Parser)]
-#[command(version, about, long_about)]
+#[command(
+    version,
+    about,
+    long_about,
+    verbatim_doc_comment,
+    args_conflicts_with_subcommands = true
+)]
 pub struct Args {
+    #[command(subcommand)]
+    pub command: Option<Command>,
     /// Case file (TOML).
-    pub case: PathBuf,
+    #[arg(required_unless_present = "dump")]
+    pub case: Option<PathBuf>,
     /// Output folder (created if missing).
     #[arg(short, long, default_value = ".")]
     pub output: PathBuf,
@@ -26,13 +59,223 @@ pub struct Args {
     /// Override the case's coefh (h = coefh sqrt(D) dp).
     #[arg(long)]
     pub coefh: Option<f64>,
+    /// Particleise an open STL anyway (the generalised winding number bridges small gaps).
+    #[arg(long)]
+    pub allow_open: bool,
+    /// Skip the VTK preview.
+    #[arg(long)]
+    pub no_vtk: bool,
+    /// Print a particle file (particles.bin or .csv) as CSV on standard output.
+    #[arg(long, value_name = "FILE", conflicts_with = "case")]
+    pub dump: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum Command {
+    /// Write the default parametric hard-chine planing hull fitted to Table 1 as a binary STL.
+    Hull {
+        /// Output STL file.
+        #[arg(short, long, default_value = "c2s_parametric.stl")]
+        output: PathBuf,
+    },
+}
+
+/// Reads and checks a body's STL.
+pub fn load_surface(path: &Path, allow_open: bool) -> Result<Surface> {
+    let mesh = Mesh::read(path)?;
+    let s = Surface::new(&mesh);
+    let r = &s.report;
+    if !r.is_closed() && !allow_open {
+        bail!(
+            "{}: the mesh is not closed ({}); fix the STL or pass --allow-open",
+            path.display(),
+            r.describe()
+        );
+    }
+    if r.flipped + r.degenerate > 0 || r.inverted || !r.is_closed() {
+        eprintln!("gencase: {}: {}", path.display(), r.describe());
+    }
+    Ok(s)
+}
+
+/// Writes a mesh as binary STL, atomically.
+pub fn write_stl(path: &Path, mesh: &Mesh) -> Result<()> {
+    let tris: Vec<stl_io::Triangle> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = |i: usize| {
+                let v = mesh.vertices[t[i]];
+                stl_io::Vector::new([v[0] as f32, v[1] as f32, v[2] as f32])
+            };
+            let (a, b, c) = (
+                mesh.vertices[t[0]],
+                mesh.vertices[t[1]],
+                mesh.vertices[t[2]],
+            );
+            let n = geom::normalized(geom::cross(geom::sub(b, a), geom::sub(c, a)));
+            stl_io::Triangle {
+                normal: stl_io::Vector::new([n[0] as f32, n[1] as f32, n[2] as f32]),
+                vertices: [p(0), p(1), p(2)],
+            }
+        })
+        .collect();
+    write_atomic(path, |w| {
+        let mut w = w;
+        stl_io::write_stl(&mut w, tris.iter())
+    })
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+fn hull(output: &Path) -> Result<()> {
+    let t = hull::Targets::table1();
+    let fitted = hull::fit(&t, 1000.0).map_err(anyhow::Error::msg)?;
+    write_stl(output, &fitted.mesh)?;
+    let f = &fitted.floating;
+    let s = Surface::new(&fitted.mesh);
+    eprintln!(
+        "gencase: wrote {} ({} triangles, volume {:.5} m^3)\n\
+         gencase: floating with {} kg at rho 1000: draft {:.4} m, trim {:.4} deg = {:.6} rad (bow up +), CG {:.5} m above the water\n\
+         gencase: L_WL {:.4} m (Table 1: {}), B_WL {:.4} m (Table 1: {}), L_OA {:.4} m, B {:.4} m; LCG/L_WL {:.4} (Table 1: {}); {} fit iterations",
+        output.display(),
+        fitted.mesh.triangles.len(),
+        s.volume(),
+        t.mass,
+        f.draft,
+        f.pitch.to_degrees(),
+        f.pitch,
+        f.cg_z,
+        f.lwl,
+        t.lwl,
+        f.bwl,
+        t.bwl,
+        fitted.params.loa,
+        2.0 * fitted.params.deck_half_beam,
+        -t.cog()[0] / f.lwl,
+        t.lcg_over_lwl,
+        fitted.iterations
+    );
+    Ok(())
+}
+
+fn dump(path: &Path) -> Result<()> {
+    let set = ParticleSet::read(path)?;
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    match set
+        .write_csv(&mut out)
+        .and_then(|()| std::io::Write::flush(&mut out))
+    {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.context("writing CSV to standard output"),
+    }
+}
+
+/// The rows of summary.csv.
+pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(String, String)> {
+    let set = &scene.particles;
+    let d = &case.domain;
+    let mut rows: Vec<(String, String)> = vec![
+        ("case".into(), case.name.clone()),
+        ("dimension".into(), case.dimension.to_string()),
+        ("dp_m".into(), set.dp.to_string()),
+        ("coefh".into(), case.resolution.coefh.to_string()),
+        ("h_m".into(), set.h.to_string()),
+        ("boundary_layers".into(), scene.layers.to_string()),
+        ("domain_x_min_m".into(), d.x[0].to_string()),
+        ("domain_x_max_m".into(), d.x[1].to_string()),
+        (
+            "domain_y_min_m".into(),
+            d.y.map_or(String::new(), |y| y[0].to_string()),
+        ),
+        (
+            "domain_y_max_m".into(),
+            d.y.map_or(String::new(), |y| y[1].to_string()),
+        ),
+        ("domain_z_min_m".into(), d.z[0].to_string()),
+        ("domain_z_max_m".into(), d.z[1].to_string()),
+        ("particles_total".into(), set.len().to_string()),
+    ];
+    for k in ParticleKind::ALL {
+        rows.push((format!("particles_{}", k.name()), set.count(k).to_string()));
+    }
+    for b in &scene.bodies {
+        let unit = if case.dimension == 2 { "m2" } else { "m3" };
+        rows.push((
+            format!("body_{}_particles", b.name),
+            b.particles.to_string(),
+        ));
+        rows.push((
+            format!("body_{}_mesh_volume_{unit}", b.name),
+            b.mesh_volume.to_string(),
+        ));
+        rows.push((
+            format!("body_{}_particle_volume_{unit}", b.name),
+            b.particle_volume.to_string(),
+        ));
+        rows.push((
+            format!("body_{}_volume_difference_pct", b.name),
+            (100.0 * (b.particle_volume - b.mesh_volume) / b.mesh_volume).to_string(),
+        ));
+    }
+    rows.push(("wall_time_s".into(), format!("{seconds:.3}")));
+    rows
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
+    if let Some(Command::Hull { output }) = &args.command {
+        return hull(output);
+    }
+    if let Some(p) = &args.dump {
+        return dump(p);
+    }
+    let case_path = args.case.as_ref().expect("clap requires a case");
+    let start = Instant::now();
+    let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     case.check_bodies()?;
-    bail!(
-        "{}: the case is valid, but particle generation is not implemented yet (issue #3)",
-        args.case.display()
-    )
+    let surfaces: Vec<Surface> = (0..case.body.len())
+        .map(|i| load_surface(&case.body_stl(i), args.allow_open))
+        .collect::<Result<_>>()?;
+    let scene = scene::build(&case, &surfaces)?;
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("creating {}", args.output.display()))?;
+    let bin = args.output.join("particles.bin");
+    scene.particles.write_bin(&bin)?;
+    if !args.no_vtk {
+        let p = args.output.join("particles.vtk");
+        write_atomic(&p, |w| vtk::write(&scene.particles, w))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let rows = summary_rows(&case, &scene, seconds);
+    let refs: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    let summary = args.output.join("summary.csv");
+    write_atomic(&summary, |w| Quantities::write(&refs, w))
+        .with_context(|| format!("writing {}", summary.display()))?;
+    let set = &scene.particles;
+    eprintln!(
+        "gencase: {}: {} particles ({} fluid, {} wall, {} body, {} inlet, {} outlet), dp {} m, h {:.5} m, {} layers, {:.2} s -> {}",
+        case.name,
+        set.len(),
+        set.count(ParticleKind::Fluid),
+        set.count(ParticleKind::Wall),
+        set.count(ParticleKind::Body),
+        set.count(ParticleKind::InletBuffer),
+        set.count(ParticleKind::OutletBuffer),
+        set.dp,
+        set.h,
+        scene.layers,
+        seconds,
+        bin.display()
+    );
+    for b in &scene.bodies {
+        eprintln!(
+            "gencase: body {}: {} particles, mesh volume {:.6}, particle volume {:.6} ({:+.2} %)",
+            b.name,
+            b.particles,
+            b.mesh_volume,
+            b.particle_volume,
+            100.0 * (b.particle_volume - b.mesh_volume) / b.mesh_volume
+        );
+    }
+    Ok(())
 }

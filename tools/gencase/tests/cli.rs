@@ -34,9 +34,40 @@ fn missing_stl_is_a_one_line_error() {
 }
 
 #[test]
-fn a_valid_case_is_checked_then_refused_as_not_implemented() {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dambreak2d.toml");
-    let (ok, err) = gencase(&p);
-    assert!(!ok, "gencase must not pretend to work");
-    assert!(err.contains("not implemented yet"), "{err}");
+fn writes_particles_preview_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dambreak2d.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_gencase"))
+        .arg(&case)
+        .arg("-o")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let set =
+        flume_schema::particles::ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
+    // The column a x 2a = 0.1 m x 0.2 m at dp = 0.002 m.
+    assert_eq!(
+        set.count(flume_schema::particles::ParticleKind::Fluid),
+        50 * 100
+    );
+    let q = flume_schema::csvio::Quantities::read(&dir.path().join("summary.csv")).unwrap();
+    assert_eq!(q.f64("particles_total").unwrap(), Some(set.len() as f64));
+    assert!(q.f64("wall_time_s").unwrap().is_some());
+    let vtk = std::fs::read(dir.path().join("particles.vtk")).unwrap();
+    assert!(vtk.starts_with(b"# vtk DataFile Version 3.0"));
+    let dump = Command::new(env!("CARGO_BIN_EXE_gencase"))
+        .arg("--dump")
+        .arg(dir.path().join("particles.bin"))
+        .output()
+        .unwrap();
+    assert!(dump.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&dump.stdout).lines().count(),
+        set.len() + 1
+    );
 }

@@ -147,8 +147,6 @@ pub fn check_series(
 
 /// Least-squares fit of mean + three harmonics of omega to (t, y); returns the statistics
 /// without the peak-to-trough (filled by the caller).
-// Gaussian elimination updates one row from another of the same matrix: indices are clearer.
-#[allow(clippy::needless_range_loop)]
 fn fit(t: &[f64], y: &[f64], omega: f64) -> Stats {
     const N: usize = 7;
     let basis = |t: f64| -> [f64; N] {

@@ -1,0 +1,414 @@
+//! Particles of a scene: fluid on the lattice, wall layers, bodies from their surfaces.
+//!
+//! One lattice for everything, anchored at the domain's minimum corner: particle centres at
+//! min + (i + 1/2) dp. Fluid, walls and bodies on the same lattice never overlap and sit dp
+//! apart, and a particle's cell of volume dp^D lies inside what it represents.
+
+use crate::geom::{self, V3, norm, sub};
+use crate::section::Section;
+use crate::surface::{NearestGrid, Surface};
+use anyhow::{Result, bail};
+use flume_schema::Case;
+use flume_schema::case::Side;
+use flume_schema::particles::{NO_BODY, ParticleKind, ParticleSet};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+/// What was made of one body.
+#[derive(Debug, Clone)]
+pub struct BodyStats {
+    pub name: String,
+    pub mesh_volume: f64,
+    /// Lattice points inside the surface times dp^D (in 2D: the section's area).
+    pub particle_volume: f64,
+    pub particles: usize,
+    /// Inside-test classification of the body's lattice cells, to clear the fluid there.
+    inside: LatticeMask,
+}
+
+/// Boolean mask over a box of lattice indices.
+#[derive(Debug, Clone)]
+struct LatticeMask {
+    lo: [i64; 3],
+    dims: [usize; 3],
+    bits: Vec<bool>,
+}
+
+impl LatticeMask {
+    fn get(&self, idx: [i64; 3]) -> bool {
+        let mut lin = 0usize;
+        for k in 0..3 {
+            let d = idx[k] - self.lo[k];
+            if d < 0 || d >= self.dims[k] as i64 {
+                return false;
+            }
+            lin = lin * self.dims[k] + d as usize;
+        }
+        self.bits[lin]
+    }
+}
+
+/// Lattice geometry of a case.
+pub struct Lattice {
+    pub dp: f64,
+    pub origin: V3,
+    pub dim: usize,
+}
+
+impl Lattice {
+    pub fn new(case: &Case) -> Lattice {
+        let d = &case.domain;
+        Lattice {
+            dp: case.resolution.dp,
+            origin: [d.x[0], d.y.map_or(0.0, |y| y[0]), d.z[0]],
+            dim: case.dimension as usize,
+        }
+    }
+    pub fn point(&self, idx: [i64; 3]) -> V3 {
+        std::array::from_fn(|k| {
+            if self.dim == 2 && k == 1 {
+                0.0
+            } else {
+                self.origin[k] + (idx[k] as f64 + 0.5) * self.dp
+            }
+        })
+    }
+    /// Index range [a, b) of lattice centres inside [lo, hi] along axis k.
+    pub fn range(&self, k: usize, lo: f64, hi: f64) -> (i64, i64) {
+        if self.dim == 2 && k == 1 {
+            return (0, 1);
+        }
+        let a = ((lo - self.origin[k]) / self.dp - 0.5 - 1e-9).ceil() as i64;
+        let b = ((hi - self.origin[k]) / self.dp - 0.5 + 1e-9).floor() as i64 + 1;
+        (a, b.max(a))
+    }
+}
+
+/// Number of boundary layers that completes a kernel support 2h.
+pub fn layers(case: &Case) -> usize {
+    (case.support() / case.resolution.dp - 1e-9).ceil() as usize
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
+            .unwrap()
+            .progress_chars("=> "),
+    );
+    b.set_message(what.to_string());
+    b
+}
+
+/// Hydrostatic density under a free surface at height zs (Tait: p = B ((rho/rho0)^gamma - 1)).
+pub fn hydrostatic_density(case: &Case, z: f64, zs: f64) -> f64 {
+    let f = &case.fluid;
+    if z >= zs {
+        return f.rho0;
+    }
+    let b = f.rho0 * case.c0() * case.c0() / f.gamma;
+    f.rho0 * (1.0 + f.rho0 * f.gravity * (zs - z) / b).powf(1.0 / f.gamma)
+}
+
+/// Height of the free surface above (x, y) at rest: still water (0) or the top of a fluid block
+/// over that point; None where there is no fluid above.
+fn surface_above(case: &Case, p: V3) -> Option<f64> {
+    let mut zs = case.domain.still_water.then_some(0.0);
+    let n = case.dimension as usize;
+    for b in &case.fluid_block {
+        let inside = p[0] >= b.min[0]
+            && p[0] <= b.max[0]
+            && (n == 2 || (p[1] >= b.min[1] && p[1] <= b.max[1]));
+        if inside {
+            let top = b.max[n - 1];
+            zs = Some(zs.map_or(top, |z: f64| z.max(top)));
+        }
+    }
+    zs
+}
+
+fn density_at(case: &Case, p: V3) -> f64 {
+    surface_above(case, p).map_or(case.fluid.rho0, |zs| hydrostatic_density(case, p[2], zs))
+}
+
+/// Particleises body `bi` (3D: generalised winding number; 2D: its section at y = 0).
+fn body_particles(
+    case: &Case,
+    bi: usize,
+    surface: &Surface,
+    lat: &Lattice,
+    set: &mut ParticleSet,
+) -> Result<BodyStats> {
+    let b = &case.body[bi];
+    let placed = surface.placed(b.cog, b.position, b.rotation);
+    let dp = lat.dp;
+    let radius = layers(case) as f64 * dp;
+    let (lo, hi) = placed.bounds();
+    let d = &case.domain;
+    let yr = d.y.unwrap_or([0.0, 0.0]);
+    // Clip to the domain (with symmetry_y0 the y < 0 half is not made).
+    let lo = [lo[0].max(d.x[0]), lo[1].max(yr[0]), lo[2].max(d.z[0])];
+    let hi = [hi[0].min(d.x[1]), hi[1].min(yr[1]), hi[2].min(d.z[1])];
+    let r: Vec<(i64, i64)> = (0..3).map(|k| lat.range(k, lo[k], hi[k])).collect();
+    let dims: [usize; 3] = std::array::from_fn(|k| (r[k].1 - r[k].0) as usize);
+    let total = dims[0] * dims[1] * dims[2];
+    let unflat = |n: usize| -> [i64; 3] {
+        let z = n % dims[2];
+        let y = (n / dims[2]) % dims[1];
+        let x = n / (dims[1] * dims[2]);
+        [r[0].0 + x as i64, r[1].0 + y as i64, r[2].0 + z as i64]
+    };
+    let section = (lat.dim == 2).then(|| Section::cut(&placed, 1e-7));
+    let grid = (lat.dim == 3).then(|| NearestGrid::new(&placed, radius));
+    let progress = bar(total as u64, &format!("gencase: body {}", b.name));
+    let chunk = 4096;
+    // (inside, Some(surface point, normal)) per lattice cell.
+    let results: Vec<(bool, Option<(V3, V3)>)> = (0..total)
+        .into_par_iter()
+        .with_min_len(chunk)
+        .map(|n| {
+            if n % chunk == 0 {
+                progress.inc(chunk as u64);
+            }
+            let p = lat.point(unflat(n));
+            match (&section, &grid) {
+                (Some(sec), _) => {
+                    let q2 = [p[0], p[2]];
+                    if sec.winding(q2) <= 0.5 {
+                        return (false, None);
+                    }
+                    let near = sec
+                        .nearest(q2)
+                        .filter(|n| n.2 <= radius)
+                        .map(|(q, seg, dist)| {
+                            let s = [q[0], 0.0, q[1]];
+                            let nrm = if dist > 1e-9 * dp {
+                                geom::normalized(sub(s, p))
+                            } else {
+                                [sec.normals[seg][0], 0.0, sec.normals[seg][1]]
+                            };
+                            (s, nrm)
+                        });
+                    (true, near)
+                }
+                (None, Some(g)) => {
+                    if placed.winding(p) <= 0.5 {
+                        return (false, None);
+                    }
+                    let near = g.nearest(p).map(|(q, tri, dist)| {
+                        let nrm = if dist > 1e-9 * dp {
+                            geom::normalized(sub(q, p))
+                        } else {
+                            placed.face_normal(tri)
+                        };
+                        (q, nrm)
+                    });
+                    (true, near)
+                }
+                _ => unreachable!(),
+            }
+        })
+        .collect();
+    progress.finish_and_clear();
+    let mass = case.fluid.rho0 * dp.powi(lat.dim as i32);
+    let mut count = 0;
+    let mut inside_count = 0;
+    for (n, (inside, near)) in results.iter().enumerate() {
+        if *inside {
+            inside_count += 1;
+        }
+        if let Some((s, nrm)) = near {
+            let p = lat.point(unflat(n));
+            set.push(
+                p,
+                [0.0; 3],
+                density_at(case, p),
+                mass,
+                ParticleKind::Body,
+                bi as u16,
+                *nrm,
+                *s,
+            );
+            count += 1;
+        }
+    }
+    if inside_count == 0 {
+        bail!(
+            "body {:?}: no lattice point lies inside its surface at dp = {dp}: the body is thinner than the particle spacing",
+            b.name
+        );
+    }
+    let (mesh_volume, particle_volume) = match &section {
+        Some(sec) => (sec.area(), inside_count as f64 * dp * dp),
+        None => (surface.volume(), inside_count as f64 * dp.powi(3)),
+    };
+    Ok(BodyStats {
+        name: b.name.clone(),
+        mesh_volume,
+        particle_volume,
+        particles: count,
+        inside: LatticeMask {
+            lo: [r[0].0, r[1].0, r[2].0],
+            dims,
+            bits: results.iter().map(|r| r.0).collect(),
+        },
+    })
+}
+
+/// The expanded wall box: each side that has a wall grows by the boundary layers.
+fn wall_box(case: &Case, lat: &Lattice) -> (V3, V3, V3, V3) {
+    let d = &case.domain;
+    let y = d.y.unwrap_or([0.0, 0.0]);
+    let inner_lo = [d.x[0], y[0], d.z[0]];
+    let inner_hi = [d.x[1], y[1], d.z[1]];
+    let l = layers(case) as f64 * lat.dp;
+    let has = |s: Side| case.walls.as_ref().is_some_and(|w| w.sides.contains(&s));
+    let outer_lo = [
+        inner_lo[0] - if has(Side::XMin) { l } else { 0.0 },
+        inner_lo[1] - if has(Side::YMin) { l } else { 0.0 },
+        inner_lo[2] - if has(Side::Bottom) { l } else { 0.0 },
+    ];
+    let outer_hi = [
+        inner_hi[0] + if has(Side::XMax) { l } else { 0.0 },
+        inner_hi[1] + if has(Side::YMax) { l } else { 0.0 },
+        inner_hi[2] + if has(Side::Top) { l } else { 0.0 },
+    ];
+    (inner_lo, inner_hi, outer_lo, outer_hi)
+}
+
+/// Everything gencase makes of a case.
+pub struct Scene {
+    pub particles: ParticleSet,
+    pub bodies: Vec<BodyStats>,
+    pub layers: usize,
+}
+
+/// Builds the particles of a case; `surfaces[i]` is body i's checked surface (STL frame).
+pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
+    let lat = Lattice::new(case);
+    let dp = lat.dp;
+    let dim = lat.dim;
+    if case.periodic_y {
+        let w = case.domain.y.expect("3D")[1] - case.domain.y.expect("3D")[0];
+        if ((w / dp) - (w / dp).round()).abs() > 1e-6 {
+            bail!(
+                "domain.y width {w} m is not a whole number of particles at dp = {dp} m ({:.4}): a periodic lattice needs one",
+                w / dp
+            );
+        }
+    }
+    let mut set = ParticleSet {
+        dimension: case.dimension,
+        dp,
+        h: case.h(),
+        ..Default::default()
+    };
+    let mut bodies = Vec::new();
+    for (i, s) in surfaces.iter().enumerate() {
+        bodies.push(body_particles(case, i, s, &lat, &mut set)?);
+    }
+    let mass = case.fluid.rho0 * dp.powi(dim as i32);
+    let u0 = [case.current_u0(), 0.0, 0.0];
+    let d = &case.domain;
+    let inlet_end = case.inlet.as_ref().map(|i| d.x[0] + i.length);
+    let outlet_start = case.outlet.as_ref().map(|o| d.x[1] - o.length);
+    let in_body = |idx: [i64; 3]| bodies.iter().any(|b| b.inside.get(idx));
+
+    // Fluid: still water below z = 0 and the fluid blocks, clipped to the domain.
+    let (inner_lo, inner_hi, outer_lo, outer_hi) = wall_box(case, &lat);
+    let mut regions: Vec<(V3, V3)> = Vec::new();
+    if d.still_water {
+        regions.push((inner_lo, [inner_hi[0], inner_hi[1], 0.0]));
+    }
+    for b in &case.fluid_block {
+        let (lo, hi) = if dim == 2 {
+            ([b.min[0], 0.0, b.min[1]], [b.max[0], 0.0, b.max[1]])
+        } else {
+            (
+                [b.min[0], b.min[1], b.min[2]],
+                [b.max[0], b.max[1], b.max[2]],
+            )
+        };
+        regions.push((lo, hi));
+    }
+    let ranges = |lo: V3, hi: V3| -> Vec<(i64, i64)> {
+        (0..3).map(|k| lat.range(k, lo[k], hi[k])).collect()
+    };
+    let total: i64 = regions
+        .iter()
+        .map(|(lo, hi)| ranges(*lo, *hi).iter().map(|r| r.1 - r.0).product::<i64>())
+        .sum();
+    let progress = bar(total.max(0) as u64, "gencase: fluid");
+    for (ri, (lo, hi)) in regions.iter().enumerate() {
+        let r = ranges(*lo, *hi);
+        for i in r[0].0..r[0].1 {
+            progress.inc(((r[1].1 - r[1].0) * (r[2].1 - r[2].0)) as u64);
+            for j in r[1].0..r[1].1 {
+                for k in r[2].0..r[2].1 {
+                    let idx = [i, j, k];
+                    let p = lat.point(idx);
+                    // A block point already made by the still water (or an earlier block).
+                    let dup = regions[..ri].iter().any(|(a, b)| {
+                        (0..3).all(|c| (dim == 2 && c == 1) || (p[c] > a[c] && p[c] < b[c]))
+                    });
+                    if dup || in_body(idx) {
+                        continue;
+                    }
+                    let kind = if inlet_end.is_some_and(|x| p[0] < x) {
+                        ParticleKind::InletBuffer
+                    } else if outlet_start.is_some_and(|x| p[0] > x) {
+                        ParticleKind::OutletBuffer
+                    } else {
+                        ParticleKind::Fluid
+                    };
+                    set.push(p, u0, density_at(case, p), mass, kind, NO_BODY, [0.0; 3], p);
+                }
+            }
+        }
+    }
+    progress.finish_and_clear();
+
+    // Walls: lattice points of the expanded box outside the domain box.
+    if case.walls.is_some() {
+        let r = ranges(outer_lo, outer_hi);
+        let inside_domain = |p: V3| {
+            (0..3).all(|k| (dim == 2 && k == 1) || (p[k] > inner_lo[k] && p[k] < inner_hi[k]))
+        };
+        for i in r[0].0..r[0].1 {
+            for j in r[1].0..r[1].1 {
+                for k in r[2].0..r[2].1 {
+                    let p = lat.point([i, j, k]);
+                    if inside_domain(p) {
+                        continue;
+                    }
+                    // Nearest point of the domain box: the wall surface; normal towards the fluid.
+                    let s: V3 = std::array::from_fn(|c| {
+                        if dim == 2 && c == 1 {
+                            0.0
+                        } else {
+                            p[c].clamp(inner_lo[c], inner_hi[c])
+                        }
+                    });
+                    let n = geom::normalized(sub(s, p));
+                    debug_assert!(norm(n) > 0.5);
+                    set.push(
+                        p,
+                        [0.0; 3],
+                        density_at(case, p),
+                        mass,
+                        ParticleKind::Wall,
+                        NO_BODY,
+                        n,
+                        s,
+                    );
+                }
+            }
+        }
+    }
+    set.check().map_err(anyhow::Error::msg)?;
+    Ok(Scene {
+        particles: set,
+        bodies,
+        layers: layers(case),
+    })
+}

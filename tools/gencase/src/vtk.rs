@@ -1,0 +1,48 @@
+//! ParaView preview: legacy VTK, binary (big-endian), POLYDATA with one vertex per particle and
+//! kind, body, density, normal and velocity as point data.
+
+use flume_schema::particles::{NO_BODY, ParticleSet};
+use std::io::{self, Write};
+
+fn f32s(w: &mut dyn Write, it: impl Iterator<Item = f64>) -> io::Result<()> {
+    for v in it {
+        w.write_all(&(v as f32).to_be_bytes())?;
+    }
+    writeln!(w)
+}
+
+fn i32s(w: &mut dyn Write, it: impl Iterator<Item = i32>) -> io::Result<()> {
+    for v in it {
+        w.write_all(&v.to_be_bytes())?;
+    }
+    writeln!(w)
+}
+
+pub fn write(set: &ParticleSet, w: &mut dyn Write) -> io::Result<()> {
+    let n = set.len();
+    writeln!(
+        w,
+        "# vtk DataFile Version 3.0\nflume particles (dp = {} m, h = {} m)\nBINARY\nDATASET POLYDATA",
+        set.dp, set.h
+    )?;
+    writeln!(w, "POINTS {n} float")?;
+    f32s(w, set.position.iter().flat_map(|p| p.iter().copied()))?;
+    writeln!(w, "VERTICES {n} {}", 2 * n)?;
+    i32s(w, (0..n as i32).flat_map(|i| [1, i]))?;
+    writeln!(w, "POINT_DATA {n}")?;
+    writeln!(w, "SCALARS kind int 1\nLOOKUP_TABLE default")?;
+    i32s(w, set.kind.iter().map(|k| *k as i32))?;
+    writeln!(w, "SCALARS body int 1\nLOOKUP_TABLE default")?;
+    i32s(
+        w,
+        set.body
+            .iter()
+            .map(|&b| if b == NO_BODY { -1 } else { b as i32 }),
+    )?;
+    writeln!(w, "SCALARS density float 1\nLOOKUP_TABLE default")?;
+    f32s(w, set.density.iter().copied())?;
+    writeln!(w, "VECTORS normal float")?;
+    f32s(w, set.normal.iter().flat_map(|p| p.iter().copied()))?;
+    writeln!(w, "VECTORS velocity float")?;
+    f32s(w, set.velocity.iter().flat_map(|p| p.iter().copied()))
+}

@@ -1,0 +1,347 @@
+//! gencase on meshes and scenes made by the tests: exact volumes and normals, open meshes,
+//! ASCII against binary STL, domain lattices, hydrostatic density, the default hull.
+
+use flume_schema::Case;
+use flume_schema::mesh::Mesh;
+use flume_schema::particles::{ParticleKind, ParticleSet};
+use gencase::geom::{dot, normalized, sub};
+use gencase::surface::Surface;
+use std::f64::consts::PI;
+use std::path::Path;
+
+fn sphere_mesh(r: f64, nlat: usize, nlon: usize) -> Mesh {
+    let mut vertices = vec![[0.0, 0.0, r], [0.0, 0.0, -r]];
+    for i in 1..nlat {
+        let th = PI * i as f64 / nlat as f64;
+        for j in 0..nlon {
+            let ph = 2.0 * PI * j as f64 / nlon as f64;
+            vertices.push([
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ]);
+        }
+    }
+    let v = |i: usize, j: usize| 2 + (i - 1) * nlon + j % nlon;
+    let mut triangles = Vec::new();
+    for j in 0..nlon {
+        triangles.push([0, v(1, j), v(1, j + 1)]);
+        triangles.push([1, v(nlat - 1, j + 1), v(nlat - 1, j)]);
+        for i in 1..nlat - 1 {
+            triangles.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+            triangles.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+        }
+    }
+    Mesh {
+        vertices,
+        triangles,
+    }
+}
+
+fn cube_mesh(half: f64) -> Mesh {
+    Mesh::cuboid([-half; 3], [half; 3])
+}
+
+fn write_ascii_stl(path: &Path, m: &Mesh) {
+    std::fs::write(path, m.to_ascii_stl()).unwrap();
+}
+
+/// A 3D still-water box [-0.3, 0.3]^2 x [-0.3, 0.3] with one body at the origin.
+fn body_case(dir: &Path, stl: &str, dp: f64, dim: u8) -> Case {
+    let y = if dim == 3 { "y = [-0.3, 0.3]\n" } else { "" };
+    let text = format!(
+        "version = 1\nname = \"t\"\ndimension = {dim}\n[resolution]\ndp = {dp}\ncoefh = 1.2\n\
+         [domain]\nx = [-0.3, 0.3]\n{y}z = [-0.3, 0.3]\n[time]\nend = 1.0\n\
+         [walls]\nsides = [\"bottom\"]\n\
+         [[body]]\nname = \"b\"\nstl = \"{stl}\"\nmass = 1.0\ncog = [0.0, 0.0, 0.0]\ninertia = [1.0, 1.0, 1.0]\n\
+         dof = [\"heave\"]\nposition = [0.0, 0.0, 0.0]\n"
+    );
+    let p = dir.join("case.toml");
+    std::fs::write(&p, text).unwrap();
+    let c = Case::load(&p).unwrap_or_else(|e| panic!("{e}"));
+    c.check_bodies().unwrap();
+    c
+}
+
+fn particleise(case: &Case) -> gencase::scene::Scene {
+    let s = gencase::load_surface(&case.body_stl(0), false).unwrap();
+    gencase::scene::build(case, &[s]).unwrap()
+}
+
+fn body_points(set: &ParticleSet) -> Vec<usize> {
+    (0..set.len())
+        .filter(|&i| set.kind[i] == ParticleKind::Body)
+        .collect()
+}
+
+#[test]
+fn sphere_particle_volume_and_normals() {
+    // Radius 0.1 m at dp = 0.01 m: 20 particles per diameter.
+    let dir = tempfile::tempdir().unwrap();
+    let r = 0.1;
+    write_ascii_stl(&dir.path().join("s.stl"), &sphere_mesh(r, 64, 128));
+    let case = body_case(dir.path(), "s.stl", 0.01, 3);
+    let scene = particleise(&case);
+    let exact = 4.0 / 3.0 * PI * r * r * r;
+    let b = &scene.bodies[0];
+    let e = (b.particle_volume - exact).abs() / exact;
+    // Lattice points in a ball of 10 spacings: the counting error is O(R^-1.5), about 1 %.
+    assert!(
+        e < 0.02,
+        "particle volume {} vs {exact}: {:.2} %",
+        b.particle_volume,
+        100.0 * e
+    );
+    // The inscribed faceted mesh loses about (2 pi / 128)^2 / 6 per direction: under 0.2 %.
+    assert!((b.mesh_volume - exact).abs() / exact < 2e-3);
+    let set = &scene.particles;
+    let idx = body_points(set);
+    assert!(idx.len() > 1000);
+    let mut worst = 0.0f64;
+    for &i in &idx {
+        let exact_n = normalized(set.position[i]);
+        let cos = dot(exact_n, set.normal[i]).clamp(-1.0, 1.0);
+        worst = worst.max(cos.acos().to_degrees());
+        // Surface point on the sphere and outside the particle.
+        assert!((gencase::geom::norm(set.surface[i]) - r).abs() < 2e-4);
+    }
+    assert!(worst < 10.0, "worst normal {worst:.2} degrees");
+    // Fluid never inside the sphere, and never closer than the lattice spacing to a body particle.
+    for i in 0..set.len() {
+        if set.kind[i] == ParticleKind::Fluid {
+            assert!(gencase::geom::norm(set.position[i]) > r - 1e-3);
+        }
+    }
+}
+
+#[test]
+fn cube_particle_volume_and_normals() {
+    // Side 0.2 m at dp = 0.01 m, faces on lattice mid-planes: the count is exact.
+    let dir = tempfile::tempdir().unwrap();
+    write_ascii_stl(&dir.path().join("c.stl"), &cube_mesh(0.1));
+    let case = body_case(dir.path(), "c.stl", 0.01, 3);
+    let scene = particleise(&case);
+    let b = &scene.bodies[0];
+    assert!(
+        (b.particle_volume - 0.008).abs() / 0.008 < 0.02,
+        "{}",
+        b.particle_volume
+    );
+    assert!((b.mesh_volume - 0.008).abs() < 1e-9);
+    let set = &scene.particles;
+    for i in body_points(set) {
+        let p = set.position[i];
+        // Exact normal: that of the nearest face.
+        let k = (0..3)
+            .max_by(|&a, &c| p[a].abs().total_cmp(&p[c].abs()))
+            .unwrap();
+        let mut n = [0.0; 3];
+        n[k] = p[k].signum();
+        let ang = dot(n, set.normal[i]).clamp(-1.0, 1.0).acos().to_degrees();
+        // Equidistant from two faces (on a diagonal), either face is exact.
+        let tie = (0..3)
+            .filter(|&c| (p[c].abs() - p[k].abs()).abs() < 1e-12)
+            .count()
+            > 1;
+        assert!(tie || ang < 10.0, "normal {:?} at {p:?}", set.normal[i]);
+        // The outermost layer lies half a spacing inside the surface.
+        let depth = 0.1 - p[k].abs();
+        assert!(depth > 0.0 && depth < 0.1);
+    }
+    let outer = body_points(set)
+        .iter()
+        .filter(|&&i| {
+            let p = set.position[i];
+            (0.1 - p.iter().fold(0.0f64, |m, v| m.max(v.abs())) - 0.005).abs() < 1e-9
+        })
+        .count();
+    assert!(outer > 0, "outermost layer at dp/2 inside the faces");
+}
+
+#[test]
+fn ascii_and_binary_stl_give_the_same_particles() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere_mesh(0.08, 24, 48);
+    write_ascii_stl(&dir.path().join("a.stl"), &m);
+    gencase::write_stl(&dir.path().join("b.stl"), &m).unwrap();
+    let a = particleise(&body_case(dir.path(), "a.stl", 0.01, 3)).particles;
+    let b = particleise(&body_case(dir.path(), "b.stl", 0.01, 3)).particles;
+    assert_eq!(a, b);
+}
+
+#[test]
+fn open_mesh_is_refused_with_where_it_is_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut m = cube_mesh(0.1);
+    m.triangles.remove(3); // a hole in the +z face
+    write_ascii_stl(&dir.path().join("open.stl"), &m);
+    let e = gencase::load_surface(&dir.path().join("open.stl"), false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("not closed") && e.contains("3 open edges") && e.contains("open at the edge"),
+        "{e}"
+    );
+    assert!(
+        e.contains("z [0.1000, 0.1000]"),
+        "the open edges are all on the top face: {e}"
+    );
+    // Behind the flag it goes on (the winding number bridges the hole).
+    assert!(gencase::load_surface(&dir.path().join("open.stl"), true).is_ok());
+}
+
+#[test]
+fn flipped_and_degenerate_triangles_are_counted_and_repaired() {
+    let mut m = cube_mesh(0.1);
+    m.triangles[4].swap(1, 2);
+    m.triangles.push([0, 0, 1]);
+    let s = Surface::new(&m);
+    assert_eq!((s.report.flipped, s.report.degenerate), (1, 1));
+    assert!((s.volume() - 0.008).abs() < 1e-12, "repaired orientation");
+    let mut inv = cube_mesh(0.1);
+    for t in &mut inv.triangles {
+        t.swap(1, 2);
+    }
+    let s = Surface::new(&inv);
+    assert!(s.report.inverted && s.volume() > 0.0);
+}
+
+#[test]
+fn two_d_body_is_its_centre_plane_section() {
+    let dir = tempfile::tempdir().unwrap();
+    write_ascii_stl(&dir.path().join("s.stl"), &sphere_mesh(0.1, 64, 128));
+    let case = body_case(dir.path(), "s.stl", 0.01, 2);
+    let scene = particleise(&case);
+    let b = &scene.bodies[0];
+    let exact = PI * 0.01;
+    assert!(
+        (b.particle_volume - exact).abs() / exact < 0.02,
+        "{} vs {exact}",
+        b.particle_volume
+    );
+    let set = &scene.particles;
+    for i in body_points(set) {
+        assert_eq!(set.position[i][1], 0.0);
+        let n = normalized(set.position[i]);
+        assert!(dot(n, set.normal[i]) > 10f64.to_radians().cos());
+    }
+}
+
+fn tank(dim: u8, top: &str, extra: &str) -> Case {
+    let y = if dim == 3 { "y = [0.0, 0.2]\n" } else { "" };
+    let text = format!(
+        "version = 1\nname = \"tank\"\ndimension = {dim}\n{top}[resolution]\ndp = 0.02\ncoefh = 1.0\n\
+         [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 1.0]\n{y}z = [-0.4, 0.2]\n[time]\nend = 1.0\n{extra}"
+    );
+    Case::from_str_at(&text, Path::new("tank.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn hydrostatic_tank_lattice_walls_and_density() {
+    let case = tank(
+        2,
+        "",
+        "[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n",
+    );
+    let scene = gencase::scene::build(&case, &[]).unwrap();
+    let set = &scene.particles;
+    // 50 x 20 fluid particles exactly; 2h = 2 sqrt(2) dp: 3 layers.
+    assert_eq!(set.count(ParticleKind::Fluid), 50 * 20);
+    assert_eq!(scene.layers, 3);
+    // Walls: bottom 3 x (50 + 2 x 3) and two ends 3 x 30 (domain height 0.6 m).
+    assert_eq!(set.count(ParticleKind::Wall), 3 * 56 + 2 * 3 * 30);
+    let b = 1000.0 * 20.0 * 20.0 / 7.0;
+    for i in 0..set.len() {
+        let p = set.position[i];
+        if set.kind[i] == ParticleKind::Fluid {
+            // Tait inverted for p = rho0 g depth.
+            let want = 1000.0 * (1.0 + 1000.0 * 9.81 * (-p[2]) / b).powf(1.0 / 7.0);
+            assert!((set.density[i] - want).abs() < 1e-9);
+            assert!(p[2] < 0.0 && p[2] > -0.4);
+        } else {
+            // Wall normals point into the domain, from the particle to its nearest wall point.
+            let n = set.normal[i];
+            assert!((gencase::geom::norm(n) - 1.0).abs() < 1e-12);
+            let s = set.surface[i];
+            assert!(dot(n, sub(s, p)) > 0.0);
+            assert!(s[0] >= 0.0 && s[0] <= 1.0 && s[2] >= -0.4);
+        }
+    }
+}
+
+#[test]
+fn open_boundaries_tag_buffers_and_symmetry_makes_half() {
+    let case = tank(
+        3,
+        "symmetry_y0 = true\n",
+        "[current]\nu0 = 1.0\n[inlet]\nlength = 0.1\n[outlet]\nlength = 0.12\n[walls]\nsides = [\"bottom\"]\n",
+    );
+    let scene = gencase::scene::build(&case, &[]).unwrap();
+    let set = &scene.particles;
+    assert_eq!(set.count(ParticleKind::InletBuffer), 5 * 10 * 20);
+    assert_eq!(set.count(ParticleKind::OutletBuffer), 6 * 10 * 20);
+    assert!(
+        set.position.iter().all(|p| p[1] > 0.0),
+        "only the y >= 0 half"
+    );
+    for i in 0..set.len() {
+        if !set.kind[i].is_boundary() {
+            assert_eq!(
+                set.velocity[i],
+                [1.0, 0.0, 0.0],
+                "fluid starts with the current"
+            );
+        }
+    }
+}
+
+#[test]
+fn default_hull_regenerates_and_floats_in_balance() {
+    let t = gencase::hull::Targets::table1();
+    let fitted = gencase::hull::fit(&t, 1000.0).unwrap();
+    // The shipped STL is what the code makes (f32 in the file).
+    let shipped = Mesh::read(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/hull/c2s_parametric.stl"),
+    )
+    .unwrap();
+    let s = Surface::new(&shipped);
+    assert!(
+        s.report.is_closed() && s.report.flipped == 0 && s.report.degenerate == 0,
+        "{}",
+        s.report.describe()
+    );
+    assert_eq!(shipped.triangles.len(), fitted.mesh.triangles.len());
+    let fresh = Surface::new(&fitted.mesh);
+    for i in 0..s.triangles.len() {
+        let (a, _, _) = s.tri(i);
+        let (b, _, _) = fresh.tri(i);
+        assert!(
+            gencase::geom::norm(sub(a, b)) < 1e-6,
+            "triangle {i} differs: regenerate with `gencase hull`"
+        );
+    }
+    // Archimedes from the shipped mesh at the reported floating position.
+    let f = gencase::hydrostatics::float(&s, t.cog(), t.mass, 1000.0).unwrap();
+    let placed = s.placed(t.cog(), [0.0, 0.0, f.cg_z], [0.0, f.pitch, 0.0]);
+    let (v, c) = gencase::hydrostatics::submerged(&placed);
+    assert!(
+        (v * 1000.0 - 20.91).abs() / 20.91 < 0.01,
+        "displacement {} kg",
+        v * 1000.0
+    );
+    assert!(c[0].abs() < 1e-6, "buoyancy under the CG");
+    // Table 1 dimensions: L_OA and B by construction, L_WL and B_WL fitted (f32 rounding).
+    assert!(
+        (f.lwl - t.lwl).abs() / t.lwl < 0.01 && (f.bwl - t.bwl).abs() / t.bwl < 0.01,
+        "{f:?}"
+    );
+    let (lo, hi) = s.bounds();
+    assert!(((hi[0] - lo[0]) - t.loa).abs() < 1e-6 && ((hi[1] - lo[1]) - t.beam).abs() < 1e-6);
+    // The shipped cases place the hull as it floats.
+    let case =
+        Case::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/case3.toml")).unwrap();
+    assert!(
+        (case.body[0].position[2] - f.cg_z).abs() < 1e-4
+            && (case.body[0].rotation[1] - f.pitch).abs() < 1e-5
+    );
+}
