@@ -1,12 +1,12 @@
 # flume: the staged pipeline, one folder per case under $(RUNS)/<case>/.
 #
 #   make runs/case4/rao.csv        build just what is missing for case 4
-#   make run                       the default case, end to end
+#   make run                       the main job: the 2D dam break, end to end, against the experiment
 #   make test                      the test suite (release mode)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
-# Stages: gencase -> particles.bin; wavegen -> wave.csv, inlet.bin; sph -> run.csv, body_<name>.csv;
+# Stages: gencase -> particles.bin; wavegen -> wave.csv, inlet.bin; sph -> run.csv, gauges.csv, body_<name>.csv;
 # motion -> motion.csv; rao -> rao.csv. See README.md and docs/formats.md.
 
 CARGO ?= cargo
@@ -16,7 +16,6 @@ RUN ?=
 DP ?=
 COEFH ?=
 RUNS ?= runs
-DEFAULT_CASE ?= case4
 SEAKEEPING := case1 case2 case3 case4 case5
 
 BIN := target/release
@@ -50,6 +49,10 @@ $(RUNS)/%/run.csv: cases/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | 
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
 	$(BIN)/motion $(@D)/body_hull.csv --wave $(@D)/wave.csv -o $@
 
+# Dam-break surge front against Martin and Moyce (1952).
+$(RUNS)/%/front.csv $(RUNS)/%/front.png: $(RUNS)/%/run.csv | build
+	$(BIN)/rao front $(@D) --case cases/$*.toml
+
 $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 	$(BIN)/rao $(@D) -o $@ --cost
 
@@ -58,7 +61,8 @@ rao-all: $(RUNS)/rao.csv
 $(RUNS)/rao.csv: $(SEAKEEPING:%=$(RUNS)/%/motion.csv) | build
 	$(BIN)/rao $(SEAKEEPING:%=$(RUNS)/%) -o $@ --md $(RUNS)/rao.md --plot $(RUNS)/rao.png --cost
 
-run: $(RUNS)/$(DEFAULT_CASE)/rao.csv
+# Until the hull runs (open boundaries, bodies), the main job is the solver's validation.
+run: $(RUNS)/dambreak2d/front.png
 
 # Regenerate the default hull (a test checks the shipped STL is what the code makes).
 hull: build
@@ -71,9 +75,9 @@ lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
+# Run alone on the machine: other work on the cores measures nothing.
 bench: build
-	@echo "make bench: the solver benchmark (3D dam break, particle-steps per second) arrives with sph, issue #4" >&2
-	@exit 1
+	$(BIN)/sph bench
 
 clean:
 	rm -rf $(RUNS)

@@ -411,8 +411,12 @@ pub struct Sponge {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GaugeKind {
+    /// Free-surface elevation at (x, y).
     Elevation,
+    /// Pressure at (x, y, z).
     Pressure,
+    /// Surge front: distance along +x from `x` to the most advanced fluid particle.
+    Front,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -730,43 +734,55 @@ impl Case {
         self.fluid.c0.unwrap_or_else(|| self.c0_min())
     }
 
-    /// The effects the scene calls for, in the order the solver applies them.
+    /// The effects the scene calls for, in the order the solver applies them. Names hold no
+    /// commas or spaces, so they can be listed in a CSV cell.
     pub fn effects(&self) -> Vec<String> {
+        let snake = |s: String| {
+            let mut out = String::new();
+            for (i, ch) in s.chars().enumerate() {
+                if ch.is_uppercase() {
+                    if i > 0 {
+                        out.push('_');
+                    }
+                    out.extend(ch.to_lowercase());
+                } else {
+                    out.push(ch);
+                }
+            }
+            out
+        };
         let mut e = vec![format!("{}d", self.dimension), "gravity".to_string()];
         match self.fluid.density_diffusion {
             DiffusionKind::None => {}
             k => e.push(format!(
-                "density_diffusion({k:?}, delta={})",
+                "density_diffusion({}:delta={})",
+                snake(format!("{k:?}")),
                 self.fluid.delta
             )),
         }
         if let Some(w) = &self.walls {
-            let sides: Vec<String> = w.sides.iter().map(|s| format!("{s:?}")).collect();
-            e.push(format!("walls({:?}: {})", w.method, sides.join(",")));
+            let sides: Vec<String> = w.sides.iter().map(|s| snake(format!("{s:?}"))).collect();
+            e.push(format!(
+                "walls({}:{})",
+                snake(format!("{:?}", w.method)),
+                sides.join("+")
+            ));
         }
         if !self.body.is_empty() {
             e.push(format!("bodies({})", self.body.len()));
         }
-        if self.current.is_some() {
-            e.push("current".into());
-        }
-        if self.wave.is_some() {
-            e.push("wave".into());
-        }
-        if self.inlet.is_some() {
-            e.push("inlet".into());
-        }
-        if self.outlet.is_some() {
-            e.push("outlet".into());
-        }
-        if self.relaxation.is_some() {
-            e.push("relaxation".into());
-        }
-        if self.periodic_y {
-            e.push("periodic_y".into());
-        }
-        if self.symmetry_y0 {
-            e.push("symmetry_y0".into());
+        for (on, name) in [
+            (self.current.is_some(), "current"),
+            (self.wave.is_some(), "wave"),
+            (self.inlet.is_some(), "inlet"),
+            (self.outlet.is_some(), "outlet"),
+            (self.relaxation.is_some(), "relaxation"),
+            (self.periodic_y, "periodic_y"),
+            (self.symmetry_y0, "symmetry_y0"),
+        ] {
+            if on {
+                e.push(name.to_string());
+            }
         }
         if !self.sponge.is_empty() {
             e.push(format!("sponge({})", self.sponge.len()));

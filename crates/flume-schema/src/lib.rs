@@ -20,5 +20,6 @@ mod locate;
 pub mod mesh;
 pub mod particles;
 pub mod reference;
+pub mod vtk;
 
 pub use case::{Case, CaseError};

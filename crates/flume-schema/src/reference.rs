@@ -146,6 +146,31 @@ pub fn dambreak() -> Result<Vec<(String, f64, f64)>, CsvError> {
     Ok((0..s.len()).map(|i| (s[i].clone(), ts[i], zs[i])).collect())
 }
 
+/// Martin and Moyce's surge front z* at t*, linearly interpolated in one series
+/// ("a2.25in", the larger column, less affected by surface tension; or "a1.125in"); None
+/// outside the series' time range.
+pub fn martin_moyce_z_star(series: &str, t_star: f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = dambreak()
+        .ok()?
+        .into_iter()
+        .filter(|r| r.0 == series)
+        .map(|r| (r.1, r.2))
+        .collect();
+    // The front starts at z* = 1 at t* = 0 (the column's own width).
+    let mut all = vec![(0.0, 1.0)];
+    all.extend(pts);
+    let last = all.last()?.0;
+    if !(0.0..=last).contains(&t_star) {
+        return None;
+    }
+    let j = all
+        .partition_point(|p| p.0 <= t_star)
+        .min(all.len() - 1)
+        .max(1);
+    let (a, b) = (all[j - 1], all[j]);
+    Some(a.1 + (b.1 - a.1) * (t_star - a.0) / (b.0 - a.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,5 +184,8 @@ mod tests {
         assert_eq!(r[0].star_heave_err, ErrPct::Below(1.0));
         assert_eq!(r[3].sph_pitch_err, ErrPct::Value(6.1));
         assert!(dambreak().unwrap().len() > 20);
+        assert_eq!(martin_moyce_z_star("a2.25in", 0.0), Some(1.0));
+        assert!((martin_moyce_z_star("a2.25in", 1.219).unwrap() - 1.474).abs() < 1e-12);
+        assert_eq!(martin_moyce_z_star("a2.25in", 20.0), None);
     }
 }

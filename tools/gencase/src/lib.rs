@@ -9,7 +9,6 @@ pub mod hydrostatics;
 pub mod scene;
 pub mod section;
 pub mod surface;
-pub mod vtk;
 
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
@@ -242,7 +241,7 @@ pub fn run(args: &Args) -> Result<()> {
     scene.particles.write_bin(&bin)?;
     if !args.no_vtk {
         let p = args.output.join("particles.vtk");
-        write_atomic(&p, |w| vtk::write(&scene.particles, w))
+        write_atomic(&p, |w| flume_schema::vtk::write(&scene.particles, &[], w))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     let seconds = start.elapsed().as_secs_f64();

@@ -1,5 +1,6 @@
 //! rao: heave and pitch RAO of one or many runs against the experiment (Table 4 of the paper).
 
+pub mod front;
 pub mod plot;
 pub mod table;
 
@@ -21,9 +22,19 @@ use table::Amplitude;
 ///
 /// Example:
 ///   rao runs/case1 runs/case2 runs/case3 runs/case4 runs/case5 -o runs/rao.csv --md runs/rao.md --plot runs/rao.png --cost
+///   rao front runs/dambreak2d --case cases/dambreak2d.toml     # dam-break front against Martin and Moyce
 #[derive(Debug, clap::Parser)]
-#[command(version, about, long_about, verbatim_doc_comment)]
+#[command(
+    version,
+    about,
+    long_about,
+    verbatim_doc_comment,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 pub struct Args {
+    #[command(subcommand)]
+    pub command: Option<Command>,
     /// Run folders (each with wave.csv and motion.csv).
     #[arg(required = true)]
     pub runs: Vec<PathBuf>,
@@ -44,7 +55,16 @@ pub struct Args {
     pub amplitude: Amplitude,
 }
 
+#[derive(Debug, clap::Subcommand)]
+pub enum Command {
+    /// The dam-break surge front of a run against Martin and Moyce (1952): front.csv, front.png.
+    Front(front::FrontArgs),
+}
+
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(Command::Front(f)) = &args.command {
+        return front::run(f);
+    }
     let mut runs = Vec::new();
     for dir in &args.runs {
         if !dir.is_dir() {

@@ -1,40 +1,341 @@
-//! sph: the weakly compressible SPH solver (issue #4, not implemented yet).
+//! sph: the weakly compressible SPH solver of the flume (docs/solver.md).
 
-use anyhow::{Result, bail};
+pub mod bench;
+pub mod effects;
+pub mod forces;
+pub mod grid;
+pub mod kernel;
+pub mod output;
+pub mod solver;
+pub mod state;
+pub mod timing;
+
+use anyhow::{Context, Result, bail};
 use flume_schema::Case;
-use std::path::PathBuf;
+use flume_schema::particles::ParticleSet;
+use indicatif::{ProgressBar, ProgressStyle};
+use output::{Checkpoint, RunLog};
+use solver::Solver;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// sph: run the weakly compressible SPH solver on a prepared case.
 ///
-/// Reads CASE.toml, DIR/particles.bin (from gencase) and, for cases with an inlet,
-/// DIR/inlet.bin (from wavegen). Writes into DIR: body_<name>.csv (body time series),
-/// gauges.csv, run.csv (run log with the timing breakdown), snapshots and checkpoints.
-/// The solver is not implemented yet: today sph checks the case, then exits with an error.
+/// Reads CASE.toml and DIR/particles.bin (from gencase; --particles names another file, .bin or
+/// its .csv twin). Runs the scheme of the paper (Wendland kernel, symmetric pressure term and
+/// Monaghan viscosity, continuity with density diffusion, Tait, Symplectic with a variable dt,
+/// DBC walls) with only the effects the case names, and writes into DIR:
+///   run.csv        the run log: particles, steps, dt min/mean/max, wall time, particle-steps
+///                  per second and the share of each part of the step;
+///   gauges.csv     the case's gauges every output.gauge_interval;
+///   snap_NNNNN.bin/.vtk  snapshots every output.snapshot_interval (and on a blow-up);
+///   checkpoint.bin every output.checkpoint_interval and on SIGINT/SIGTERM; --resume goes on
+///                  from it and gives the same result as a run without the stop.
+/// A NaN, a density outside [0.5, 1.5] rho0 or a speed above c0 stops the run with a message
+/// naming the step, time, particle and quantity, after a final snapshot (exit code 3).
+///
+/// sph bench runs the solver benchmark (3D dam break, particle-steps per second).
 #[derive(Debug, clap::Parser)]
-#[command(version, about, long_about)]
+#[command(
+    version,
+    about,
+    long_about,
+    verbatim_doc_comment,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 pub struct Args {
+    #[command(subcommand)]
+    pub command: Option<Command>,
     /// Case file (TOML).
-    pub case: PathBuf,
-    /// Run folder holding particles.bin and inlet.bin; outputs go there too.
+    #[arg(required = true)]
+    pub case: Option<PathBuf>,
+    /// Run folder: holds particles.bin; every output goes there.
     #[arg(short, long, default_value = ".")]
     pub output: PathBuf,
-    /// Override the case's particle spacing dp [m] (must match gencase's).
+    /// Particle file to start from (default DIR/particles.bin).
+    #[arg(long)]
+    pub particles: Option<PathBuf>,
+    /// Override the case's particle spacing dp [m] (must match the particle file).
     #[arg(long)]
     pub dp: Option<f64>,
     /// Override the case's coefh.
     #[arg(long)]
     pub coefh: Option<f64>,
-    /// Continue from the run folder's checkpoint.
+    /// Continue from DIR/checkpoint.bin.
     #[arg(long)]
     pub resume: bool,
+    /// Stop at this simulated time instead of the case's time.end [s].
+    #[arg(long)]
+    pub end: Option<f64>,
+    /// Stop after this many steps (in all, counting those before a resume).
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    let case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
-    case.check_bodies()?;
-    bail!(
-        "{}: the case is valid ({}), but the solver is not implemented yet (issue #4)",
-        args.case.display(),
-        case.effects().join(", ")
-    )
+#[derive(Debug, clap::Subcommand)]
+pub enum Command {
+    /// The solver benchmark: a 3D dam break at coefh 1.0, 1.2 and 1.5.
+    Bench(bench::BenchArgs),
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Completed,
+    Interrupted,
+    BlowUp(solver::BlowUp),
+}
+
+pub fn init_threads(threads: Option<usize>) {
+    if let Some(n) = threads {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
+    }
+}
+
+/// Runs a case into `dir`. The caller maps the outcome to an exit code.
+pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
+    let case_path = args.case.as_ref().expect("clap requires a case");
+    let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
+    let dir = &args.output;
+    // Refuse a scene with effects the solver lacks before anything else.
+    let mut effects = effects::assemble(&case, case.resolution.dp)?;
+    let pfile = args
+        .particles
+        .clone()
+        .unwrap_or_else(|| dir.join("particles.bin"));
+    let initial = ParticleSet::read(&pfile).with_context(|| {
+        format!(
+            "reading the particles (run gencase {} -o {} first)",
+            case_path.display(),
+            dir.display()
+        )
+    })?;
+    if (initial.dp - case.resolution.dp).abs() > 1e-12 * case.resolution.dp
+        || (initial.h - case.h()).abs() > 1e-9 * case.h()
+        || initial.dimension != case.dimension
+    {
+        bail!(
+            "{}: made for {}D, dp = {}, h = {}, but the case asks for {}D, dp = {}, h = {}: run gencase again with the same resolution",
+            pfile.display(),
+            initial.dimension,
+            initial.dp,
+            initial.h,
+            case.dimension,
+            case.resolution.dp,
+            case.h()
+        );
+    }
+    let mut solver = Solver::new(&case, &initial);
+    let end = args.end.unwrap_or(case.time.end);
+    let out = &case.output;
+    let (mut next_snap, mut snaps, mut next_chk) = (
+        0.0f64,
+        0u64,
+        if out.checkpoint_interval > 0.0 {
+            out.checkpoint_interval
+        } else {
+            f64::INFINITY
+        },
+    );
+    let (mut particle_steps, mut wall_before) = (0.0f64, 0.0f64);
+    let chk_path = dir.join("checkpoint.bin");
+    if args.resume {
+        let c = Checkpoint::read(&chk_path)?;
+        if c.case != case.name
+            || c.dp != initial.dp
+            || c.h != initial.h
+            || c.effects.len() != effects.len()
+        {
+            bail!(
+                "{}: checkpoint of case {:?} at dp {}, not of this case and resolution",
+                chk_path.display(),
+                c.case,
+                c.dp
+            );
+        }
+        solver.state = c.state;
+        solver.time = c.time;
+        solver.step = c.step;
+        solver.dt = c.dt;
+        solver.removed = c.removed;
+        particle_steps = c.particle_steps;
+        wall_before = c.wall_before;
+        next_snap = c.next_snapshot;
+        snaps = c.snapshots;
+        next_chk = c.next_checkpoint;
+        for (e, s) in effects.iter_mut().zip(c.effects) {
+            e.restore(s);
+        }
+        eprintln!(
+            "sph: resuming {} at t = {:.6} s, step {}",
+            case.name, solver.time, solver.step
+        );
+    }
+    solver.timers.effects = effects.iter().map(|e| (e.name(), Duration::ZERO)).collect();
+    // The case lists every effect it has, those the core runs and those in `effects`.
+    let names = case.effects();
+    eprintln!(
+        "sph: {}: {} particles, dp {} m, h {:.5} m, c0 {} m/s, {} threads; effects: {}",
+        case.name,
+        solver.state.len(),
+        initial.dp,
+        initial.h,
+        case.c0(),
+        rayon::current_num_threads(),
+        names.join(", ")
+    );
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new((end * 1e4).ceil() as u64);
+        b.set_style(
+            ProgressStyle::with_template("sph [{bar:30}] {msg} eta {eta}")
+                .unwrap()
+                .progress_chars("=> "),
+        );
+        b
+    };
+    let start = Instant::now();
+    let log = |solver: &Solver, status: &str, particle_steps: f64, wall: f64| -> Result<()> {
+        output::write_run_log(
+            &dir.join("run.csv"),
+            &RunLog {
+                case: &case.name,
+                status,
+                effects: names.clone(),
+                particles_initial: initial.len(),
+                particle_steps,
+                wall,
+            },
+            solver,
+        )
+    };
+    let snapshot_due = out.snapshot_interval > 0.0;
+    let outcome = loop {
+        if snapshot_due && solver.time + 1e-12 >= next_snap {
+            let t = Instant::now();
+            output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, &initial, out.vtk)?;
+            snaps += 1;
+            next_snap =
+                ((solver.time / out.snapshot_interval).floor() + 1.0) * out.snapshot_interval;
+            solver.timers.output += t.elapsed();
+        }
+        let interrupted = stop.load(Ordering::SeqCst);
+        let done = solver.time + 1e-12 >= end || args.max_steps.is_some_and(|m| solver.step >= m);
+        // A checkpoint on schedule, on a signal, and at the end (to extend a run with --resume).
+        if interrupted || done || solver.time + 1e-12 >= next_chk {
+            let t = Instant::now();
+            let following = if out.checkpoint_interval > 0.0 {
+                ((solver.time / out.checkpoint_interval).floor() + 1.0) * out.checkpoint_interval
+            } else {
+                f64::INFINITY
+            };
+            Checkpoint {
+                case: case.name.clone(),
+                dp: initial.dp,
+                h: initial.h,
+                time: solver.time,
+                step: solver.step,
+                dt: solver.dt,
+                removed: solver.removed,
+                particle_steps,
+                wall_before: wall_before + start.elapsed().as_secs_f64(),
+                next_snapshot: next_snap,
+                snapshots: snaps,
+                next_checkpoint: following,
+                state: solver.state.clone(),
+                effects: effects.iter().map(|e| e.save()).collect(),
+            }
+            .write(&chk_path)?;
+            output::write_tables(dir, &effects)?;
+            next_chk = following;
+            solver.timers.output += t.elapsed();
+        }
+        if interrupted {
+            break Outcome::Interrupted;
+        }
+        if done {
+            break Outcome::Completed;
+        }
+        let n = solver.state.len() as f64;
+        let timers_effects = std::mem::take(&mut solver.timers.effects);
+        let mut te = timers_effects;
+        let step = solver.advance(|s, stage| {
+            for (k, e) in effects.iter_mut().enumerate() {
+                let t = Instant::now();
+                e.after_forces(s, stage);
+                te[k].1 += t.elapsed();
+            }
+        });
+        solver.timers.effects = te;
+        match step {
+            Ok(dt) => {
+                particle_steps += n;
+                for (k, e) in effects.iter_mut().enumerate() {
+                    let t = Instant::now();
+                    e.after_step(&mut solver)?;
+                    solver.timers.effects[k].1 += t.elapsed();
+                }
+                if solver.step.is_multiple_of(20) {
+                    bar.set_position((solver.time * 1e4) as u64);
+                    bar.set_message(format!(
+                        "t {:.4}/{end} s, dt {dt:.2e} s, {} particles",
+                        solver.time,
+                        solver.state.len()
+                    ));
+                }
+            }
+            Err(b) => break Outcome::BlowUp(b),
+        }
+    };
+    bar.finish_and_clear();
+    let wall = wall_before + start.elapsed().as_secs_f64();
+    output::write_tables(dir, &effects)?;
+    let status = match &outcome {
+        Outcome::Completed => "completed",
+        Outcome::Interrupted => "interrupted",
+        Outcome::BlowUp(_) => "blowup",
+    };
+    if let Outcome::BlowUp(b) = &outcome {
+        output::write_snapshot(dir, "snap_blowup", &solver, &initial, true)?;
+        eprintln!("sph: {b}; wrote {}", dir.join("snap_blowup.vtk").display());
+    }
+    log(&solver, status, particle_steps, wall)?;
+    eprintln!(
+        "sph: {status} at t = {:.6} s after {} steps in {:.1} s: {:.3e} particle-steps/s, {} particles ({} removed)",
+        solver.time,
+        solver.step,
+        wall,
+        particle_steps / wall.max(1e-9),
+        solver.state.len(),
+        solver.removed
+    );
+    Ok(outcome)
+}
+
+/// Installs the SIGINT/SIGTERM handler that asks the run to checkpoint and stop.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    stop
+}
+
+pub fn path_or_dot(p: &Path) -> &Path {
+    if p.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        p
+    }
 }

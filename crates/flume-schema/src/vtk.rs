@@ -1,7 +1,8 @@
 //! ParaView preview: legacy VTK, binary (big-endian), POLYDATA with one vertex per particle and
-//! kind, body, density, normal and velocity as point data.
+//! kind, body, density, normal and velocity as point data, plus any extra scalar fields
+//! (the solver adds pressure).
 
-use flume_schema::particles::{NO_BODY, ParticleSet};
+use crate::particles::{NO_BODY, ParticleSet};
 use std::io::{self, Write};
 
 fn f32s(w: &mut dyn Write, it: impl Iterator<Item = f64>) -> io::Result<()> {
@@ -18,7 +19,7 @@ fn i32s(w: &mut dyn Write, it: impl Iterator<Item = i32>) -> io::Result<()> {
     writeln!(w)
 }
 
-pub fn write(set: &ParticleSet, w: &mut dyn Write) -> io::Result<()> {
+pub fn write(set: &ParticleSet, extra: &[(&str, &[f32])], w: &mut dyn Write) -> io::Result<()> {
     let n = set.len();
     writeln!(
         w,
@@ -41,6 +42,10 @@ pub fn write(set: &ParticleSet, w: &mut dyn Write) -> io::Result<()> {
     )?;
     writeln!(w, "SCALARS density float 1\nLOOKUP_TABLE default")?;
     f32s(w, set.density.iter().copied())?;
+    for (name, values) in extra {
+        writeln!(w, "SCALARS {name} float 1\nLOOKUP_TABLE default")?;
+        f32s(w, values.iter().map(|&v| v as f64))?;
+    }
     writeln!(w, "VECTORS normal float")?;
     f32s(w, set.normal.iter().flat_map(|p| p.iter().copied()))?;
     writeln!(w, "VECTORS velocity float")?;

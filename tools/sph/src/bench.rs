@@ -1,0 +1,96 @@
+//! The solver benchmark: a 3D dam break (a water column in a closed box, DBC walls with the
+//! layers a kernel support needs) run for a fixed number of steps at several coefh, printing
+//! particles, neighbours per particle, steps, wall time, particle-steps per second and the
+//! breakdown of the step. Run it alone on the machine (`make bench`).
+
+use crate::solver::Solver;
+use anyhow::Result;
+use flume_schema::Case;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Particle spacing [m]; 0.0102 gives about 170 000 particles at coefh 1.0.
+    #[arg(long, default_value_t = 0.0102)]
+    pub dp: f64,
+    /// Steps per coefh (after 2 warm-up steps).
+    #[arg(long, default_value_t = 40)]
+    pub steps: u64,
+    /// The coefh values to run.
+    #[arg(long, value_delimiter = ',', default_value = "1.0,1.2,1.5")]
+    pub coefh: Vec<f64>,
+}
+
+/// The benchmark scene: a 1.0 x 0.5 x 0.5 m box with a 0.5 x 0.5 x 0.4 m column at x = 0.
+pub fn case(dp: f64, coefh: f64) -> Result<Case> {
+    let text = format!(
+        "version = 1\nname = \"bench_dambreak3d\"\ndimension = 3\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
+         [fluid]\nc0 = 30.0\nalpha = 0.01\n[domain]\nx = [0.0, 1.0]\ny = [0.0, 0.5]\nz = [0.0, 0.5]\nstill_water = false\n\
+         [[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.5, 0.5, 0.4]\n[time]\nend = 1.0\n\
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\n"
+    );
+    Ok(Case::from_str_at(&text, Path::new("bench.toml"))?)
+}
+
+pub fn run(args: &BenchArgs) -> Result<()> {
+    println!(
+        "sph bench: 3D dam break, Symplectic + Wendland, DBC, Fourtakas diffusion, {} threads, {} steps each",
+        rayon::current_num_threads(),
+        args.steps
+    );
+    println!(
+        "{:>6} {:>10} {:>11} {:>6} {:>9} {:>16} {:>9} {:>9} {:>9} {:>9}",
+        "coefh",
+        "particles",
+        "neighbours",
+        "steps",
+        "wall_s",
+        "particle_steps/s",
+        "nlist_%",
+        "forces_%",
+        "integr_%",
+        "checks_%"
+    );
+    for &coefh in &args.coefh {
+        let case = case(args.dp, coefh)?;
+        let scene = gencase::scene::build(&case, &[])?;
+        let mut solver = Solver::new(&case, &scene.particles);
+        for _ in 0..2 {
+            solver
+                .advance(|_, _| {})
+                .map_err(|b| anyhow::anyhow!("{b}"))?;
+        }
+        solver.timers = Default::default();
+        let n = solver.state.len();
+        let t = Instant::now();
+        for _ in 0..args.steps {
+            solver
+                .advance(|_, _| {})
+                .map_err(|b| anyhow::anyhow!("{b}"))?;
+        }
+        let wall = t.elapsed().as_secs_f64();
+        let share = |name: &str| {
+            solver
+                .timers
+                .breakdown()
+                .iter()
+                .find(|b| b.0 == name)
+                .map_or(0.0, |b| 100.0 * b.2)
+        };
+        println!(
+            "{:>6.2} {:>10} {:>11.1} {:>6} {:>9.3} {:>16.4e} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            coefh,
+            n,
+            solver.mean_neighbours(),
+            args.steps,
+            wall,
+            n as f64 * args.steps as f64 / wall,
+            share("neighbour_list"),
+            share("interactions"),
+            share("integration"),
+            share("checks")
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,86 @@
+//! Scene effects. The step runs only the effects the case names: `assemble` reads the case and
+//! returns them, each in its own file. Adding an effect means one file and one line here.
+//!
+//! The core (solver.rs) always has: the pair loop with the scheme's terms (pressure, artificial
+//! viscosity, gravity, the chosen density diffusion), DBC walls and removal of particles that
+//! leave the domain. Effects hook in after each force evaluation (to change accelerations: body
+//! forces, sponges, relaxation) and after each step (to sample, move, add or remove particles).
+
+pub mod gauges;
+
+use crate::solver::Solver;
+use anyhow::{Result, bail};
+use flume_schema::Case;
+use flume_schema::case::BoundaryMethod;
+
+/// What an effect keeps across a checkpoint: its table rows and scalars (next sample time, ...).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EffectState {
+    pub rows: Vec<Vec<f64>>,
+    pub scalars: Vec<f64>,
+}
+
+/// A CSV table an effect writes into the run folder.
+pub struct Table<'a> {
+    pub file: &'static str,
+    pub header: &'a [String],
+    pub rows: &'a [Vec<f64>],
+}
+
+pub trait Effect: Send {
+    fn name(&self) -> String;
+    /// Output table, if the effect writes one.
+    fn table(&self) -> Option<Table<'_>> {
+        None
+    }
+    fn save(&self) -> EffectState {
+        EffectState::default()
+    }
+    fn restore(&mut self, _state: EffectState) {}
+    /// After each force evaluation; stage 0 is the predictor's, 1 the corrector's.
+    fn after_forces(&mut self, _solver: &mut Solver, _stage: u8) {}
+    /// After each complete step.
+    fn after_step(&mut self, _solver: &mut Solver) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// The effects of a scene, or a clear refusal for those the solver does not have yet.
+pub fn assemble(case: &Case, dp: f64) -> Result<Vec<Box<dyn Effect>>> {
+    let missing = |what: &str, issue: &str| -> Result<()> {
+        bail!(
+            "{}: the case uses {what}, which the solver does not implement yet ({issue})",
+            case.path.display()
+        )
+    };
+    if case
+        .walls
+        .as_ref()
+        .is_some_and(|w| w.method == BoundaryMethod::Mdbc)
+    {
+        missing(
+            "mDBC walls (walls.method = \"mdbc\"; \"dbc\" runs)",
+            "mDBC issue",
+        )?;
+    }
+    if !case.body.is_empty() {
+        missing("floating bodies", "rigid-body issue")?;
+    }
+    if case.inlet.is_some() || case.outlet.is_some() {
+        missing("open boundaries (inlet, outlet)", "open-boundary issue")?;
+    }
+    if case.relaxation.is_some() {
+        missing("a relaxation zone", "open-boundary issue")?;
+    }
+    if case.periodic_y || case.symmetry_y0 {
+        missing("periodic or symmetric y boundaries", "periodicity issue")?;
+    }
+    if !case.sponge.is_empty() {
+        missing("sponge layers", "roll decay issue")?;
+    }
+    let mut effects: Vec<Box<dyn Effect>> = Vec::new();
+    if !case.gauge.is_empty() {
+        effects.push(Box::new(gauges::Gauges::new(case, dp)));
+    }
+    Ok(effects)
+}

@@ -1,0 +1,192 @@
+//! Run outputs: snapshots (particle file + VTK), effect tables, the run log, checkpoints.
+
+use crate::effects::{Effect, EffectState};
+use crate::solver::{DtStats, Solver};
+use crate::state::State;
+use anyhow::{Context, Result};
+use flume_schema::atomic::write_atomic;
+use flume_schema::binfile::{self, Kind};
+use flume_schema::particles::ParticleSet;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+pub const CHECKPOINT: Kind = Kind {
+    magic: *b"FLUMECHK",
+    version: 1,
+    what: "sph checkpoint",
+};
+
+/// Everything needed to continue a run exactly where it stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub case: String,
+    pub dp: f64,
+    pub h: f64,
+    pub time: f64,
+    pub step: u64,
+    pub dt: DtStats,
+    pub removed: u64,
+    pub particle_steps: f64,
+    pub wall_before: f64,
+    pub next_snapshot: f64,
+    pub snapshots: u64,
+    pub next_checkpoint: f64,
+    pub state: State,
+    pub effects: Vec<EffectState>,
+}
+
+impl Checkpoint {
+    pub fn write(&self, path: &Path) -> Result<()> {
+        binfile::write(CHECKPOINT, path, self)
+            .with_context(|| format!("writing {}", path.display()))
+    }
+    pub fn read(path: &Path) -> Result<Checkpoint> {
+        Ok(binfile::read(CHECKPOINT, path)?)
+    }
+}
+
+/// The current state as a particle set (static data from the initial particles by id).
+pub fn snapshot_set(s: &Solver, initial: &ParticleSet) -> ParticleSet {
+    let st = &s.state;
+    let mut out = ParticleSet {
+        dimension: initial.dimension,
+        dp: initial.dp,
+        h: initial.h,
+        ..Default::default()
+    };
+    for i in 0..st.len() {
+        let id = st.id[i] as usize;
+        out.push(
+            [st.x[i], st.y[i], st.z[i]],
+            [st.vx[i] as f64, st.vy[i] as f64, st.vz[i] as f64],
+            st.rho[i] as f64,
+            st.mass[i] as f64,
+            st.kind[i],
+            initial.body[id],
+            initial.normal[id],
+            initial.surface[id],
+        );
+    }
+    out
+}
+
+/// Writes `snap_NNNNN.bin` and, if asked, `snap_NNNNN.vtk` (with pressure).
+pub fn write_snapshot(
+    dir: &Path,
+    name: &str,
+    s: &Solver,
+    initial: &ParticleSet,
+    vtk: bool,
+) -> Result<()> {
+    let set = snapshot_set(s, initial);
+    let bin = dir.join(format!("{name}.bin"));
+    set.write_bin(&bin)
+        .with_context(|| format!("writing {}", bin.display()))?;
+    if vtk {
+        let p: Vec<f32> = s.state.rho.iter().map(|&r| s.pressure(r)).collect();
+        let path = dir.join(format!("{name}.vtk"));
+        write_atomic(&path, |w| {
+            flume_schema::vtk::write(&set, &[("pressure", &p)], w)
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Writes every effect's table (gauges.csv, ...).
+pub fn write_tables(dir: &Path, effects: &[Box<dyn Effect>]) -> Result<()> {
+    for e in effects {
+        if let Some(t) = e.table() {
+            let path = dir.join(t.file);
+            write_atomic(&path, |w| {
+                writeln!(w, "{}", t.header.join(","))?;
+                for r in t.rows {
+                    let cells: Vec<String> = r
+                        .iter()
+                        .map(|v| {
+                            if v.is_finite() {
+                                format!("{v}")
+                            } else {
+                                String::new()
+                            }
+                        })
+                        .collect();
+                    writeln!(w, "{}", cells.join(","))?;
+                }
+                Ok(())
+            })
+            .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Fields of the run log, in order.
+pub struct RunLog<'a> {
+    pub case: &'a str,
+    pub status: &'a str,
+    pub effects: Vec<String>,
+    pub particles_initial: usize,
+    pub particle_steps: f64,
+    pub wall: f64,
+}
+
+pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
+    let steps = s.step;
+    let mut f: Vec<(String, String)> = vec![
+        ("case".into(), log.case.to_string()),
+        ("status".into(), log.status.to_string()),
+        ("dimension".into(), if s.dim3 { "3" } else { "2" }.into()),
+        ("effects".into(), log.effects.join(";")),
+        ("threads".into(), rayon::current_num_threads().to_string()),
+        (
+            "particles_initial".into(),
+            log.particles_initial.to_string(),
+        ),
+        ("particles".into(), s.state.len().to_string()),
+        ("removed".into(), s.removed.to_string()),
+        ("steps".into(), steps.to_string()),
+        ("simulated_time_s".into(), format!("{}", s.time)),
+        (
+            "dt_min_s".into(),
+            if steps > 0 {
+                format!("{}", s.dt.min)
+            } else {
+                String::new()
+            },
+        ),
+        (
+            "dt_mean_s".into(),
+            if steps > 0 {
+                format!("{}", s.dt.sum / steps as f64)
+            } else {
+                String::new()
+            },
+        ),
+        (
+            "dt_max_s".into(),
+            if steps > 0 {
+                format!("{}", s.dt.max)
+            } else {
+                String::new()
+            },
+        ),
+        ("wall_time_s".into(), format!("{:.3}", log.wall)),
+        (
+            "particle_steps_per_s".into(),
+            format!("{:.1}", log.particle_steps / log.wall.max(1e-9)),
+        ),
+        (
+            "neighbours_per_particle".into(),
+            format!("{:.2}", s.mean_neighbours()),
+        ),
+        ("force_evaluations".into(), s.timers.evaluations.to_string()),
+    ];
+    for (name, secs, share) in s.timers.breakdown() {
+        f.push((format!("time_{name}_s"), format!("{secs:.4}")));
+        f.push((format!("share_{name}"), format!("{share:.4}")));
+    }
+    let refs: Vec<(&str, String)> = f.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    flume_schema::csvio::write_record(path, &refs)
+        .with_context(|| format!("writing {}", path.display()))
+}

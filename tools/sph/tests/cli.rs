@@ -1,0 +1,160 @@
+//! Drives the real sph binary: restart, blow-up, signals, refusals.
+
+use flume_schema::Case;
+use flume_schema::particles::ParticleSet;
+use sph::output::Checkpoint;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const CASE: &str = "version = 1\nname = \"small_dambreak\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+    [fluid]\nc0 = 20.0\nalpha = 0.02\n[domain]\nx = [0.0, 0.8]\nz = [0.0, 0.4]\nstill_water = false\n\
+    [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.2, 0.3]\n[time]\nend = 0.3\n\
+    [output]\ngauge_interval = 0.005\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
+    [[gauge]]\nname = \"front\"\nkind = \"front\"\nx = 0.0\n";
+
+/// A run folder with the case and its particles.
+fn folder(root: &Path, name: &str) -> (PathBuf, PathBuf) {
+    let dir = root.join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let case_path = root.join("case.toml");
+    std::fs::write(&case_path, CASE).unwrap();
+    let case = Case::load(&case_path).unwrap();
+    gencase::scene::build(&case, &[])
+        .unwrap()
+        .particles
+        .write_bin(&dir.join("particles.bin"))
+        .unwrap();
+    (case_path, dir)
+}
+
+fn sph(case: &Path, dir: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph"))
+        .arg(case)
+        .arg("-o")
+        .arg(dir)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn resume_is_bitwise_identical() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, a) = folder(root.path(), "a");
+    let (_, b) = folder(root.path(), "b");
+    let run = sph(&case, &a, &["--max-steps", "120"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let run = sph(&case, &b, &["--max-steps", "55"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let run = sph(&case, &b, &["--max-steps", "120", "--resume"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(String::from_utf8_lossy(&run.stderr).contains("resuming"));
+    let ca = Checkpoint::read(&a.join("checkpoint.bin")).unwrap();
+    let cb = Checkpoint::read(&b.join("checkpoint.bin")).unwrap();
+    assert_eq!(ca.step, 120);
+    assert_eq!((ca.step, ca.time.to_bits()), (cb.step, cb.time.to_bits()));
+    assert_eq!(ca.state, cb.state, "bitwise the same particles");
+    assert_eq!(ca.effects, cb.effects, "the same gauge rows");
+    assert_eq!(
+        std::fs::read(a.join("gauges.csv")).unwrap(),
+        std::fs::read(b.join("gauges.csv")).unwrap()
+    );
+    let log = flume_schema::csvio::Table::read(&a.join("run.csv")).unwrap();
+    assert_eq!(log.str_column("status").unwrap()[0], "completed");
+    assert_eq!(log.f64_column("steps").unwrap()[0], 120.0);
+    assert!(log.f64_column("particle_steps_per_s").unwrap()[0] > 0.0);
+    assert!(log.f64_column("share_interactions").unwrap()[0] > 0.0);
+}
+
+#[test]
+fn blow_up_stops_with_a_message_a_snapshot_and_exit_code_3() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "run");
+    let p = dir.join("particles.bin");
+    let mut set = ParticleSet::read(&p).unwrap();
+    let i = set
+        .kind
+        .iter()
+        .position(|k| *k == flume_schema::particles::ParticleKind::Fluid)
+        .unwrap();
+    set.velocity[i] = [60.0, 0.0, 0.0]; // three times c0
+    set.write_bin(&p).unwrap();
+    let run = sph(&case, &dir, &[]);
+    assert_eq!(run.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("blow-up at step")
+            && err.contains("speed")
+            && err.contains(&format!("particle {i}")),
+        "{err}"
+    );
+    assert!(dir.join("snap_blowup.vtk").exists() && dir.join("snap_blowup.bin").exists());
+    let log = flume_schema::csvio::Table::read(&dir.join("run.csv")).unwrap();
+    assert_eq!(log.str_column("status").unwrap()[0], "blowup");
+}
+
+#[test]
+fn sigint_writes_a_checkpoint_that_resumes() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "run");
+    let child = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .arg(&case)
+        .arg("-o")
+        .arg(&dir)
+        .args(["--quiet", "--end", "100"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+    assert!(c.step > 0);
+    let run = sph(
+        &case,
+        &dir,
+        &["--resume", "--max-steps", &(c.step + 5).to_string()],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn refuses_effects_it_does_not_have_and_mismatched_particles() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "run");
+    let run = sph(&case, &dir, &["--dp", "0.02"]);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("run gencase again"));
+    let case4 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/flume2d_case4.toml");
+    let run = sph(&case4, &dir, &[]);
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("does not implement yet"), "{err}");
+}

@@ -1,0 +1,53 @@
+//! Scenes for the solver tests, made in memory with gencase's library.
+
+#![allow(dead_code)]
+
+use flume_schema::Case;
+use flume_schema::particles::{ParticleKind, ParticleSet};
+use sph::solver::Solver;
+use std::path::Path;
+
+pub fn case(text: &str) -> Case {
+    Case::from_str_at(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn particles(case: &Case) -> ParticleSet {
+    gencase::scene::build(case, &[]).unwrap().particles
+}
+
+/// Runs until `end` (or a blow-up, which fails the test), calling `each` after every step.
+pub fn run_until(s: &mut Solver, end: f64, mut each: impl FnMut(&Solver)) {
+    while s.time < end {
+        s.advance(|_, _| {}).unwrap_or_else(|b| panic!("{b}"));
+        each(s);
+    }
+}
+
+pub fn fluid(s: &Solver) -> impl Iterator<Item = usize> + '_ {
+    (0..s.state.len()).filter(|&i| s.state.kind[i] == ParticleKind::Fluid)
+}
+
+pub fn max_speed(s: &Solver) -> f64 {
+    fluid(s)
+        .map(|i| {
+            ((s.state.vx[i].powi(2) + s.state.vy[i].powi(2) + s.state.vz[i].powi(2)) as f64).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Kinetic + potential + internal (Tait elastic) energy of the fluid [J or J/m in 2D].
+pub fn fluid_energy(s: &Solver, g: f64) -> f64 {
+    let (rho0, b, gamma) = (s.rho0 as f64, s.b as f64, s.gamma as f64);
+    // e(rho) = int_rho0^rho p / r^2 dr for p = B ((r/rho0)^gamma - 1).
+    let e = |rho: f64| {
+        let f = |r: f64| b * ((r / rho0).powf(gamma) * r.powi(-1) / (gamma - 1.0) + 1.0 / r);
+        f(rho) - f(rho0)
+    };
+    fluid(s)
+        .map(|i| {
+            let m = s.state.mass[i] as f64;
+            let v2 = (s.state.vx[i].powi(2) + s.state.vy[i].powi(2) + s.state.vz[i].powi(2)) as f64;
+            m * (0.5 * v2 + g * s.state.z[i] + e(s.state.rho[i] as f64))
+        })
+        .sum()
+}
