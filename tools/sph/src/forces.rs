@@ -60,6 +60,13 @@ pub struct Work {
     pub neighbours: Vec<u16>,
 }
 
+/// Cells per kernel support (cell size 2h / CELLS_PER_SUPPORT) and the cells searched each way.
+pub const CELLS_PER_SUPPORT: usize = 1;
+const REACH: usize = CELLS_PER_SUPPORT;
+
+/// Candidates per block of the vectorised pair loop.
+const LANES: usize = 8;
+
 const DIFF_NONE: u8 = 0;
 const DIFF_MOLTENI: u8 = 1;
 const DIFF_FOURTAKAS: u8 = 2;
@@ -136,20 +143,46 @@ fn particle_side<const D3: bool, const DIFF: u8, const FLUID: bool>(
     let (rhoi, pi, inv_rhoi) = (w.rho[s], w.p[s], w.inv_rho[s]);
     let (mut ax, mut ay, mut az, mut drho, mut mu_max) = (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
     let mut count = 0u32;
-    let x0 = cx.saturating_sub(1);
-    let x1 = (cx + 1).min(nx - 1);
+    let (mut lane_ax, mut lane_ay, mut lane_az) =
+        ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
+    let (mut lane_drho, mut lane_mu, mut lane_count) =
+        ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
+    // Cells are the support wide: search one cell each way, skip the rows of cells whose (y, z)
+    // distance alone exceeds the support, and within a row take only the cells the support's
+    // chord reaches.
+    let cell = g.cell as f32;
+    let inv_cell = 1.0 / cell;
     let (y0, y1) = if D3 {
-        (cy.saturating_sub(1), (cy + 1).min(ny - 1))
+        (cy.saturating_sub(REACH), (cy + REACH).min(ny - 1))
     } else {
         (0, 0)
     };
-    let (z0, z1) = (cz.saturating_sub(1), (cz + 1).min(nz - 1));
+    let (z0, z1) = (cz.saturating_sub(REACH), (cz + REACH).min(nz - 1));
     for cz2 in z0..=z1 {
+        let dzc = gap(zi, cz2 as f32 * cell, cell);
         for cy2 in y0..=y1 {
+            let dyc = if D3 {
+                gap(yi, cy2 as f32 * cell, cell)
+            } else {
+                0.0
+            };
+            let rest = sc.support2 - dzc * dzc - dyc * dyc;
+            if rest <= 0.0 {
+                continue;
+            }
+            let rx = rest.sqrt();
+            let x0 = (((xi - rx) * inv_cell).floor().max(0.0) as usize)
+                .min(nx - 1)
+                .max(cx.saturating_sub(REACH));
+            let x1 = (((xi + rx) * inv_cell).floor().max(0.0) as usize)
+                .min(nx - 1)
+                .min(cx + REACH);
+            if x1 < x0 {
+                continue;
+            }
             let row = (cz2 * ny + cy2) * nx;
             let a = g.start[row + x0] as usize;
             let b = g.start[row + x1 + 1] as usize;
-            // Slices of one length: the compiler drops the bounds checks in the loop.
             let len = b - a;
             let (xs, ys, zs) = (&w.x[a..b], &w.y[a..b], &w.z[a..b]);
             let (vxs, vys, vzs) = (&w.vx[a..b], &w.vy[a..b], &w.vz[a..b]);
@@ -163,52 +196,66 @@ fn particle_side<const D3: bool, const DIFF: u8, const FLUID: bool>(
             assert!(xs.len() == len && ys.len() == len && zs.len() == len && vxs.len() == len);
             assert!(vys.len() == len && vzs.len() == len && rhos.len() == len && ps.len() == len);
             assert!(ms.len() == len && fl.len() == len && irs.len() == len);
-            // The particle itself has r = 0 and v_ab = 0, which zero its terms: no test needed.
-            for k in 0..len {
-                let dx = xi - xs[k];
-                let dz = zi - zs[k];
-                let dy = if D3 { yi - ys[k] } else { 0.0 };
-                let r2 = dx * dx + dy * dy + dz * dz;
-                if r2 >= sc.support2 {
-                    continue;
+            // Candidates in blocks of LANES, each lane with its own accumulators: no lane
+            // depends on another, so the compiler vectorises the block (sqrt, division and
+            // all). Branch-free: outside the support q clamps to 0 and so does every term; the
+            // particle itself has r = 0 and v_ab = 0, which zero its terms too.
+            let mut k = 0;
+            while k + LANES <= len {
+                // Fixed-size blocks: no bounds checks inside, so the lanes vectorise.
+                let blk = |v: &[f32]| -> [f32; LANES] { v[k..k + LANES].try_into().unwrap() };
+                let (bx, by, bz) = (blk(xs), blk(ys), blk(zs));
+                let (bvx, bvy, bvz) = (blk(vxs), blk(vys), blk(vzs));
+                let (brho, bp, bir, bm, bfl) = (blk(rhos), blk(ps), blk(irs), blk(ms), blk(fl));
+                for l in 0..LANES {
+                    let t = pair::<D3, DIFF, FLUID>(
+                        sc,
+                        [xi - bx[l], if D3 { yi - by[l] } else { 0.0 }, zi - bz[l]],
+                        [
+                            vxi - bvx[l],
+                            if D3 { vyi - bvy[l] } else { 0.0 },
+                            vzi - bvz[l],
+                        ],
+                        (rhoi, pi, inv_rhoi),
+                        (brho[l], bp[l], bir[l], bm[l], bfl[l]),
+                    );
+                    lane_ax[l] += t[0];
+                    lane_ay[l] += t[1];
+                    lane_az[l] += t[2];
+                    lane_drho[l] += t[3];
+                    lane_mu[l] = if t[4] > lane_mu[l] { t[4] } else { lane_mu[l] };
+                    lane_count[l] += t[5];
                 }
-                count += 1;
-                let r = r2.sqrt();
-                let q = 1.0 - 0.5 * r * sc.inv_h;
-                let f = sc.fac * q * q * q;
-                let dvx = vxi - vxs[k];
-                let dvz = vzi - vzs[k];
-                let dvy = if D3 { vyi - vys[k] } else { 0.0 };
-                let vr = dvx * dx + dvy * dy + dvz * dz;
-                let mj = ms[k];
-                // Continuity: boundary particles gain density from the fluid moving at them.
-                drho += mj * vr * f;
-                if !FLUID {
-                    continue;
-                }
-                let rhoj = rhos[k];
-                let inv_rhoj = irs[k];
-                let inv_r2e = 1.0 / (r2 + sc.eta2);
-                // Artificial viscosity only for approaching pairs (v_ab . r_ab < 0).
-                let mu = sc.h * vr.min(0.0) * inv_r2e;
-                mu_max = mu_max.max(-mu);
-                let pv = (pi + ps[k]) * inv_rhoi * inv_rhoj
-                    - 2.0 * sc.alpha * sc.c0 * mu / (rhoi + rhoj);
-                let kf = -mj * pv * f;
-                ax += kf * dx;
-                ay += kf * dy;
-                az += kf * dz;
-                if DIFF != DIFF_NONE {
-                    let mut drho_ab = rhoi - rhoj;
-                    if DIFF == DIFF_FOURTAKAS {
-                        // rho^H_a - rho^H_b = rho0 g (z_b - z_a) / c0^2 = -rho_h dz.
-                        drho_ab += sc.rho_h * dz;
-                    }
-                    // Between fluid particles only.
-                    drho += fl[k] * sc.diff * drho_ab * f * r2 * inv_r2e * mj * inv_rhoj;
-                }
+                k += LANES;
+            }
+            for j in k..len {
+                let t = pair::<D3, DIFF, FLUID>(
+                    sc,
+                    [xi - xs[j], if D3 { yi - ys[j] } else { 0.0 }, zi - zs[j]],
+                    [
+                        vxi - vxs[j],
+                        if D3 { vyi - vys[j] } else { 0.0 },
+                        vzi - vzs[j],
+                    ],
+                    (rhoi, pi, inv_rhoi),
+                    (rhos[j], ps[j], irs[j], ms[j], fl[j]),
+                );
+                ax += t[0];
+                ay += t[1];
+                az += t[2];
+                drho += t[3];
+                mu_max = mu_max.max(t[4]);
+                count += t[5] as u32;
             }
         }
+    }
+    for l in 0..LANES {
+        ax += lane_ax[l];
+        ay += lane_ay[l];
+        az += lane_az[l];
+        drho += lane_drho[l];
+        mu_max = mu_max.max(lane_mu[l]);
+        count += lane_count[l] as u32;
     }
     if FLUID {
         ax += sc.gravity[0];
@@ -220,4 +267,58 @@ fn particle_side<const D3: bool, const DIFF: u8, const FLUID: bool>(
         [ax, ay, az, drho, mu_max],
         count.saturating_sub(1).min(u16::MAX as u32) as u16,
     )
+}
+
+/// One pair's contributions to particle a: (ax, ay, az, drho/dt, -mu for the viscous time step,
+/// 1 if b is within the support). `d` = r_a - r_b, `dv` = v_a - v_b; `a` = (rho, p, 1/rho) of a,
+/// `b` = (rho, p, 1/rho, m, fluid 0/1) of b. Zero outside the support.
+#[inline(always)]
+fn pair<const D3: bool, const DIFF: u8, const FLUID: bool>(
+    sc: &Scheme,
+    d: [f32; 3],
+    dv: [f32; 3],
+    a: (f32, f32, f32),
+    b: (f32, f32, f32, f32, f32),
+) -> [f32; 6] {
+    let (rhoi, pi, inv_rhoi) = a;
+    let (rhoj, pj, inv_rhoj, mj, fluid_j) = b;
+    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let inside = if r2 < sc.support2 { 1.0f32 } else { 0.0 };
+    let r = r2.sqrt();
+    let q = 1.0 - 0.5 * r * sc.inv_h;
+    let q = if q > 0.0 { q } else { 0.0 };
+    let f = sc.fac * q * q * q;
+    let vr = dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2];
+    // Continuity: boundary particles gain density from the fluid moving at them.
+    let mut drho = mj * vr * f;
+    if !FLUID {
+        return [0.0, 0.0, 0.0, drho, 0.0, inside];
+    }
+    let inv_r2e = 1.0 / (r2 + sc.eta2);
+    // Artificial viscosity only for approaching pairs (v_ab . r_ab < 0).
+    let mu = sc.h * (if vr < 0.0 { vr } else { 0.0 }) * inv_r2e;
+    let pv = (pi + pj) * inv_rhoi * inv_rhoj - 2.0 * sc.alpha * sc.c0 * mu / (rhoi + rhoj);
+    let kf = -mj * pv * f;
+    if DIFF != DIFF_NONE {
+        let mut drho_ab = rhoi - rhoj;
+        if DIFF == DIFF_FOURTAKAS {
+            // rho^H_a - rho^H_b = rho0 g (z_b - z_a) / c0^2 = -rho_h dz.
+            drho_ab += sc.rho_h * d[2];
+        }
+        // Between fluid particles only.
+        drho += fluid_j * sc.diff * drho_ab * f * r2 * inv_r2e * mj * inv_rhoj;
+    }
+    [kf * d[0], kf * d[1], kf * d[2], drho, -mu * inside, inside]
+}
+
+/// Distance from coordinate v to the interval [lo, lo + width] (0 inside).
+#[inline(always)]
+fn gap(v: f32, lo: f32, width: f32) -> f32 {
+    if v < lo {
+        lo - v
+    } else if v > lo + width {
+        v - lo - width
+    } else {
+        0.0
+    }
 }

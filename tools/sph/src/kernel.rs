@@ -124,18 +124,6 @@ mod tests {
     }
 
     #[test]
-    fn print_lattice_errors() {
-        for dim in [2, 3] {
-            for coefh in [1.0, 1.2, 1.5] {
-                eprintln!(
-                    "lattice error {dim}D coefh {coefh}: {:.2e}",
-                    lattice_error(dim, coefh * (dim as f64).sqrt())
-                );
-            }
-        }
-    }
-
-    #[test]
     fn kernel_integrates_to_one_and_f_is_the_derivative() {
         for dim in [2, 3] {
             let k = Wendland::new(0.013, dim);

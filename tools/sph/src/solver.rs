@@ -128,8 +128,8 @@ impl Solver {
             lo[k] = lo[k].min(r[0]);
             hi[k] = hi[k].max(r[1]);
         }
-        let cell = 2.0 * h;
-        let margin = 2.0 * cell;
+        let cell = 2.0 * h / forces::CELLS_PER_SUPPORT as f64;
+        let margin = 2.0 * (2.0 * h);
         let (lo, hi): ([f64; 3], [f64; 3]) = (
             std::array::from_fn(|k| {
                 if k == 1 && !dim3 {

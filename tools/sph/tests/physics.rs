@@ -215,3 +215,36 @@ fn sloshing_energy_decays_and_never_grows() {
             > 0
     );
 }
+
+#[test]
+fn a_particle_leaving_the_domain_is_removed_and_counted() {
+    // One fluid particle, lifted clear of the water (beyond the kernel support), thrown up at
+    // 3 m/s out of the open-topped tank (top at z = 0.1 m).
+    let case = case(&tank_text(2, 0.2, 0.1, 0.01, 1.2, 15.0));
+    let mut p = particles(&case);
+    // A top-layer particle mid-tank, away from the side walls (which reach up to the top).
+    let i = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid && p.position[i][2] > -0.01)
+        .min_by(|&a, &b| {
+            (p.position[a][0] - 0.1)
+                .abs()
+                .total_cmp(&(p.position[b][0] - 0.1).abs())
+        })
+        .unwrap();
+    p.position[i][2] = 0.06;
+    p.velocity[i] = [0.0, 0.0, 3.0];
+    let mut s = Solver::new(&case, &p);
+    let (n0, m0) = (s.state.len(), s.state.total_mass());
+    let mut zmax = 0.0f64;
+    run_until(&mut s, 0.1, |s| {
+        if let Some(k) = s.state.id.iter().position(|&id| id as usize == i) {
+            zmax = zmax.max(s.state.z[k]);
+        }
+    });
+    assert_eq!(
+        s.removed, 1,
+        "the thrown particle left and was counted (it reached z = {zmax})"
+    );
+    assert_eq!(s.state.len(), n0 - 1);
+    assert!((s.state.total_mass() - (m0 - p.mass[i] as f32 as f64)).abs() < 1e-12);
+}
