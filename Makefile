@@ -1,6 +1,6 @@
 # flume: the staged pipeline, one folder per case under $(RUNS)/<case>/.
 #
-#   make runs/case4/rao.csv        build just what is missing for case 4
+#   make runs/case4/rao.csv        build just what is missing for case 4 (sph: not yet for the hull)
 #   make run                       the main job: the 2D dam break, end to end, against the experiment
 #   make test                      the test suite (release mode)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
@@ -27,7 +27,7 @@ RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 .SECONDEXPANSION:
 
 help:
-	@sed -n '2,12p' Makefile
+	@sed -n '2,13p' Makefile
 
 build:
 	$(CARGO) build --release --workspace

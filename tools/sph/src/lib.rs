@@ -16,7 +16,7 @@ use flume_schema::particles::ParticleSet;
 use indicatif::{ProgressBar, ProgressStyle};
 use output::{Checkpoint, RunLog};
 use solver::Solver;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -330,12 +330,4 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     let s = stop.clone();
     let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
     stop
-}
-
-pub fn path_or_dot(p: &Path) -> &Path {
-    if p.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        p
-    }
 }

@@ -16,7 +16,7 @@ use crate::kernel::Wendland;
 use crate::state::{Scratch, State};
 use crate::timing::Timers;
 use flume_schema::Case;
-use flume_schema::particles::{ParticleKind, ParticleSet};
+use flume_schema::particles::ParticleSet;
 use rayon::prelude::*;
 
 /// Blow-up limits: density outside [0.5, 1.5] rho0 or a speed above c0 (the flow is meant to stay
@@ -172,14 +172,7 @@ impl Solver {
 
     #[inline]
     pub fn pressure(&self, rho: f32) -> f32 {
-        let r = rho / self.rho0;
-        let rg = if self.gamma == 7.0 {
-            let r2 = r * r;
-            r2 * r2 * r2 * r
-        } else {
-            r.powf(self.gamma)
-        };
-        self.b * (rg - 1.0)
+        tait(rho, self.rho0, self.b, self.gamma)
     }
 
     /// Removes particles outside the grid (they left the domain), counting them.
@@ -226,16 +219,6 @@ impl Solver {
             |i| if s.is_fluid(i) { 1.0 } else { 0.0 },
         );
         let (b, rho0, gamma) = (self.b, self.rho0, self.gamma);
-        let pressure = |rho: f32| {
-            let r = rho / rho0;
-            let rg = if gamma == 7.0 {
-                let r2 = r * r;
-                r2 * r2 * r2 * r
-            } else {
-                r.powf(gamma)
-            };
-            b * (rg - 1.0)
-        };
         w.p.resize(n, 0.0);
         w.inv_rho.resize(n, 0.0);
         let rho = &w.rho;
@@ -244,7 +227,7 @@ impl Solver {
             .enumerate()
             .with_min_len(4096)
             .for_each(|(k, (p, ir))| {
-                *p = pressure(rho[k]);
+                *p = tait(rho[k], rho0, b, gamma);
                 *ir = 1.0 / rho[k];
             });
         self.timers.neighbour_list += t.elapsed();
@@ -464,11 +447,19 @@ impl Solver {
             quantity,
         })
     }
+}
 
-    /// Particles of a kind still in the simulation.
-    pub fn count(&self, kind: ParticleKind) -> usize {
-        self.state.kind.iter().filter(|&&k| k == kind).count()
-    }
+/// Tait's equation of state, p = b ((rho / rho0)^gamma - 1), with gamma = 7 by multiplications.
+#[inline]
+pub fn tait(rho: f32, rho0: f32, b: f32, gamma: f32) -> f32 {
+    let r = rho / rho0;
+    let rg = if gamma == 7.0 {
+        let r2 = r * r;
+        r2 * r2 * r2 * r
+    } else {
+        r.powf(gamma)
+    };
+    b * (rg - 1.0)
 }
 
 /// out[k] = f(order[k]), in parallel, reusing out's allocation.
