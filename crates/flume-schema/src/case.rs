@@ -576,7 +576,17 @@ impl Case {
         if let Some(c) = coefh {
             self.resolution.coefh = c;
         }
-        self.validate()?;
+        self.validate().map_err(|mut e| {
+            let overridden = match e.field.as_deref() {
+                Some("resolution.dp") => dp.is_some(),
+                Some("resolution.coefh") => coefh.is_some(),
+                _ => false,
+            };
+            if overridden {
+                e.message += " (the value given on the command line)";
+            }
+            e
+        })?;
         Ok(self)
     }
 
