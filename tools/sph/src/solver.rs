@@ -337,31 +337,24 @@ impl Solver {
         let rho0 = self.rho0;
         let hf = half as f32;
         let dim3 = self.dim3;
-        (
-            &mut s.x, &mut s.y, &mut s.z, &mut s.vx, &mut s.vy, &mut s.vz, &mut s.rho,
-        )
-            .into_par_iter()
-            .zip(s.kind.par_iter())
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), kind))| {
-                let o = out[rank[i] as usize];
-                if kind.is_boundary() {
-                    *rho = (*rho + hf * o[3]).max(rho0);
-                    return;
-                }
-                *x += half * *vx as f64;
-                if dim3 {
-                    *y += half * *vy as f64;
-                }
-                *z += half * *vz as f64;
-                *vx += hf * o[0];
-                if dim3 {
-                    *vy += hf * o[1];
-                }
-                *vz += hf * o[2];
-                *rho += hf * o[3];
-            });
+        s.par_update(|i, p| {
+            let o = out[rank[i] as usize];
+            if p.kind.is_boundary() {
+                *p.rho = (*p.rho + hf * o[3]).max(rho0);
+                return;
+            }
+            *p.x += half * *p.vx as f64;
+            if dim3 {
+                *p.y += half * *p.vy as f64;
+            }
+            *p.z += half * *p.vz as f64;
+            *p.vx += hf * o[0];
+            if dim3 {
+                *p.vy += hf * o[1];
+            }
+            *p.vz += hf * o[2];
+            *p.rho += hf * o[3];
+        });
     }
 
     fn corrector(&mut self, dt: f64) {
@@ -372,36 +365,29 @@ impl Solver {
         let dtf = dt as f32;
         let dim3 = self.dim3;
         let (x0, y0, z0, v0, rs) = (&self.x0, &self.y0, &self.z0, &self.v0, &self.rho_start);
-        (
-            &mut s.x, &mut s.y, &mut s.z, &mut s.vx, &mut s.vy, &mut s.vz, &mut s.rho,
-        )
-            .into_par_iter()
-            .zip(s.kind.par_iter())
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), kind))| {
-                let o = out[rank[i] as usize];
-                // Density: rho+ = rho (2 - e) / (2 + e) with e = -Drho' / rho' dt.
-                let e = -(o[3] / *rho) * dtf;
-                let new_rho = rs[i] * (2.0 - e) / (2.0 + e);
-                if kind.is_boundary() {
-                    *rho = new_rho.max(rho0);
-                    return;
-                }
-                *rho = new_rho;
-                let v = v0[i];
-                let nvx = v[0] + dtf * o[0];
-                let nvy = if dim3 { v[1] + dtf * o[1] } else { 0.0 };
-                let nvz = v[2] + dtf * o[2];
-                *x = x0[i] + dt * 0.5 * (v[0] + nvx) as f64;
-                if dim3 {
-                    *y = y0[i] + dt * 0.5 * (v[1] + nvy) as f64;
-                }
-                *z = z0[i] + dt * 0.5 * (v[2] + nvz) as f64;
-                *vx = nvx;
-                *vy = nvy;
-                *vz = nvz;
-            });
+        s.par_update(|i, p| {
+            let o = out[rank[i] as usize];
+            // Density: rho+ = rho (2 - e) / (2 + e) with e = -Drho' / rho' dt.
+            let e = -(o[3] / *p.rho) * dtf;
+            let new_rho = rs[i] * (2.0 - e) / (2.0 + e);
+            if p.kind.is_boundary() {
+                *p.rho = new_rho.max(rho0);
+                return;
+            }
+            *p.rho = new_rho;
+            let v = v0[i];
+            let nvx = v[0] + dtf * o[0];
+            let nvy = if dim3 { v[1] + dtf * o[1] } else { 0.0 };
+            let nvz = v[2] + dtf * o[2];
+            *p.x = x0[i] + dt * 0.5 * (v[0] + nvx) as f64;
+            if dim3 {
+                *p.y = y0[i] + dt * 0.5 * (v[1] + nvy) as f64;
+            }
+            *p.z = z0[i] + dt * 0.5 * (v[2] + nvz) as f64;
+            *p.vx = nvx;
+            *p.vy = nvy;
+            *p.vz = nvz;
+        });
     }
 
     /// NaN or Inf, a density out of the band, or a speed over the limit.

@@ -59,6 +59,39 @@ impl State {
         self.mass.iter().map(|&m| m as f64).sum()
     }
 
+    /// Updates every particle in parallel through `f(index, particle)`.
+    pub fn par_update(&mut self, f: impl Fn(usize, ParticleMut<'_>) + Sync + Send) {
+        use rayon::prelude::*;
+        (
+            &mut self.x,
+            &mut self.y,
+            &mut self.z,
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.vz,
+            &mut self.rho,
+        )
+            .into_par_iter()
+            .zip(self.kind.par_iter())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), &kind))| {
+                f(
+                    i,
+                    ParticleMut {
+                        x,
+                        y,
+                        z,
+                        vx,
+                        vy,
+                        vz,
+                        rho,
+                        kind,
+                    },
+                )
+            });
+    }
+
     /// Applies a permutation: new particle s is old particle perm[s]. `scratch` avoids allocation.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut Scratch) {
         fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
@@ -103,6 +136,18 @@ impl State {
         keep(&mut self.id, gone);
         before - self.len()
     }
+}
+
+/// One particle's integrated fields, for `State::par_update`.
+pub struct ParticleMut<'a> {
+    pub x: &'a mut f64,
+    pub y: &'a mut f64,
+    pub z: &'a mut f64,
+    pub vx: &'a mut f32,
+    pub vy: &'a mut f32,
+    pub vz: &'a mut f32,
+    pub rho: &'a mut f32,
+    pub kind: ParticleKind,
 }
 
 /// Reusable buffers for reordering (sized once, reused every time).
