@@ -26,6 +26,24 @@ where
     result
 }
 
+/// Atomically for a writer that wants a path (a plotting backend): `make` writes a temporary
+/// sibling with the same extension, which is renamed into place only if it succeeded.
+pub fn write_path_atomic<E>(path: &Path, make: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E>
+where
+    E: From<io::Error>,
+{
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = temp_sibling(path).with_extension(ext);
+    let r = make(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(E::from));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
 /// Writes bytes atomically.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic(path, |w| w.write_all(bytes))

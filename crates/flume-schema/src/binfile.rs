@@ -29,7 +29,9 @@ pub enum BinError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: not a {what} file (magic bytes {found:?}, expected {expected:?})")]
+    #[error(
+        "{path}: not recognised as the {what} file it should be (magic bytes {found:?}, expected {expected:?})"
+    )]
     Magic {
         path: PathBuf,
         what: &'static str,
@@ -184,7 +186,10 @@ mod tests {
         let mut wrong = bytes.clone();
         wrong[0] = b'X';
         let e = from_bytes::<Vec<f64>>(K, p, &wrong).unwrap_err();
-        assert!(e.to_string().contains("not a test file"), "{e}");
+        assert!(
+            e.to_string().contains("not recognised as the test file"),
+            "{e}"
+        );
 
         let e = from_bytes::<Vec<f64>>(K, p, b"FLU").unwrap_err();
         assert!(matches!(e, BinError::Magic { .. }));

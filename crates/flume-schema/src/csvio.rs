@@ -130,6 +130,16 @@ impl Table {
     }
 }
 
+/// Writes to standard output through `fill`, buffered; a reader that stops early (`| head`)
+/// is not an error. For the stages' `--dump` of a binary file as its CSV twin.
+pub fn write_stdout(fill: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
+    let mut out = io::BufWriter::new(io::stdout().lock());
+    match fill(&mut out).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(()),
+        r => r,
+    }
+}
+
 /// Writes one CSV row of numbers in shortest round-trip form.
 pub fn write_row(w: &mut dyn Write, values: &[f64]) -> io::Result<()> {
     let mut first = true;

@@ -159,14 +159,8 @@ fn hull(output: &Path) -> Result<()> {
 
 fn dump(path: &Path) -> Result<()> {
     let set = ParticleSet::read(path)?;
-    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    match set
-        .write_csv(&mut out)
-        .and_then(|()| std::io::Write::flush(&mut out))
-    {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => r.context("writing CSV to standard output"),
-    }
+    flume_schema::csvio::write_stdout(|w| set.write_csv(w))
+        .context("writing CSV to standard output")
 }
 
 /// The rows of summary.csv.

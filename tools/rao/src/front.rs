@@ -131,9 +131,10 @@ pub fn run(args: &FrontArgs) -> Result<()> {
         .plot
         .clone()
         .unwrap_or_else(|| args.run.join("front.png"));
-    let tmp = png.with_extension("tmp.png");
-    draw(&tmp, &rows, &case.name).map_err(anyhow::Error::msg)?;
-    std::fs::rename(&tmp, &png).with_context(|| format!("writing {}", png.display()))?;
+    flume_schema::atomic::write_path_atomic(&png, |tmp| {
+        draw(tmp, &rows, &case.name).map_err(anyhow::Error::msg)
+    })
+    .with_context(|| format!("writing {}", png.display()))?;
     Ok(())
 }
 

@@ -92,10 +92,10 @@ pub fn run(args: &Args) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.plot {
-        // Draw to a temporary sibling, then rename: the PNG appears whole or not at all.
-        let tmp = p.with_extension("tmp.png");
-        plot::draw(&tmp, &rows).map_err(anyhow::Error::msg)?;
-        std::fs::rename(&tmp, p).with_context(|| format!("writing {}", p.display()))?;
+        flume_schema::atomic::write_path_atomic(p, |tmp| {
+            plot::draw(tmp, &rows).map_err(anyhow::Error::msg)
+        })
+        .with_context(|| format!("writing {}", p.display()))?;
     }
     eprint!("{md}");
     Ok(())

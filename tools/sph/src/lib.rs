@@ -139,15 +139,8 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let mut solver = Solver::new(&case, &initial);
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
-    let (mut next_snap, mut snaps, mut next_chk) = (
-        0.0f64,
-        0u64,
-        if out.checkpoint_interval > 0.0 {
-            out.checkpoint_interval
-        } else {
-            f64::INFINITY
-        },
-    );
+    let (mut next_snap, mut snaps) = (0.0f64, 0u64);
+    let mut next_chk = output::next_multiple(0.0, out.checkpoint_interval);
     let (mut particle_steps, mut wall_before) = (0.0f64, 0.0f64);
     let chk_path = dir.join("checkpoint.bin");
     if args.resume {
@@ -227,8 +220,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
             let t = Instant::now();
             output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, &initial, out.vtk)?;
             snaps += 1;
-            next_snap =
-                ((solver.time / out.snapshot_interval).floor() + 1.0) * out.snapshot_interval;
+            next_snap = output::next_multiple(solver.time, out.snapshot_interval);
             solver.timers.output += t.elapsed();
         }
         let interrupted = stop.load(Ordering::SeqCst);
@@ -236,11 +228,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         // A checkpoint on schedule, on a signal, and at the end (to extend a run with --resume).
         if interrupted || done || solver.time + 1e-12 >= next_chk {
             let t = Instant::now();
-            let following = if out.checkpoint_interval > 0.0 {
-                ((solver.time / out.checkpoint_interval).floor() + 1.0) * out.checkpoint_interval
-            } else {
-                f64::INFINITY
-            };
+            let following = output::next_multiple(solver.time, out.checkpoint_interval);
             Checkpoint {
                 case: case.name.clone(),
                 dp: initial.dp,

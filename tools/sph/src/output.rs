@@ -16,6 +16,16 @@ pub const CHECKPOINT: Kind = Kind {
     what: "sph checkpoint",
 };
 
+/// The first multiple of `interval` after `time`: outputs fall on the interval's grid whatever
+/// the time steps. Infinity for interval 0 (never).
+pub fn next_multiple(time: f64, interval: f64) -> f64 {
+    if interval > 0.0 {
+        ((time / interval).floor() + 1.0) * interval
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Everything needed to continue a run exactly where it stopped.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {

@@ -126,16 +126,7 @@ pub fn wave_record(case: &Case, out: &Output) -> Vec<(&'static str, String)> {
 
 fn dump(path: &Path) -> Result<()> {
     let grid = InletGrid::read(path)?;
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    match grid
-        .write_csv(&mut out)
-        .and_then(|()| std::io::Write::flush(&mut out))
-    {
-        // A reader that stops early (`| head`) is not an error.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => r.context("writing CSV to standard output"),
-    }
+    csvio::write_stdout(|w| grid.write_csv(w)).context("writing CSV to standard output")
 }
 
 pub fn run(args: &Args) -> Result<()> {

@@ -113,7 +113,7 @@ impl Effect for Gauges {
             self.rows.push(row);
             // The next sample time on the interval's grid after now (0: every step).
             self.next = if self.interval > 0.0 {
-                ((s.time / self.interval).floor() + 1.0) * self.interval
+                crate::output::next_multiple(s.time, self.interval)
             } else {
                 s.time
             };
