@@ -1,6 +1,6 @@
 //! The solver benchmark: a 3D dam break (a water column in a closed box, DBC walls with the
 //! layers a kernel support needs) run for a fixed number of steps at several coefh, printing
-//! particles, neighbours per particle, steps, wall time, particle-steps per second and the
+//! particles, neighbours per fluid particle, steps, wall time, particle-steps per second and the
 //! breakdown of the step. Run it alone on the machine (`make bench`).
 
 use crate::solver::Solver;
@@ -43,7 +43,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "{:>6} {:>10} {:>11} {:>6} {:>9} {:>16} {:>9} {:>9} {:>9} {:>9}",
         "coefh",
         "particles",
-        "neighbours",
+        "nb_fluid",
         "steps",
         "wall_s",
         "particle_steps/s",

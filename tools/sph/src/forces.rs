@@ -56,8 +56,11 @@ pub struct Work {
     pub fluid_f: Vec<f32>,
     /// Results per sorted particle: ax, ay, az, drho/dt, max |mu| (for the viscous time step).
     pub out: Vec<[f32; 5]>,
-    /// Neighbours within the support, per sorted particle (for the run log).
+    /// Neighbours within the support, per sorted particle (for the run log): every neighbour of
+    /// a fluid particle, the fluid neighbours of a boundary particle.
     pub neighbours: Vec<u16>,
+    /// The blocks of the pair loop, rebuilt at each evaluation.
+    pub blocks: Vec<Block>,
 }
 
 /// Cells per kernel support (cell size 2h / CELLS_PER_SUPPORT) and the cells searched each way.
@@ -95,61 +98,118 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     let mut nb = std::mem::take(&mut work.neighbours);
     out.resize(n, [0.0; 5]);
     nb.resize(n, 0);
+    build_blocks(&mut work.blocks, grid);
     let w = &*work;
-    out.par_iter_mut()
-        .zip(nb.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(s, (o, k))| {
-            let (r, count) = particle::<D3, DIFF>(s, w, grid, sc);
-            *o = r;
-            *k = count;
-        });
+    let out_at = Disjoint(out.as_mut_ptr());
+    let nb_at = Disjoint(nb.as_mut_ptr());
+    w.blocks.par_iter().with_min_len(8).for_each(|b| {
+        let (res, count) = if b.fluid {
+            block::<D3, DIFF, true>(b, w, grid, sc)
+        } else {
+            block::<D3, DIFF, false>(b, w, grid, sc)
+        };
+        let s = b.begin as usize;
+        for l in 0..b.len as usize {
+            // SAFETY: the blocks partition 0..n into disjoint ranges (build_blocks), so each
+            // sorted index is written by exactly one block, and `out`, `nb` hold n entries.
+            unsafe {
+                *out_at.at(s + l) = res[l];
+                *nb_at.at(s + l) = count[l];
+            }
+        }
+    });
     work.out = out;
     work.neighbours = nb;
 }
 
-#[inline(always)]
-fn particle<const D3: bool, const DIFF: u8>(
-    s: usize,
-    w: &Work,
-    g: &Grid,
-    sc: &Scheme,
-) -> ([f32; 5], u16) {
-    if w.fluid[s] {
-        particle_side::<D3, DIFF, true>(s, w, g, sc)
-    } else {
-        particle_side::<D3, DIFF, false>(s, w, g, sc)
+/// A pointer into an output array whose blocks are written by different threads, each to its own
+/// range.
+struct Disjoint<T>(*mut T);
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+impl<T> Disjoint<T> {
+    /// # Safety
+    /// `k` in bounds, and no other thread writes or reads index `k` meanwhile.
+    #[inline(always)]
+    unsafe fn at(&self, k: usize) -> *mut T {
+        unsafe { self.0.add(k) }
     }
 }
 
-/// One particle's sums; FLUID: the particle is fluid (momentum and diffusion), else a boundary
-/// particle (continuity only).
+/// Up to LANES consecutive sorted particles of one cell and one kind: the unit of the pair loop.
+#[derive(Debug, Clone, Copy)]
+pub struct Block {
+    pub begin: u32,
+    pub len: u32,
+    pub cell: u32,
+    pub fluid: bool,
+}
+
+/// Cuts every cell's fluid and boundary ranges into blocks of at most LANES particles. The
+/// vector only grows when the particle count does.
+fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
+    blocks.clear();
+    for c in 0..g.cells() {
+        let (a, b) = g.cell_range(c);
+        let (_, f) = g.fluid_range(c);
+        for (lo, hi, fluid) in [(a, f, true), (f, b, false)] {
+            let mut s = lo;
+            while s < hi {
+                let len = LANES.min(hi - s);
+                blocks.push(Block {
+                    begin: s as u32,
+                    len: len as u32,
+                    cell: c as u32,
+                    fluid,
+                });
+                s += len;
+            }
+        }
+    }
+}
+
+/// The sums of one block of particles (the lanes), over the candidates of the cells around it
+/// taken one at a time: each lane has its own accumulators and the candidate's data is the same
+/// for all lanes, so the compiler vectorises across the lanes (sqrt, division and all) with no
+/// scalar tail. Branch-free: outside the support q clamps to 0 and so does every term; a
+/// particle meets itself with r = 0 and v_ab = 0, which zero its terms too.
+///
+/// FLUID: the block is fluid (momentum and diffusion against every neighbour), else boundary
+/// particles, which only need the continuity sum over their fluid neighbours (the wall-wall
+/// terms vanish: both velocities are zero).
 #[inline(always)]
-fn particle_side<const D3: bool, const DIFF: u8, const FLUID: bool>(
-    s: usize,
+fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
+    b: &Block,
     w: &Work,
     g: &Grid,
     sc: &Scheme,
-) -> ([f32; 5], u16) {
-    let i = g.order[s] as usize;
-    let c = g.cell_of[i] as usize;
+) -> ([[f32; 5]; LANES], [u16; LANES]) {
+    let s = b.begin as usize;
+    let len = b.len as usize;
+    let n = w.x.len();
+    // Lanes past the block read the particles after it (or repeat the last one at the end of
+    // the arrays); their sums are computed and dropped.
+    let lanes = |v: &[f32]| -> [f32; LANES] {
+        if s + LANES <= n {
+            v[s..s + LANES].try_into().unwrap()
+        } else {
+            std::array::from_fn(|l| v[(s + l).min(n - 1)])
+        }
+    };
+    let (xi, yi, zi) = (lanes(&w.x), lanes(&w.y), lanes(&w.z));
+    let (vxi, vyi, vzi) = (lanes(&w.vx), lanes(&w.vy), lanes(&w.vz));
+    let (rhoi, pi, iri) = (lanes(&w.rho), lanes(&w.p), lanes(&w.inv_rho));
+    // The block's bounding box: cells and rows of cells farther than the support from it are
+    // skipped, and each row is cut to the cells the support reaches.
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for l in 0..len {
+        for (k, v) in [xi[l], yi[l], zi[l]].into_iter().enumerate() {
+            lo[k] = lo[k].min(v);
+            hi[k] = hi[k].max(v);
+        }
+    }
+    let c = b.cell as usize;
     let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
-    let cx = c % nx;
-    let cy = (c / nx) % ny;
-    let cz = c / (nx * ny);
-    let (xi, yi, zi) = (w.x[s], w.y[s], w.z[s]);
-    let (vxi, vyi, vzi) = (w.vx[s], w.vy[s], w.vz[s]);
-    let (rhoi, pi, inv_rhoi) = (w.rho[s], w.p[s], w.inv_rho[s]);
-    let (mut ax, mut ay, mut az, mut drho, mut mu_max) = (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
-    let mut count = 0u32;
-    let (mut lane_ax, mut lane_ay, mut lane_az) =
-        ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
-    let (mut lane_drho, mut lane_mu, mut lane_count) =
-        ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
-    // Cells are the support wide: search one cell each way, skip the rows of cells whose (y, z)
-    // distance alone exceeds the support, and within a row take only the cells the support's
-    // chord reaches.
+    let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
     let cell = g.cell as f32;
     let inv_cell = 1.0 / cell;
     let (y0, y1) = if D3 {
@@ -158,11 +218,12 @@ fn particle_side<const D3: bool, const DIFF: u8, const FLUID: bool>(
         (0, 0)
     };
     let (z0, z1) = (cz.saturating_sub(REACH), (cz + REACH).min(nz - 1));
+    let mut acc = [[0.0f32; LANES]; 6];
     for cz2 in z0..=z1 {
-        let dzc = gap(zi, cz2 as f32 * cell, cell);
+        let dzc = gap(lo[2], hi[2], cz2 as f32 * cell, cell);
         for cy2 in y0..=y1 {
             let dyc = if D3 {
-                gap(yi, cy2 as f32 * cell, cell)
+                gap(lo[1], hi[1], cy2 as f32 * cell, cell)
             } else {
                 0.0
             };
@@ -171,102 +232,118 @@ fn particle_side<const D3: bool, const DIFF: u8, const FLUID: bool>(
                 continue;
             }
             let rx = rest.sqrt();
-            let x0 = (((xi - rx) * inv_cell).floor().max(0.0) as usize)
+            let x0 = (((lo[0] - rx) * inv_cell).floor().max(0.0) as usize)
                 .min(nx - 1)
                 .max(cx.saturating_sub(REACH));
-            let x1 = (((xi + rx) * inv_cell).floor().max(0.0) as usize)
+            let x1 = (((hi[0] + rx) * inv_cell).floor().max(0.0) as usize)
                 .min(nx - 1)
                 .min(cx + REACH);
             if x1 < x0 {
                 continue;
             }
             let row = (cz2 * ny + cy2) * nx;
-            let a = g.start[row + x0] as usize;
-            let b = g.start[row + x1 + 1] as usize;
-            let len = b - a;
-            let (xs, ys, zs) = (&w.x[a..b], &w.y[a..b], &w.z[a..b]);
-            let (vxs, vys, vzs) = (&w.vx[a..b], &w.vy[a..b], &w.vz[a..b]);
-            let (rhos, ps, ms, fl, irs) = (
-                &w.rho[a..b],
-                &w.p[a..b],
-                &w.m[a..b],
-                &w.fluid_f[a..b],
-                &w.inv_rho[a..b],
-            );
-            assert!(xs.len() == len && ys.len() == len && zs.len() == len && vxs.len() == len);
-            assert!(vys.len() == len && vzs.len() == len && rhos.len() == len && ps.len() == len);
-            assert!(ms.len() == len && fl.len() == len && irs.len() == len);
-            // Candidates in blocks of LANES, each lane with its own accumulators: no lane
-            // depends on another, so the compiler vectorises the block (sqrt, division and
-            // all). Branch-free: outside the support q clamps to 0 and so does every term; the
-            // particle itself has r = 0 and v_ab = 0, which zero its terms too.
-            let mut k = 0;
-            while k + LANES <= len {
-                // Fixed-size blocks: no bounds checks inside, so the lanes vectorise.
-                let blk = |v: &[f32]| -> [f32; LANES] { v[k..k + LANES].try_into().unwrap() };
-                let (bx, by, bz) = (blk(xs), blk(ys), blk(zs));
-                let (bvx, bvy, bvz) = (blk(vxs), blk(vys), blk(vzs));
-                let (brho, bp, bir, bm, bfl) = (blk(rhos), blk(ps), blk(irs), blk(ms), blk(fl));
-                for l in 0..LANES {
-                    let t = pair::<D3, DIFF, FLUID>(
-                        sc,
-                        [xi - bx[l], if D3 { yi - by[l] } else { 0.0 }, zi - bz[l]],
-                        [
-                            vxi - bvx[l],
-                            if D3 { vyi - bvy[l] } else { 0.0 },
-                            vzi - bvz[l],
-                        ],
-                        (rhoi, pi, inv_rhoi),
-                        (brho[l], bp[l], bir[l], bm[l], bfl[l]),
-                    );
-                    lane_ax[l] += t[0];
-                    lane_ay[l] += t[1];
-                    lane_az[l] += t[2];
-                    lane_drho[l] += t[3];
-                    lane_mu[l] = if t[4] > lane_mu[l] { t[4] } else { lane_mu[l] };
-                    lane_count[l] += t[5];
-                }
-                k += LANES;
-            }
-            for j in k..len {
-                let t = pair::<D3, DIFF, FLUID>(
+            if FLUID {
+                let (a, e) = g.cells_range(row + x0, row + x1);
+                candidates::<D3, DIFF, FLUID>(
                     sc,
-                    [xi - xs[j], if D3 { yi - ys[j] } else { 0.0 }, zi - zs[j]],
-                    [
-                        vxi - vxs[j],
-                        if D3 { vyi - vys[j] } else { 0.0 },
-                        vzi - vzs[j],
-                    ],
-                    (rhoi, pi, inv_rhoi),
-                    (rhos[j], ps[j], irs[j], ms[j], fl[j]),
+                    w,
+                    a,
+                    e,
+                    (xi, yi, zi),
+                    (vxi, vyi, vzi),
+                    (rhoi, pi, iri),
+                    &mut acc,
                 );
-                ax += t[0];
-                ay += t[1];
-                az += t[2];
-                drho += t[3];
-                mu_max = mu_max.max(t[4]);
-                count += t[5] as u32;
+            } else {
+                for cx2 in x0..=x1 {
+                    let (a, e) = g.fluid_range(row + cx2);
+                    candidates::<D3, DIFF, FLUID>(
+                        sc,
+                        w,
+                        a,
+                        e,
+                        (xi, yi, zi),
+                        (vxi, vyi, vzi),
+                        (rhoi, pi, iri),
+                        &mut acc,
+                    );
+                }
             }
         }
     }
-    for l in 0..LANES {
-        ax += lane_ax[l];
-        ay += lane_ay[l];
-        az += lane_az[l];
-        drho += lane_drho[l];
-        mu_max = mu_max.max(lane_mu[l]);
-        count += lane_count[l] as u32;
+    let gravity = if FLUID { sc.gravity } else { [0.0; 3] };
+    let res = std::array::from_fn(|l| {
+        [
+            acc[0][l] + gravity[0],
+            acc[1][l] + gravity[1],
+            acc[2][l] + gravity[2],
+            acc[3][l],
+            acc[4][l],
+        ]
+    });
+    // A fluid particle counted itself (boundary blocks only see fluid candidates).
+    let own = if FLUID { 1 } else { 0 };
+    let count =
+        std::array::from_fn(|l| (acc[5][l] as u32).saturating_sub(own).min(u16::MAX as u32) as u16);
+    (res, count)
+}
+
+/// Adds the candidates a..e (sorted indices) to the lanes' sums: ax, ay, az, drho/dt, max |mu|,
+/// neighbour count.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn candidates<const D3: bool, const DIFF: u8, const FLUID: bool>(
+    sc: &Scheme,
+    w: &Work,
+    a: usize,
+    e: usize,
+    pos: ([f32; LANES], [f32; LANES], [f32; LANES]),
+    vel: ([f32; LANES], [f32; LANES], [f32; LANES]),
+    thermo: ([f32; LANES], [f32; LANES], [f32; LANES]),
+    acc: &mut [[f32; LANES]; 6],
+) {
+    let len = e - a;
+    let (xs, ys, zs) = (&w.x[a..e], &w.y[a..e], &w.z[a..e]);
+    let (vxs, vys, vzs) = (&w.vx[a..e], &w.vy[a..e], &w.vz[a..e]);
+    let (rhos, ps, ms, fl, irs) = (
+        &w.rho[a..e],
+        &w.p[a..e],
+        &w.m[a..e],
+        &w.fluid_f[a..e],
+        &w.inv_rho[a..e],
+    );
+    // Equal lengths, stated once, so that the loop below has no bounds checks.
+    assert!(xs.len() == len && ys.len() == len && zs.len() == len && vxs.len() == len);
+    assert!(vys.len() == len && vzs.len() == len && rhos.len() == len && ps.len() == len);
+    assert!(ms.len() == len && fl.len() == len && irs.len() == len);
+    let (xi, yi, zi) = pos;
+    let (vxi, vyi, vzi) = vel;
+    let (rhoi, pi, iri) = thermo;
+    let [ax, ay, az, drho, mu, count] = acc;
+    for j in 0..len {
+        let (xj, yj, zj) = (xs[j], ys[j], zs[j]);
+        let (vxj, vyj, vzj) = (vxs[j], vys[j], vzs[j]);
+        let bj = (rhos[j], ps[j], irs[j], ms[j], fl[j]);
+        for l in 0..LANES {
+            let t = pair::<D3, DIFF, FLUID>(
+                sc,
+                [xi[l] - xj, if D3 { yi[l] - yj } else { 0.0 }, zi[l] - zj],
+                [
+                    vxi[l] - vxj,
+                    if D3 { vyi[l] - vyj } else { 0.0 },
+                    vzi[l] - vzj,
+                ],
+                (rhoi[l], pi[l], iri[l]),
+                bj,
+            );
+            ax[l] += t[0];
+            ay[l] += t[1];
+            az[l] += t[2];
+            drho[l] += t[3];
+            mu[l] = if t[4] > mu[l] { t[4] } else { mu[l] };
+            count[l] += t[5];
+        }
     }
-    if FLUID {
-        ax += sc.gravity[0];
-        ay += sc.gravity[1];
-        az += sc.gravity[2];
-    }
-    // The count included the particle itself.
-    (
-        [ax, ay, az, drho, mu_max],
-        count.saturating_sub(1).min(u16::MAX as u32) as u16,
-    )
 }
 
 /// One pair's contributions to particle a: (ax, ay, az, drho/dt, -mu for the viscous time step,
@@ -314,13 +391,13 @@ fn pair<const D3: bool, const DIFF: u8, const FLUID: bool>(
     [kf * d[0], kf * d[1], kf * d[2], drho, -mu * inside, inside]
 }
 
-/// Distance from coordinate v to the interval [lo, lo + width] (0 inside).
+/// Distance between the intervals [lo, hi] and [c, c + width] (0 where they overlap).
 #[inline(always)]
-fn gap(v: f32, lo: f32, width: f32) -> f32 {
-    if v < lo {
-        lo - v
-    } else if v > lo + width {
-        v - lo - width
+fn gap(lo: f32, hi: f32, c: f32, width: f32) -> f32 {
+    if hi < c {
+        c - hi
+    } else if lo > c + width {
+        lo - c - width
     } else {
         0.0
     }

@@ -1,13 +1,17 @@
-//! Cell-linked list: cells of size 2h over a fixed box, a counting sort of the particles by cell
-//! into `order`, and `start[c]..start[c + 1]` the sorted range of cell c. Rebuilt before every
-//! force evaluation (O(N), no allocation: every buffer is sized once).
+//! Cell-linked list: cells of size 2h over a fixed box and a counting sort of the particles by
+//! cell into `order`; inside a cell the fluid comes first and the boundary particles after it, so
+//! that a boundary particle, which only needs fluid neighbours, reads them as one range per cell.
+//! `start[2c]..start[2c + 2]` is the sorted range of cell c and `start[2c + 1]` the first boundary
+//! particle in it. Rebuilt before every force evaluation (O(N), no allocation: every buffer is
+//! sized once).
 
 pub struct Grid {
     pub lo: [f64; 3],
     pub cell: f64,
     /// Cells along x, y, z (y is 1 in 2D).
     pub n: [usize; 3],
-    /// Sorted range of each cell; one extra entry at the end.
+    /// Sorted range of each cell and of its fluid part: cell c is `start[2c]..start[2c + 2]`,
+    /// its fluid `start[2c]..start[2c + 1]`; one extra entry at the end.
     pub start: Vec<u32>,
     /// Particle indices sorted by cell.
     pub order: Vec<u32>,
@@ -34,16 +38,37 @@ impl Grid {
             lo,
             cell,
             n,
-            start: vec![0; ncell + 1],
+            start: vec![0; 2 * ncell + 1],
             order: Vec::with_capacity(capacity),
             rank: Vec::with_capacity(capacity),
             cell_of: Vec::with_capacity(capacity),
-            counts: vec![0; ncell],
+            counts: vec![0; 2 * ncell],
         }
     }
 
     pub fn cells(&self) -> usize {
         self.n[0] * self.n[1] * self.n[2]
+    }
+
+    /// Sorted range of cell c.
+    #[inline]
+    pub fn cell_range(&self, c: usize) -> (usize, usize) {
+        (self.start[2 * c] as usize, self.start[2 * c + 2] as usize)
+    }
+
+    /// Sorted range of the fluid in cell c.
+    #[inline]
+    pub fn fluid_range(&self, c: usize) -> (usize, usize) {
+        (self.start[2 * c] as usize, self.start[2 * c + 1] as usize)
+    }
+
+    /// Sorted range of the cells first..=last (consecutive indices).
+    #[inline]
+    pub fn cells_range(&self, first: usize, last: usize) -> (usize, usize) {
+        (
+            self.start[2 * first] as usize,
+            self.start[2 * last + 2] as usize,
+        )
     }
 
     /// Cell coordinates of a point, or None outside the grid.
@@ -100,9 +125,15 @@ impl GridGeom {
 }
 
 impl Grid {
-    /// Sorts particles by cell. Every position must be inside the grid (the caller removes the
-    /// ones that are not first).
-    pub fn sort(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
+    /// Sorts particles by cell, fluid before the particles `boundary` names in each cell. Every
+    /// position must be inside the grid (the caller removes the ones that are not first).
+    pub fn sort(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        z: &[f64],
+        boundary: impl Fn(usize) -> bool + Sync,
+    ) {
         let np = x.len();
         self.cell_of.resize(np, 0);
         self.order.resize(np, 0);
@@ -123,8 +154,10 @@ impl Grid {
                     ) as u32;
                 });
         }
+        // Sort key: 2 cell + (1 for a boundary particle).
+        let key = |i: usize| 2 * self.cell_of[i] as usize + boundary(i) as usize;
         for i in 0..np {
-            self.counts[self.cell_of[i] as usize] += 1;
+            self.counts[key(i)] += 1;
         }
         let mut acc = 0u32;
         for c in 0..self.counts.len() {
@@ -136,7 +169,7 @@ impl Grid {
         let nc = self.counts.len();
         self.counts.copy_from_slice(&self.start[..nc]);
         for i in 0..np {
-            let c = self.cell_of[i] as usize;
+            let c = key(i);
             let s = self.counts[c];
             self.order[s as usize] = i as u32;
             self.rank[i] = s;

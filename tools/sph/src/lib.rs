@@ -103,6 +103,17 @@ pub fn init_threads(threads: Option<usize>) {
     }
 }
 
+/// Runs `work` on one of the pool's threads. A parallel loop started from outside the pool hands
+/// its job over and sleeps until a worker has finished it (a thread wake-up, tens of
+/// microseconds on a virtual machine); a step starts about fifteen of them, which made the
+/// bookkeeping of a 9 000-particle 2D run cost as much as its pair loop. Started from a worker,
+/// the same loops split and join without sleeping.
+pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    let mut result = None;
+    rayon::scope(|_| result = Some(work()));
+    result.expect("rayon::scope runs its closure")
+}
+
 /// Runs a case into `dir`. The caller maps the outcome to an exit code.
 pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let case_path = args.case.as_ref().expect("clap requires a case");

@@ -5,10 +5,10 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args = sph::Args::parse();
     sph::init_threads(args.threads);
-    let result = match &args.command {
+    let result = sph::on_pool(|| match &args.command {
         Some(Command::Bench(b)) => sph::bench::run(b).map(|()| Outcome::Completed),
         None => sph::simulate(&args, sph::stop_flag()),
-    };
+    });
     match result {
         Ok(Outcome::Completed) => ExitCode::SUCCESS,
         Ok(Outcome::Interrupted) => {

@@ -187,7 +187,7 @@ pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
             format!("{:.1}", log.particle_steps / log.wall.max(1e-9)),
         ),
         (
-            "neighbours_per_particle".into(),
+            "neighbours_per_fluid_particle".into(),
             format!("{:.2}", s.mean_neighbours()),
         ),
         ("force_evaluations".into(), s.timers.evaluations.to_string()),

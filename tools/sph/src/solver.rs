@@ -179,10 +179,18 @@ impl Solver {
     fn remove_escaped(&mut self) {
         let g = &self.grid;
         let s = &self.state;
-        self.gone.clear();
-        self.gone
-            .extend((0..s.len()).map(|i| g.coords([s.x[i], s.y[i], s.z[i]]).is_none()));
-        if self.gone.iter().any(|&b| b) {
+        self.gone.resize(s.len(), false);
+        let escaped = self
+            .gone
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .map(|(i, out)| {
+                *out = g.coords([s.x[i], s.y[i], s.z[i]]).is_none();
+                *out as usize
+            })
+            .sum::<usize>();
+        if escaped > 0 {
             let n = self.state.remove(&self.gone);
             self.removed += n as u64;
         }
@@ -193,7 +201,7 @@ impl Solver {
         let t = self.timers.start();
         self.remove_escaped();
         let s = &self.state;
-        self.grid.sort(&s.x, &s.y, &s.z);
+        self.grid.sort(&s.x, &s.y, &s.z, |i| !s.is_fluid(i));
         let n = s.len();
         let w = &mut self.work;
         let order = &self.grid.order;
@@ -237,13 +245,20 @@ impl Solver {
         self.timers.evaluations += 1;
     }
 
-    /// Mean neighbours per particle at the last evaluation.
+    /// Mean neighbours (of every kind) per fluid particle at the last evaluation. Boundary
+    /// particles are left out: the pair loop only visits their fluid neighbours.
     pub fn mean_neighbours(&self) -> f64 {
-        let nb = &self.work.neighbours;
-        if nb.is_empty() {
+        let (sum, count) = self
+            .work
+            .neighbours
+            .iter()
+            .zip(&self.work.fluid)
+            .filter(|(_, f)| **f)
+            .fold((0u64, 0u64), |(s, c), (&k, _)| (s + k as u64, c + 1));
+        if count == 0 {
             0.0
         } else {
-            nb.iter().map(|&k| k as f64).sum::<f64>() / nb.len() as f64
+            sum as f64 / count as f64
         }
     }
 
@@ -270,7 +285,9 @@ impl Solver {
     }
 
     /// One Symplectic step; `before_integration` lets effects adjust the accelerations after each
-    /// force evaluation (stage 0: predictor, 1: corrector).
+    /// force evaluation (stage 0: predictor, 1: corrector). Call it from the thread pool
+    /// (`crate::on_pool`) where speed matters: from outside, each of its parallel loops hands its
+    /// work over to the pool and sleeps until it is done.
     pub fn advance(
         &mut self,
         mut before_integration: impl FnMut(&mut Solver, u8),
@@ -279,7 +296,7 @@ impl Solver {
             let t = self.timers.start();
             self.remove_escaped();
             let s = &self.state;
-            self.grid.sort(&s.x, &s.y, &s.z);
+            self.grid.sort(&s.x, &s.y, &s.z, |i| !s.is_fluid(i));
             let order = std::mem::take(&mut self.grid.order);
             self.state.permute(&order, &mut self.scratch);
             self.grid.order = order;
