@@ -1,6 +1,8 @@
 //! The pair loop: momentum (symmetric pressure term, Monaghan artificial viscosity, gravity) and
-//! continuity (with density diffusion), evaluated for each particle from its own side over the
-//! 3^D cells around it, on f32 copies of the state in cell order.
+//! continuity (with density diffusion), evaluated for each particle from its own side, on f32
+//! copies of the state in cell order. Particles go in blocks of LANES consecutive ones of one row
+//! of cells; a block meets the candidates of the cells within the support of its bounding box
+//! one at a time, each lane accumulating its own sums.
 //!
 //!   dv_a/dt = - sum_b m_b ((p_a + p_b) / (rho_a rho_b) + Pi_ab) grad_a W_ab + g
 //!   drho_a/dt = sum_b m_b v_ab . grad_a W_ab + delta h c0 sum_b 2 (rho_ab - rho^H_ab) F_ab
@@ -14,6 +16,7 @@
 //! fluid at rest feels none. Diffusion acts between fluid particles only; boundary particles
 //! (DBC walls) gain density from the fluid around them and push it back through their pressure.
 
+use crate::disjoint::Disjoint;
 use crate::grid::Grid;
 use flume_schema::case::DiffusionKind;
 use rayon::prelude::*;
@@ -63,11 +66,16 @@ pub struct Work {
     pub blocks: Vec<Block>,
 }
 
-/// Cells per kernel support (cell size 2h / CELLS_PER_SUPPORT) and the cells searched each way.
-pub const CELLS_PER_SUPPORT: usize = 1;
-const REACH: usize = CELLS_PER_SUPPORT;
+/// Cells per kernel support (2h): cells of h. A block searches the cells within the support of
+/// its bounding box, so finer cells follow the support closer, but a block of LANES consecutive
+/// particles of a row then stretches along the row, which widens its box. Measured
+/// (docs/performance.md): 3D benchmark at coefh 1.0, 9.0e5 particle-steps/s with cells of h
+/// against 6.3e5 with 2h and 6.2e5 with 2h/3; 2D dam break (first 0.1 s), 8.0 s with h against
+/// 8.6 s with 2h and 12.9 s with 2h/3.
+pub const CELLS_PER_SUPPORT: usize = 2;
 
-/// Candidates per block of the vectorised pair loop.
+/// Particles per block: the lanes of the vectorised pair loop (8 f32 = one 256-bit vector;
+/// 16 lanes in 512-bit vectors measured the same).
 const LANES: usize = 8;
 
 const DIFF_NONE: u8 = 0;
@@ -100,8 +108,8 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     nb.resize(n, 0);
     build_blocks(&mut work.blocks, grid);
     let w = &*work;
-    let out_at = Disjoint(out.as_mut_ptr());
-    let nb_at = Disjoint(nb.as_mut_ptr());
+    let out_at = Disjoint::new(&mut out);
+    let nb_at = Disjoint::new(&mut nb);
     w.blocks.par_iter().with_min_len(8).for_each(|b| {
         let (res, count) = if b.fluid {
             block::<D3, DIFF, true>(b, w, grid, sc)
@@ -113,8 +121,8 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
             // SAFETY: the blocks partition 0..n into disjoint ranges (build_blocks), so each
             // sorted index is written by exactly one block, and `out`, `nb` hold n entries.
             unsafe {
-                *out_at.at(s + l) = res[l];
-                *nb_at.at(s + l) = count[l];
+                out_at.write(s + l, res[l]);
+                nb_at.write(s + l, count[l]);
             }
         }
     });
@@ -122,43 +130,31 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     work.neighbours = nb;
 }
 
-/// A pointer into an output array whose blocks are written by different threads, each to its own
-/// range.
-struct Disjoint<T>(*mut T);
-unsafe impl<T: Send> Sync for Disjoint<T> {}
-impl<T> Disjoint<T> {
-    /// # Safety
-    /// `k` in bounds, and no other thread writes or reads index `k` meanwhile.
-    #[inline(always)]
-    unsafe fn at(&self, k: usize) -> *mut T {
-        unsafe { self.0.add(k) }
-    }
-}
-
-/// Up to LANES consecutive sorted particles of one cell and one kind: the unit of the pair loop.
+/// Up to LANES consecutive sorted particles of one row of cells and one kind: the unit of the
+/// pair loop.
 #[derive(Debug, Clone, Copy)]
 pub struct Block {
     pub begin: u32,
     pub len: u32,
-    pub cell: u32,
     pub fluid: bool,
 }
 
-/// Cuts every cell's fluid and boundary ranges into blocks of at most LANES particles. The
-/// vector only grows when the particle count does.
+/// Cuts every row's fluid and boundary ranges into blocks of at most LANES particles (along x,
+/// so a block spans about 1.5 h x h x h). The vector only grows when the particle count does.
 fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
     blocks.clear();
-    for c in 0..g.cells() {
-        let (a, b) = g.cell_range(c);
-        let (_, f) = g.fluid_range(c);
-        for (lo, hi, fluid) in [(a, f, true), (f, b, false)] {
+    let last = g.n[0] - 1;
+    for row in 0..g.rows() {
+        for ((lo, hi), fluid) in [
+            (g.fluid_span(row, 0, last), true),
+            (g.boundary_span(row, 0, last), false),
+        ] {
             let mut s = lo;
             while s < hi {
                 let len = LANES.min(hi - s);
                 blocks.push(Block {
                     begin: s as u32,
                     len: len as u32,
-                    cell: c as u32,
                     fluid,
                 });
                 s += len;
@@ -198,8 +194,7 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
     let (xi, yi, zi) = (lanes(&w.x), lanes(&w.y), lanes(&w.z));
     let (vxi, vyi, vzi) = (lanes(&w.vx), lanes(&w.vy), lanes(&w.vz));
     let (rhoi, pi, iri) = (lanes(&w.rho), lanes(&w.p), lanes(&w.inv_rho));
-    // The block's bounding box: cells and rows of cells farther than the support from it are
-    // skipped, and each row is cut to the cells the support reaches.
+    // The block's bounding box, from which the cells searched follow.
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
     for l in 0..len {
         for (k, v) in [xi[l], yi[l], zi[l]].into_iter().enumerate() {
@@ -207,17 +202,18 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
             hi[k] = hi[k].max(v);
         }
     }
-    let c = b.cell as usize;
     let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
-    let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
     let cell = g.cell as f32;
     let inv_cell = 1.0 / cell;
-    let (y0, y1) = if D3 {
-        (cy.saturating_sub(REACH), (cy + REACH).min(ny - 1))
-    } else {
-        (0, 0)
+    let support = sc.support2.sqrt();
+    // The cells within the support of the box along one axis, clamped to the grid.
+    let reach = |k: usize, n: usize| -> (usize, usize) {
+        let a = ((lo[k] - support) * inv_cell).floor().max(0.0) as usize;
+        let b = ((hi[k] + support) * inv_cell).floor().max(0.0) as usize;
+        (a.min(n - 1), b.min(n - 1))
     };
-    let (z0, z1) = (cz.saturating_sub(REACH), (cz + REACH).min(nz - 1));
+    let (y0, y1) = if D3 { reach(1, ny) } else { (0, 0) };
+    let (z0, z1) = reach(2, nz);
     let mut acc = [[0.0f32; LANES]; 6];
     for cz2 in z0..=z1 {
         let dzc = gap(lo[2], hi[2], cz2 as f32 * cell, cell);
@@ -227,23 +223,26 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
             } else {
                 0.0
             };
+            // Rows whose (y, z) distance alone exceeds the support are skipped, and each row is
+            // cut to the cells that the support's chord reaches.
             let rest = sc.support2 - dzc * dzc - dyc * dyc;
             if rest <= 0.0 {
                 continue;
             }
             let rx = rest.sqrt();
-            let x0 = (((lo[0] - rx) * inv_cell).floor().max(0.0) as usize)
-                .min(nx - 1)
-                .max(cx.saturating_sub(REACH));
-            let x1 = (((hi[0] + rx) * inv_cell).floor().max(0.0) as usize)
-                .min(nx - 1)
-                .min(cx + REACH);
-            if x1 < x0 {
-                continue;
-            }
-            let row = (cz2 * ny + cy2) * nx;
-            if FLUID {
-                let (a, e) = g.cells_range(row + x0, row + x1);
+            let x0 = (((lo[0] - rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
+            let x1 = (((hi[0] + rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
+            let row = cz2 * ny + cy2;
+            let spans = [
+                Some(g.fluid_span(row, x0, x1)),
+                // Boundary particles only need fluid candidates.
+                if FLUID {
+                    Some(g.boundary_span(row, x0, x1))
+                } else {
+                    None
+                },
+            ];
+            for (a, e) in spans.into_iter().flatten() {
                 candidates::<D3, DIFF, FLUID>(
                     sc,
                     w,
@@ -254,20 +253,6 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
                     (rhoi, pi, iri),
                     &mut acc,
                 );
-            } else {
-                for cx2 in x0..=x1 {
-                    let (a, e) = g.fluid_range(row + cx2);
-                    candidates::<D3, DIFF, FLUID>(
-                        sc,
-                        w,
-                        a,
-                        e,
-                        (xi, yi, zi),
-                        (vxi, vyi, vzi),
-                        (rhoi, pi, iri),
-                        &mut acc,
-                    );
-                }
             }
         }
     }

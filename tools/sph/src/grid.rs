@@ -1,24 +1,26 @@
-//! Cell-linked list: cells of size 2h over a fixed box and a counting sort of the particles by
-//! cell into `order`; inside a cell the fluid comes first and the boundary particles after it, so
-//! that a boundary particle, which only needs fluid neighbours, reads them as one range per cell.
-//! `start[2c]..start[2c + 2]` is the sorted range of cell c and `start[2c + 1]` the first boundary
-//! particle in it. Rebuilt before every force evaluation (O(N), no allocation: every buffer is
-//! sized once).
+//! Cell-linked list: cells of size h over a fixed box and a counting sort of the particles into
+//! `order`, row of cells by row of cells (a row: the cells along x at one (y, z)). Inside a row
+//! the fluid comes first, by cell along x, then the boundary particles, by cell along x: the
+//! fluid of any run of cells in a row is one contiguous range, and so are its boundary
+//! particles, so a boundary particle (which only needs fluid neighbours) and a fluid particle
+//! read their candidates as one or two ranges a row. Sort key of a particle in cell
+//! (x, row) = (row, kind, x); `start[key]..start[key + 1]` is the sorted range of a key. Rebuilt
+//! before every force evaluation (O(N), no allocation: every buffer is sized once).
 
 pub struct Grid {
     pub lo: [f64; 3],
     pub cell: f64,
     /// Cells along x, y, z (y is 1 in 2D).
     pub n: [usize; 3],
-    /// Sorted range of each cell and of its fluid part: cell c is `start[2c]..start[2c + 2]`,
-    /// its fluid `start[2c]..start[2c + 1]`; one extra entry at the end.
+    /// Sorted range of each key ((row, kind, x), see the module header); one extra entry at
+    /// the end.
     pub start: Vec<u32>,
     /// Particle indices sorted by cell.
     pub order: Vec<u32>,
     /// Sorted position of each particle (inverse of `order`).
     pub rank: Vec<u32>,
-    /// Cell of each particle.
-    pub cell_of: Vec<u32>,
+    /// Sort key of each particle.
+    pub key_of: Vec<u32>,
     counts: Vec<u32>,
 }
 
@@ -41,7 +43,7 @@ impl Grid {
             start: vec![0; 2 * ncell + 1],
             order: Vec::with_capacity(capacity),
             rank: Vec::with_capacity(capacity),
-            cell_of: Vec::with_capacity(capacity),
+            key_of: Vec::with_capacity(capacity),
             counts: vec![0; 2 * ncell],
         }
     }
@@ -50,25 +52,23 @@ impl Grid {
         self.n[0] * self.n[1] * self.n[2]
     }
 
-    /// Sorted range of cell c.
-    #[inline]
-    pub fn cell_range(&self, c: usize) -> (usize, usize) {
-        (self.start[2 * c] as usize, self.start[2 * c + 2] as usize)
+    /// Rows of cells (cells along y times cells along z).
+    pub fn rows(&self) -> usize {
+        self.n[1] * self.n[2]
     }
 
-    /// Sorted range of the fluid in cell c.
+    /// Sorted range of the fluid in cells x0..=x1 of a row.
     #[inline]
-    pub fn fluid_range(&self, c: usize) -> (usize, usize) {
-        (self.start[2 * c] as usize, self.start[2 * c + 1] as usize)
+    pub fn fluid_span(&self, row: usize, x0: usize, x1: usize) -> (usize, usize) {
+        let k = 2 * row * self.n[0];
+        (self.start[k + x0] as usize, self.start[k + x1 + 1] as usize)
     }
 
-    /// Sorted range of the cells first..=last (consecutive indices).
+    /// Sorted range of the boundary particles in cells x0..=x1 of a row.
     #[inline]
-    pub fn cells_range(&self, first: usize, last: usize) -> (usize, usize) {
-        (
-            self.start[2 * first] as usize,
-            self.start[2 * last + 2] as usize,
-        )
+    pub fn boundary_span(&self, row: usize, x0: usize, x1: usize) -> (usize, usize) {
+        let k = (2 * row + 1) * self.n[0];
+        (self.start[k + x0] as usize, self.start[k + x1 + 1] as usize)
     }
 
     /// Cell coordinates of a point, or None outside the grid.
@@ -135,45 +135,44 @@ impl Grid {
         boundary: impl Fn(usize) -> bool + Sync,
     ) {
         let np = x.len();
-        self.cell_of.resize(np, 0);
+        self.key_of.resize(np, 0);
         self.order.resize(np, 0);
         self.rank.resize(np, 0);
-        self.counts.iter_mut().for_each(|c| *c = 0);
+        self.counts.fill(0);
         {
             use rayon::prelude::*;
             let (lo, cell, n) = (self.lo, self.cell, self.n);
             let g = GridGeom { lo, cell, n };
-            self.cell_of
+            // Sort key: (row, kind, x), kind 1 for a boundary particle.
+            self.key_of
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(4096)
-                .for_each(|(i, c)| {
-                    *c = g.index(
-                        g.coords([x[i], y[i], z[i]])
-                            .expect("particle outside the grid"),
-                    ) as u32;
+                .for_each(|(i, k)| {
+                    let c = g
+                        .coords([x[i], y[i], z[i]])
+                        .expect("particle outside the grid");
+                    let row = c[2] * n[1] + c[1];
+                    *k = ((2 * row + boundary(i) as usize) * n[0] + c[0]) as u32;
                 });
         }
-        // Sort key: 2 cell + (1 for a boundary particle).
-        let key = |i: usize| 2 * self.cell_of[i] as usize + boundary(i) as usize;
-        for i in 0..np {
-            self.counts[key(i)] += 1;
+        for &k in &self.key_of {
+            self.counts[k as usize] += 1;
         }
         let mut acc = 0u32;
-        for c in 0..self.counts.len() {
-            self.start[c] = acc;
-            acc += self.counts[c];
+        for (s, &c) in self.start.iter_mut().zip(&self.counts) {
+            *s = acc;
+            acc += c;
         }
-        self.start[self.counts.len()] = acc;
-        // Stable placement: within a cell, particles keep their index order (deterministic).
-        let nc = self.counts.len();
-        self.counts.copy_from_slice(&self.start[..nc]);
-        for i in 0..np {
-            let c = key(i);
-            let s = self.counts[c];
-            self.order[s as usize] = i as u32;
-            self.rank[i] = s;
-            self.counts[c] += 1;
+        let nk = self.counts.len();
+        self.start[nk] = acc;
+        // Stable placement: within a key, particles keep their index order (deterministic).
+        self.counts.copy_from_slice(&self.start[..nk]);
+        for (i, &k) in self.key_of.iter().enumerate() {
+            let s = &mut self.counts[k as usize];
+            self.order[*s as usize] = i as u32;
+            self.rank[i] = *s;
+            *s += 1;
         }
     }
 }

@@ -1,6 +1,7 @@
 //! sph: the weakly compressible SPH solver of the flume (docs/solver.md).
 
 pub mod bench;
+mod disjoint;
 pub mod effects;
 pub mod forces;
 pub mod grid;
