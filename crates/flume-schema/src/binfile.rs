@@ -24,10 +24,12 @@ pub struct Kind {
 
 #[derive(Debug, thiserror::Error)]
 pub enum BinError {
-    #[error("{path}: {source}")]
+    /// The I/O error is part of the message, not a `source`: a chain printed with `{:#}` would
+    /// say it twice.
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error(
         "{path}: not recognised as the {what} file it should be (magic bytes {found:?}, expected {expected:?})"
@@ -141,17 +143,17 @@ pub fn from_bytes<T: DeserializeOwned>(
 
 /// Writes `value` to `path` atomically.
 pub fn write<T: Serialize>(kind: Kind, path: &Path, value: &T) -> Result<(), BinError> {
-    crate::atomic::write_bytes_atomic(path, &to_bytes(kind, value)).map_err(|source| BinError::Io {
+    crate::atomic::write_bytes_atomic(path, &to_bytes(kind, value)).map_err(|error| BinError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
 /// Reads a file written by [`write`], refusing another kind, another version or a truncated file.
 pub fn read<T: DeserializeOwned>(kind: Kind, path: &Path) -> Result<T, BinError> {
-    let bytes = std::fs::read(path).map_err(|source| BinError::Io {
+    let bytes = std::fs::read(path).map_err(|error| BinError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     from_bytes(kind, path, &bytes)
 }

@@ -26,11 +26,6 @@ pub enum InletError {
     Csv(#[from] CsvError),
     #[error("{path}: not a regular grid: {message}")]
     Grid { path: String, message: String },
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

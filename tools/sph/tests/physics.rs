@@ -95,11 +95,13 @@ fn dam_break_front_matches_martin_and_moyce() {
     let mut s = Solver::new(&case, &particles(&case));
     let m0 = s.state.total_mass();
     let scale = (2.0 * G / a).sqrt();
-    // Martin and Moyce's early front is delayed by the gate's lifting and its whole run slowed by
-    // the side walls of their narrow tank, neither of which a 2D model has: the model leads the
-    // experiment by up to about 17 % early and by about 8 % late (docs/validation.md). Their
-    // 2.25 in series also jumps from z* = 4.94 to 5.88 between t* = 4.03 and 4.42, faster than
-    // the ideal-fluid front can move (dz*/dt* = 2): scatter. So: within 10 % after that
+    // Martin and Moyce's early front is retarded by the release of the column (the model's is
+    // free at once) and their whole run slowed by viscosity, surface tension and the side walls
+    // of a narrow tank, which a 2D inviscid model has none of: their two column sizes themselves
+    // differ by up to 9.4 %, and refining the model moves its front further ahead (towards the
+    // inviscid limit), by 13-16 % early and 4-9 % late (docs/validation.md). Their 2.25 in
+    // series also jumps from z* = 4.94 to 5.88 between t* = 4.03 and 4.42, faster than the
+    // ideal-fluid front can move (dz*/dt* = 2): scatter. So: within 10 % after that
     // (t* >= 4.45), within 20 % from t* = 1, and never faster than Ritter's ideal-fluid front,
     // z* = 1 + 2 t*.
     let (mut worst_late, mut worst_all) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
