@@ -140,9 +140,13 @@ pub struct Block {
 }
 
 /// Cuts every row's fluid and boundary ranges into blocks of at most LANES particles (along x,
-/// so a block spans about 1.5 h x h x h). The vector only grows when the particle count does.
+/// so a block spans about 1.5 h x h x h).
 fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
     blocks.clear();
+    // At most one partly filled block per range: reserving that bound once keeps the vector
+    // from growing when the particles spread over more rows.
+    let n = g.order.len();
+    blocks.reserve(n / LANES + 2 * g.rows());
     let last = g.n[0] - 1;
     for row in 0..g.rows() {
         for ((lo, hi), fluid) in [
