@@ -39,6 +39,32 @@ fn sph(case: &Path, dir: &Path, extra: &[&str]) -> Output {
 }
 
 #[test]
+fn one_thread_and_two_give_the_same_bits() {
+    // Each particle's sums run over its candidates in a fixed order whatever thread computes
+    // them, and the reductions are max/min: the thread count changes nothing.
+    let root = tempfile::tempdir().unwrap();
+    let (case, a) = folder(root.path(), "a");
+    let (_, b) = folder(root.path(), "b");
+    for (dir, threads) in [(&a, "1"), (&b, "2")] {
+        let run = sph(&case, dir, &["--max-steps", "80", "--threads", threads]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    let ca = Checkpoint::read(&a.join("checkpoint.bin")).unwrap();
+    let cb = Checkpoint::read(&b.join("checkpoint.bin")).unwrap();
+    assert_eq!(ca.step, 80);
+    assert_eq!(ca.time.to_bits(), cb.time.to_bits());
+    assert_eq!(ca.state, cb.state, "bitwise the same particles");
+    assert_eq!(
+        std::fs::read(a.join("gauges.csv")).unwrap(),
+        std::fs::read(b.join("gauges.csv")).unwrap()
+    );
+}
+
+#[test]
 fn resume_is_bitwise_identical() {
     let root = tempfile::tempdir().unwrap();
     let (case, a) = folder(root.path(), "a");
