@@ -1,6 +1,6 @@
 //! Writes into one array from several threads, each thread to its own indices: the pair loop's
-//! blocks and the gather of the working copy fill many arrays at the same indices in one
-//! parallel pass, which safe slices cannot express without one pass per array.
+//! blocks write their results into ranges that only the grid knows, which safe slices cannot
+//! split without a list of sub-slices built (and allocated) every evaluation.
 
 /// A pointer to the elements of a slice that outlives every write through it.
 pub(crate) struct Disjoint<T> {

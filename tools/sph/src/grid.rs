@@ -19,8 +19,8 @@ pub struct Grid {
     pub order: Vec<u32>,
     /// Sorted position of each particle (inverse of `order`).
     pub rank: Vec<u32>,
-    /// Sort key of each particle.
-    pub key_of: Vec<u32>,
+    /// Sort key of each particle (OUTSIDE for a particle outside the grid).
+    key_of: Vec<u32>,
     counts: Vec<u32>,
 }
 
@@ -48,10 +48,6 @@ impl Grid {
         }
     }
 
-    pub fn cells(&self) -> usize {
-        self.n[0] * self.n[1] * self.n[2]
-    }
-
     /// Rows of cells (cells along y times cells along z).
     pub fn rows(&self) -> usize {
         self.n[1] * self.n[2]
@@ -69,27 +65,6 @@ impl Grid {
     pub fn boundary_span(&self, row: usize, x0: usize, x1: usize) -> (usize, usize) {
         let k = (2 * row + 1) * self.n[0];
         (self.start[k + x0] as usize, self.start[k + x1 + 1] as usize)
-    }
-
-    /// Cell coordinates of a point, or None outside the grid.
-    #[inline]
-    pub fn coords(&self, p: [f64; 3]) -> Option<[usize; 3]> {
-        GridGeom {
-            lo: self.lo,
-            cell: self.cell,
-            n: self.n,
-        }
-        .coords(p)
-    }
-
-    #[inline]
-    pub fn index(&self, c: [usize; 3]) -> usize {
-        GridGeom {
-            lo: self.lo,
-            cell: self.cell,
-            n: self.n,
-        }
-        .index(c)
     }
 }
 
@@ -117,23 +92,22 @@ impl GridGeom {
         }
         Some(c)
     }
-
-    #[inline]
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
-    }
 }
 
+/// The sort key of a particle outside the grid.
+const OUTSIDE: u32 = u32::MAX;
+
 impl Grid {
-    /// Sorts particles by cell, fluid before the particles `boundary` names in each cell. Every
-    /// position must be inside the grid (the caller removes the ones that are not first).
+    /// Sorts particles by cell, in each row the fluid before the particles `boundary` names.
+    /// Returns how many particles are outside the grid: if any, nothing is sorted, and the caller
+    /// removes them (`mark_outside`) and sorts again.
     pub fn sort(
         &mut self,
         x: &[f64],
         y: &[f64],
         z: &[f64],
         boundary: impl Fn(usize) -> bool + Sync,
-    ) {
+    ) -> usize {
         let np = x.len();
         self.key_of.resize(np, 0);
         self.order.resize(np, 0);
@@ -144,17 +118,26 @@ impl Grid {
             let (lo, cell, n) = (self.lo, self.cell, self.n);
             let g = GridGeom { lo, cell, n };
             // Sort key: (row, kind, x), kind 1 for a boundary particle.
-            self.key_of
+            let outside = self
+                .key_of
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(4096)
-                .for_each(|(i, k)| {
-                    let c = g
-                        .coords([x[i], y[i], z[i]])
-                        .expect("particle outside the grid");
-                    let row = c[2] * n[1] + c[1];
-                    *k = ((2 * row + boundary(i) as usize) * n[0] + c[0]) as u32;
-                });
+                .map(|(i, k)| match g.coords([x[i], y[i], z[i]]) {
+                    Some(c) => {
+                        let row = c[2] * n[1] + c[1];
+                        *k = ((2 * row + boundary(i) as usize) * n[0] + c[0]) as u32;
+                        0
+                    }
+                    None => {
+                        *k = OUTSIDE;
+                        1
+                    }
+                })
+                .sum::<usize>();
+            if outside > 0 {
+                return outside;
+            }
         }
         for &k in &self.key_of {
             self.counts[k as usize] += 1;
@@ -174,5 +157,13 @@ impl Grid {
             self.rank[i] = *s;
             *s += 1;
         }
+        0
+    }
+
+    /// After a `sort` that found particles outside the grid: `gone[i]` says whether particle i
+    /// is one of them.
+    pub fn mark_outside(&self, gone: &mut Vec<bool>) {
+        gone.clear();
+        gone.extend(self.key_of.iter().map(|&k| k == OUTSIDE));
     }
 }

@@ -175,33 +175,26 @@ impl Solver {
         tait(rho, self.rho0, self.b, self.gamma)
     }
 
-    /// Removes particles outside the grid (they left the domain), counting them.
-    fn remove_escaped(&mut self) {
-        let g = &self.grid;
-        let s = &self.state;
-        self.gone.resize(s.len(), false);
-        let escaped = self
-            .gone
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(4096)
-            .map(|(i, out)| {
-                *out = g.coords([s.x[i], s.y[i], s.z[i]]).is_none();
-                *out as usize
-            })
-            .sum::<usize>();
-        if escaped > 0 {
+    /// Sorts the particles by cell, first removing (and counting) those outside the grid: they
+    /// left the domain.
+    fn sort_by_cell(&mut self) {
+        fn sort(g: &mut Grid, s: &State) -> usize {
+            g.sort(&s.x, &s.y, &s.z, |i| !s.is_fluid(i))
+        }
+        if sort(&mut self.grid, &self.state) > 0 {
+            self.grid.mark_outside(&mut self.gone);
             let n = self.state.remove(&self.gone);
             self.removed += n as u64;
+            let left = sort(&mut self.grid, &self.state);
+            assert_eq!(left, 0, "the particles left are inside the grid");
         }
     }
 
     /// Sorts by cell, gathers the f32 working copy and runs the pair loop.
     pub fn evaluate(&mut self) {
         let t = self.timers.start();
-        self.remove_escaped();
+        self.sort_by_cell();
         let s = &self.state;
-        self.grid.sort(&s.x, &s.y, &s.z, |i| !s.is_fluid(i));
         let n = s.len();
         let w = &mut self.work;
         let order = &self.grid.order;
@@ -294,9 +287,7 @@ impl Solver {
     ) -> Result<f64, BlowUp> {
         if self.step.is_multiple_of(REORDER_INTERVAL) && !self.state.is_empty() {
             let t = self.timers.start();
-            self.remove_escaped();
-            let s = &self.state;
-            self.grid.sort(&s.x, &s.y, &s.z, |i| !s.is_fluid(i));
+            self.sort_by_cell();
             let order = std::mem::take(&mut self.grid.order);
             self.state.permute(&order, &mut self.scratch);
             self.grid.order = order;
