@@ -141,6 +141,23 @@ pub fn from_bytes<T: DeserializeOwned>(
     Ok(value)
 }
 
+/// A 64-bit fingerprint of a value's encoding (FNV-1a): equal values give equal fingerprints
+/// on every machine and run, so a checkpoint can tell whether the case or the particles it was
+/// made from have changed. Not cryptographic.
+pub fn fingerprint<T: Serialize>(value: &T) -> u64 {
+    fnv1a(&encode(value).expect("serialising plain data into memory cannot fail"))
+}
+
+/// FNV-1a, 64 bits.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
 /// Writes `value` to `path` atomically.
 pub fn write<T: Serialize>(kind: Kind, path: &Path, value: &T) -> Result<(), BinError> {
     crate::atomic::write_bytes_atomic(path, &to_bytes(kind, value)).map_err(|error| BinError::Io {
@@ -195,5 +212,16 @@ mod tests {
 
         let e = from_bytes::<Vec<f64>>(K, p, b"FLU").unwrap_err();
         assert!(matches!(e, BinError::Magic { .. }));
+    }
+
+    #[test]
+    fn fingerprints_tell_values_apart() {
+        // The FNV-1a test vectors.
+        assert_eq!(fnv1a(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
+        let a = fingerprint(&vec![1.0f64, 2.0]);
+        assert_eq!(a, fingerprint(&vec![1.0f64, 2.0]));
+        assert_ne!(a, fingerprint(&vec![1.0f64, 2.0000001]));
+        assert_ne!(a, fingerprint(&vec![2.0f64, 1.0]));
     }
 }

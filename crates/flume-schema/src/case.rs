@@ -730,13 +730,28 @@ impl Case {
         })
     }
 
-    /// The smallest c0 the Mach limit allows: 10 times the fastest expected speed, the larger
-    /// of U0 plus the wave's orbital speed and sqrt(g H_fluid) (hydrostatic column, dam break).
-    pub fn c0_min(&self) -> f64 {
+    /// The fastest speed the scene is expected to reach [m/s]: U0 plus the wave's orbital
+    /// speed in a flume, and the front of a collapsing fluid block, 2 sqrt(g H) with H its top
+    /// above the domain's bottom (Ritter's ideal dam-break front, which a released column
+    /// approaches), whichever is larger.
+    pub fn fastest_speed(&self) -> f64 {
         let wave = self.resolved_wave().map_or(0.0, |w| w.orbital_speed());
         let flow = self.current_u0().abs() + wave;
+        let zi = self.dimension as usize - 1;
+        let front = self
+            .fluid_block
+            .iter()
+            .map(|b| 2.0 * (self.fluid.gravity * (b.max[zi] - self.domain.z[0]).max(0.0)).sqrt())
+            .fold(0.0, f64::max);
+        flow.max(front)
+    }
+
+    /// The smallest c0 the Mach limit allows: 10 times the fastest expected speed, and at
+    /// least 10 sqrt(g H_fluid), so that the hydrostatic compression rho0 g H / (rho0 c0^2) of
+    /// the deepest water stays under 1 % even where nothing moves.
+    pub fn c0_min(&self) -> f64 {
         let column = (self.fluid.gravity * self.fluid_height()).sqrt();
-        MACH_FACTOR * flow.max(column)
+        MACH_FACTOR * self.fastest_speed().max(column)
     }
 
     /// The speed of sound in use: the case's c0, or [`Case::c0_min`].
@@ -920,7 +935,8 @@ impl Case {
                 return Err(issue(
                     "fluid.c0",
                     format!(
-                        "= {c0}: below {min:.2} m/s, 10 times the fastest expected speed (Mach < 0.1 keeps density variations under 1 %)"
+                        "= {c0}: below {min:.2} m/s, 10 times the fastest expected speed ({:.2} m/s: current plus orbital speed, or a collapsing column's front 2 sqrt(g H)) and 10 sqrt(g H) of the deepest water (Mach < 0.1 keeps density variations under 1 %)",
+                        self.fastest_speed()
                     ),
                 ));
             }

@@ -35,6 +35,8 @@ pub struct Table {
     pub path: String,
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
+    /// Line in the file of each row (comment lines and blank lines counted).
+    pub lines: Vec<usize>,
 }
 
 impl Table {
@@ -74,10 +76,27 @@ impl Table {
             let rec = rec.map_err(io_err)?;
             rows.push(rec.iter().map(str::to_string).collect());
         }
+        // The csv reader's own line numbers lose count across comment lines. Rows are one line
+        // each in these files: the lines that are neither blank nor comments, after the header.
+        let mut lines: Vec<usize> = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| {
+                let t = l.trim();
+                !t.is_empty() && !t.starts_with('#')
+            })
+            .map(|(k, _)| k + 1)
+            .skip(1)
+            .collect();
+        if lines.len() != rows.len() {
+            // A quoted cell spans lines: no line numbers rather than wrong ones.
+            lines.clear();
+        }
         Ok(Table {
             path: name.to_string(),
             header,
             rows,
+            lines,
         })
     }
 
@@ -96,9 +115,10 @@ impl Table {
         self.header.iter().any(|h| h == column)
     }
 
-    /// Line in the file of data row `i` (the header is line 1; comment lines are not counted).
+    /// Line in the file of data row `i`, as an editor numbers it (comment and blank lines
+    /// counted); for a file with cells over several lines, the row's place after the header.
     pub fn line_of(&self, i: usize) -> usize {
-        i + 2
+        self.lines.get(i).copied().unwrap_or(i + 2)
     }
 
     /// A numeric column; empty cells and non-numbers are errors naming the line.
@@ -109,12 +129,16 @@ impl Table {
             .enumerate()
             .map(|(i, r)| {
                 let cell = r.get(c).map(String::as_str).unwrap_or("");
-                cell.parse::<f64>().map_err(|_| CsvError::BadNumber {
-                    path: self.path.clone(),
-                    line: self.line_of(i),
-                    column: column.to_string(),
-                    value: cell.to_string(),
-                })
+                // Rust parses "NaN" and "inf": a stage never takes them as data.
+                match cell.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(CsvError::BadNumber {
+                        path: self.path.clone(),
+                        line: self.line_of(i),
+                        column: column.to_string(),
+                        value: cell.to_string(),
+                    }),
+                }
             })
             .collect()
     }
@@ -226,5 +250,22 @@ impl Table {
         self.str_column(column)
             .map(|c| c.iter().map(|s| s.parse().ok()).collect())
             .unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_line_an_editor_shows() {
+        let text = "# a comment\nx_m,y_m\n# another\n1,2\n\n# third\n3,oops\n4,NaN\n";
+        let t = Table::parse(text, "t.csv").unwrap();
+        assert_eq!(t.lines, [4, 7, 8]);
+        let e = t.f64_column("y_m").unwrap_err().to_string();
+        assert!(e.starts_with("t.csv:7:") && e.contains("oops"), "{e}");
+        let t = Table::parse("x_m\n1\ninf\n", "u.csv").unwrap();
+        let e = t.f64_column("x_m").unwrap_err().to_string();
+        assert!(e.starts_with("u.csv:3:") && e.contains("inf"), "{e}");
     }
 }

@@ -265,6 +265,14 @@ impl ParticleSet {
             path: format!("{}:{}", t.path, t.line_of(i)),
             message,
         };
+        // Dimension, dp and h come from the rows: a file without rows has none of them (it
+        // would read as a 3D set with dp 0).
+        if x.is_empty() {
+            return Err(ParticleError::Invalid {
+                path: t.path.clone(),
+                message: "no particles (the CSV has a header and no rows)".to_string(),
+            });
+        }
         let mut set = ParticleSet {
             dimension: dim.first().copied().unwrap_or(3.0) as u8,
             dp: dp.first().copied().unwrap_or(0.0),
@@ -348,5 +356,14 @@ mod tests {
         s.write_csv(&mut f).unwrap();
         drop(f);
         assert_eq!(ParticleSet::read(&c).unwrap(), s);
+    }
+
+    #[test]
+    fn a_particle_csv_without_rows_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = dir.path().join("particles.csv");
+        std::fs::write(&c, format!("{}\n", CSV_HEADER.join(","))).unwrap();
+        let e = ParticleSet::read(&c).unwrap_err().to_string();
+        assert!(e.contains("no particles"), "{e}");
     }
 }

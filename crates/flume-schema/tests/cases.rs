@@ -298,3 +298,28 @@ fn wave_accepts_any_consistent_parameter_pair() {
     let ks = dispersion_kappa(2.0, 0.3, g, Dispersion::Finite);
     assert!((g * ks * (ks * 0.3).tanh() - 4.0).abs() < 1e-10 && ks > 4.0 / g);
 }
+
+#[test]
+fn c0_covers_a_collapsing_columns_front() {
+    // A 0.2 m column on a dry bed: 10 sqrt(g H) = 14.0 m/s would do for the water at rest, but
+    // the released front runs at up to 2 sqrt(g H) = 2.80 m/s, so c0 must reach 28.0 m/s.
+    let text = |c0: f64| {
+        format!(
+            "version = 1\nname = \"db\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+             [fluid]\nc0 = {c0}\n[domain]\nx = [0.0, 1.6]\nz = [0.0, 0.4]\nstill_water = false\n\
+             [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.2]\n[time]\nend = 1.0\n"
+        )
+    };
+    let e = try_text(&text(20.0)).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("fluid.c0"), "{e}");
+    assert!(e.to_string().contains("28.01"), "{e}");
+    let ok = try_text(&text(28.1)).unwrap();
+    let front = 2.0 * (9.81f64 * 0.2).sqrt();
+    assert!((ok.fastest_speed() - front).abs() < 1e-12);
+    assert!((ok.c0_min() - 10.0 * front).abs() < 1e-9);
+    // Still water alone: 10 sqrt(g D) (the hydrostatic compression under 1 %).
+    let tank = "version = 1\nname = \"t\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+                [domain]\nx = [0.0, 1.0]\nz = [-0.5, 0.1]\n[time]\nend = 1.0\n";
+    let t = try_text(tank).unwrap();
+    assert!((t.c0_min() - 10.0 * (9.81f64 * 0.5).sqrt()).abs() < 1e-9);
+}

@@ -26,7 +26,7 @@ pub struct BenchArgs {
 pub fn case(dp: f64, coefh: f64) -> Result<Case> {
     let text = format!(
         "version = 1\nname = \"bench_dambreak3d\"\ndimension = 3\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
-         [fluid]\nc0 = 30.0\nalpha = 0.01\n[domain]\nx = [0.0, 1.0]\ny = [0.0, 0.5]\nz = [0.0, 0.5]\nstill_water = false\n\
+         [fluid]\nc0 = 40.0\nalpha = 0.01\n[domain]\nx = [0.0, 1.0]\ny = [0.0, 0.5]\nz = [0.0, 0.5]\nstill_water = false\n\
          [[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.5, 0.5, 0.4]\n[time]\nend = 1.0\n\
          [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\n"
     );
@@ -55,10 +55,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     for &coefh in &args.coefh {
         let case = case(args.dp, coefh)?;
         let scene = gencase::scene::build(&case, &[])?;
-        let mut solver = Solver::new(&case, &scene.particles);
+        let mut solver = Solver::new(&case, &scene.particles)?;
         for _ in 0..2 {
             solver
-                .advance(|_, _| {})
+                .advance(&mut [])
                 .map_err(|b| anyhow::anyhow!("{b}"))?;
         }
         solver.timers = Default::default();
@@ -66,7 +66,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let t = Instant::now();
         for _ in 0..args.steps {
             solver
-                .advance(|_, _| {})
+                .advance(&mut [])
                 .map_err(|b| anyhow::anyhow!("{b}"))?;
         }
         let wall = t.elapsed().as_secs_f64();

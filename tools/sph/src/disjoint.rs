@@ -1,34 +1,40 @@
 //! Writes into one array from several threads, each thread to its own indices: the pair loop's
 //! blocks write their results into ranges that only the grid knows, which safe slices cannot
-//! split without a list of sub-slices built (and allocated) every evaluation.
+//! split without a list of sub-slices built (and allocated) every evaluation. The blocks are
+//! checked to tile the range they write (`forces::build_blocks`), so no index is written twice.
 
-/// A pointer to the elements of a slice that outlives every write through it.
-pub(crate) struct Disjoint<T> {
+use std::marker::PhantomData;
+
+/// Exclusive access to the elements of a slice for the lifetime `'a` of its mutable borrow: the
+/// slice can be neither read nor freed while a `Disjoint` of it lives.
+pub(crate) struct Disjoint<'a, T> {
     ptr: *mut T,
     len: usize,
+    _borrow: PhantomData<&'a mut [T]>,
 }
 
 // SAFETY: the pointer is only written through `write`, whose callers guarantee that no two
-// threads write or read the same index at once; T: Send lets the values cross threads.
-unsafe impl<T: Send> Sync for Disjoint<T> {}
+// threads write the same index; T: Send lets the values cross threads.
+unsafe impl<T: Send> Sync for Disjoint<'_, T> {}
 
-impl<T> Disjoint<T> {
-    pub(crate) fn new(v: &mut [T]) -> Disjoint<T> {
+impl<'a, T> Disjoint<'a, T> {
+    pub(crate) fn new(v: &'a mut [T]) -> Disjoint<'a, T> {
         Disjoint {
             ptr: v.as_mut_ptr(),
             len: v.len(),
+            _borrow: PhantomData,
         }
     }
 
     /// Writes `value` at index `k`.
     ///
     /// # Safety
-    /// The slice is still alive and not otherwise borrowed, and no other thread reads or
-    /// writes index `k` while this runs.
+    /// No other thread writes index `k` while this `Disjoint` lives.
     #[inline(always)]
     pub(crate) unsafe fn write(&self, k: usize, value: T) {
         assert!(k < self.len, "index {k} outside 0..{}", self.len);
-        // SAFETY: in bounds (checked above); exclusive by the caller's guarantee.
+        // SAFETY: in bounds (checked above); the slice is borrowed mutably for 'a, so nobody
+        // else reads it, and the caller guarantees no other thread writes index k.
         unsafe { self.ptr.add(k).write(value) }
     }
 }

@@ -13,11 +13,18 @@
 //! SPH Laplacian of the density (Molteni and Colagrossi 2009); Fourtakas et al. (2019) subtract
 //! its hydrostatic part, rho^H_a - rho^H_b = rho0 g (z_b - z_a) / c0^2 (the Tait hydrostatic
 //! density to first order in rho0 g dz / B, off by under 1e-6 relative at these depths), so a
-//! fluid at rest feels none. Diffusion acts between fluid particles only; boundary particles
-//! (DBC walls) gain density from the fluid around them and push it back through their pressure.
+//! fluid at rest feels none. Diffusion acts between fluid-phase particles only; solid particles
+//! (DBC walls and bodies) gain density from the fluid around them and push it back through their
+//! pressure.
+//!
+//! What a block computes depends on its particles' role (roles.rs): fluid blocks everything
+//! against every candidate; body blocks continuity and the fluid's force per unit mass against
+//! the fluid phase (the rigid-body effect sums m a over each body); wall blocks continuity against
+//! the fluid phase; buffer blocks nothing (the open boundary sets their fields).
 
 use crate::disjoint::Disjoint;
 use crate::grid::Grid;
+use crate::roles::{BlockWork, Role};
 use flume_schema::case::DiffusionKind;
 use rayon::prelude::*;
 
@@ -54,13 +61,14 @@ pub struct Work {
     /// 1 / rho.
     pub inv_rho: Vec<f32>,
     pub m: Vec<f32>,
-    pub fluid: Vec<bool>,
-    /// 1 for fluid, 0 for boundary particles, as a factor in the branch-free loop.
+    pub role: Vec<Role>,
+    /// 1 for the fluid phase, 0 for solid particles, as a factor in the branch-free loop.
     pub fluid_f: Vec<f32>,
-    /// Results per sorted particle: ax, ay, az, drho/dt, max |mu| (for the viscous time step).
+    /// Results per sorted particle: ax, ay, az, drho/dt, max |mu| (for the viscous time step);
+    /// zero for the particles whose role computes nothing and for those outside the grid.
     pub out: Vec<[f32; 5]>,
     /// Neighbours within the support, per sorted particle (for the run log): every neighbour of
-    /// a fluid particle, the fluid neighbours of a boundary particle.
+    /// a fluid particle, the fluid-phase neighbours of a solid particle.
     pub neighbours: Vec<u16>,
     /// The blocks of the pair loop, rebuilt at each evaluation.
     pub blocks: Vec<Block>,
@@ -81,6 +89,11 @@ const LANES: usize = 8;
 const DIFF_NONE: u8 = 0;
 const DIFF_MOLTENI: u8 = 1;
 const DIFF_FOURTAKAS: u8 = 2;
+
+/// What a block computes (BlockWork as a const parameter).
+const MODE_FULL: u8 = 0;
+const MODE_FORCE: u8 = 1;
+const MODE_CONTINUITY: u8 = 2;
 
 /// Runs the pair loop for every particle (results in `work.out`, cell order).
 pub fn evaluate(work: &mut Work, grid: &Grid, sc: &Scheme, dim3: bool) {
@@ -107,19 +120,25 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     out.resize(n, [0.0; 5]);
     nb.resize(n, 0);
     build_blocks(&mut work.blocks, grid);
+    // Particles outside the grid (sorted last) take part in nothing until they are removed
+    // between steps.
+    out[grid.inside()..].fill([0.0; 5]);
+    nb[grid.inside()..].fill(0);
     let w = &*work;
     let out_at = Disjoint::new(&mut out);
     let nb_at = Disjoint::new(&mut nb);
     w.blocks.par_iter().with_min_len(8).for_each(|b| {
-        let (res, count) = if b.fluid {
-            block::<D3, DIFF, true>(b, w, grid, sc)
-        } else {
-            block::<D3, DIFF, false>(b, w, grid, sc)
+        let (res, count) = match b.work {
+            BlockWork::Full => block::<D3, DIFF, MODE_FULL>(b, w, grid, sc),
+            BlockWork::ContinuityAndForce => block::<D3, DIFF, MODE_FORCE>(b, w, grid, sc),
+            BlockWork::Continuity => block::<D3, DIFF, MODE_CONTINUITY>(b, w, grid, sc),
+            BlockWork::Nothing => ([[0.0; 5]; LANES], [0; LANES]),
         };
         let s = b.begin as usize;
         for l in 0..b.len as usize {
-            // SAFETY: the blocks partition 0..n into disjoint ranges (build_blocks), so each
-            // sorted index is written by exactly one block, and `out`, `nb` hold n entries.
+            // SAFETY: the blocks tile 0..inside with disjoint ranges (checked in build_blocks),
+            // so each sorted index is written by exactly one block, and `out`, `nb` hold n
+            // entries.
             unsafe {
                 out_at.write(s + l, res[l]);
                 nb_at.write(s + l, count[l]);
@@ -130,41 +149,50 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     work.neighbours = nb;
 }
 
-/// Up to LANES consecutive sorted particles of one row of cells and one kind: the unit of the
+/// Up to LANES consecutive sorted particles of one row of cells and one role: the unit of the
 /// pair loop.
 #[derive(Debug, Clone, Copy)]
 pub struct Block {
     pub begin: u32,
     pub len: u32,
-    pub fluid: bool,
+    pub work: BlockWork,
 }
 
-/// Cuts every row's fluid and boundary ranges into blocks of at most LANES particles (along x,
-/// so a block spans about 1.5 h x h x h).
+/// Cuts every row's range of each class into blocks of at most LANES particles (along x, so a
+/// block spans about 1.5 h x h x h), and checks that they tile the particles inside the grid:
+/// the pair loop's unsafe writes rely on it.
 fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
     blocks.clear();
     // At most one partly filled block per range: reserving that bound once keeps the vector
     // from growing when the particles spread over more rows.
     let n = g.order.len();
-    blocks.reserve(n / LANES + 2 * g.rows());
+    let classes = g.classes;
+    blocks.reserve(n / LANES + classes.count * g.rows());
     let last = g.n[0] - 1;
+    let mut end = 0;
     for row in 0..g.rows() {
-        for ((lo, hi), fluid) in [
-            (g.fluid_span(row, 0, last), true),
-            (g.boundary_span(row, 0, last), false),
-        ] {
+        for c in 0..classes.count {
+            let (lo, hi) = g.span(row, c, 0, last);
+            assert_eq!(lo, end, "blocks tile the sorted particles");
+            let work = classes.role[c].block_work();
             let mut s = lo;
             while s < hi {
                 let len = LANES.min(hi - s);
                 blocks.push(Block {
                     begin: s as u32,
                     len: len as u32,
-                    fluid,
+                    work,
                 });
                 s += len;
             }
+            end = hi;
         }
     }
+    assert_eq!(
+        end,
+        g.inside(),
+        "blocks cover every particle inside the grid"
+    );
 }
 
 /// The sums of one block of particles (the lanes), over the candidates of the cells around it
@@ -173,11 +201,11 @@ fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
 /// scalar tail. Branch-free: outside the support q clamps to 0 and so does every term; a
 /// particle meets itself with r = 0 and v_ab = 0, which zero its terms too.
 ///
-/// FLUID: the block is fluid (momentum and diffusion against every neighbour), else boundary
-/// particles, which only need the continuity sum over their fluid neighbours (the wall-wall
-/// terms vanish: both velocities are zero).
+/// MODE: MODE_FULL (fluid: momentum and diffusion against every candidate), MODE_FORCE (body:
+/// continuity and the pressure and viscous force against the fluid phase), MODE_CONTINUITY
+/// (wall: the continuity sum over the fluid phase; between two walls both velocities are zero).
 #[inline(always)]
-fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
+fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
     b: &Block,
     w: &Work,
     g: &Grid,
@@ -218,6 +246,12 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
     };
     let (y0, y1) = if D3 { reach(1, ny) } else { (0, 0) };
     let (z0, z1) = reach(2, nz);
+    // Solid particles only need fluid-phase candidates, the first classes of each row.
+    let searched = if MODE == MODE_FULL {
+        g.classes.count
+    } else {
+        g.classes.fluid_phase
+    };
     let mut acc = [[0.0f32; LANES]; 6];
     for cz2 in z0..=z1 {
         let dzc = gap(lo[2], hi[2], cz2 as f32 * cell, cell);
@@ -237,17 +271,9 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
             let x0 = (((lo[0] - rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
             let x1 = (((hi[0] + rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
             let row = cz2 * ny + cy2;
-            let spans = [
-                Some(g.fluid_span(row, x0, x1)),
-                // Boundary particles only need fluid candidates.
-                if FLUID {
-                    Some(g.boundary_span(row, x0, x1))
-                } else {
-                    None
-                },
-            ];
-            for (a, e) in spans.into_iter().flatten() {
-                candidates::<D3, DIFF, FLUID>(
+            for c in 0..searched {
+                let (a, e) = g.span(row, c, x0, x1);
+                candidates::<D3, DIFF, MODE>(
                     sc,
                     w,
                     a,
@@ -260,7 +286,11 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
             }
         }
     }
-    let gravity = if FLUID { sc.gravity } else { [0.0; 3] };
+    let gravity = if MODE == MODE_FULL {
+        sc.gravity
+    } else {
+        [0.0; 3]
+    };
     let res = std::array::from_fn(|l| {
         [
             acc[0][l] + gravity[0],
@@ -270,8 +300,8 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
             acc[4][l],
         ]
     });
-    // A fluid particle counted itself (boundary blocks only see fluid candidates).
-    let own = if FLUID { 1 } else { 0 };
+    // A fluid particle counted itself (solid blocks only see fluid-phase candidates).
+    let own = if MODE == MODE_FULL { 1 } else { 0 };
     let count =
         std::array::from_fn(|l| (acc[5][l] as u32).saturating_sub(own).min(u16::MAX as u32) as u16);
     (res, count)
@@ -281,7 +311,7 @@ fn block<const D3: bool, const DIFF: u8, const FLUID: bool>(
 /// neighbour count.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn candidates<const D3: bool, const DIFF: u8, const FLUID: bool>(
+fn candidates<const D3: bool, const DIFF: u8, const MODE: u8>(
     sc: &Scheme,
     w: &Work,
     a: usize,
@@ -314,7 +344,7 @@ fn candidates<const D3: bool, const DIFF: u8, const FLUID: bool>(
         let (vxj, vyj, vzj) = (vxs[j], vys[j], vzs[j]);
         let bj = (rhos[j], ps[j], irs[j], ms[j], fl[j]);
         for l in 0..LANES {
-            let t = pair::<D3, DIFF, FLUID>(
+            let t = pair::<D3, DIFF, MODE>(
                 sc,
                 [xi[l] - xj, if D3 { yi[l] - yj } else { 0.0 }, zi[l] - zj],
                 [
@@ -339,7 +369,7 @@ fn candidates<const D3: bool, const DIFF: u8, const FLUID: bool>(
 /// 1 if b is within the support). `d` = r_a - r_b, `dv` = v_a - v_b; `a` = (rho, p, 1/rho) of a,
 /// `b` = (rho, p, 1/rho, m, fluid 0/1) of b. Zero outside the support.
 #[inline(always)]
-fn pair<const D3: bool, const DIFF: u8, const FLUID: bool>(
+fn pair<const D3: bool, const DIFF: u8, const MODE: u8>(
     sc: &Scheme,
     d: [f32; 3],
     dv: [f32; 3],
@@ -355,9 +385,9 @@ fn pair<const D3: bool, const DIFF: u8, const FLUID: bool>(
     let q = if q > 0.0 { q } else { 0.0 };
     let f = sc.fac * q * q * q;
     let vr = dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2];
-    // Continuity: boundary particles gain density from the fluid moving at them.
+    // Continuity: solid particles gain density from the fluid moving at them.
     let mut drho = mj * vr * f;
-    if !FLUID {
+    if MODE == MODE_CONTINUITY {
         return [0.0, 0.0, 0.0, drho, 0.0, inside];
     }
     let inv_r2e = 1.0 / (r2 + sc.eta2);
@@ -368,7 +398,7 @@ fn pair<const D3: bool, const DIFF: u8, const FLUID: bool>(
     // saves a division per pair.
     let pv = (pi + pj) * inv_rhoi * inv_rhoj - sc.alpha * sc.c0 * mu * 0.5 * (inv_rhoi + inv_rhoj);
     let kf = -mj * pv * f;
-    if DIFF != DIFF_NONE {
+    if MODE == MODE_FULL && DIFF != DIFF_NONE {
         let mut drho_ab = rhoi - rhoj;
         if DIFF == DIFF_FOURTAKAS {
             // rho^H_a - rho^H_b = rho0 g (z_b - z_a) / c0^2 = -rho_h dz.

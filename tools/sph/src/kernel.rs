@@ -127,6 +127,33 @@ mod tests {
     fn kernel_integrates_to_one_and_f_is_the_derivative() {
         for dim in [2, 3] {
             let k = Wendland::new(0.013, dim);
+            // The radial integral over the support, 2 pi r dr in 2D and 4 pi r^2 dr in 3D,
+            // by Simpson's rule on 2000 intervals (exact to 1e-12 for this polynomial).
+            let m = 2000;
+            let step = 2.0 * k.h / m as f64;
+            let shell = |r: f64| {
+                if dim == 2 {
+                    2.0 * PI * r
+                } else {
+                    4.0 * PI * r * r
+                }
+            };
+            let integral: f64 = (0..=m)
+                .map(|i| {
+                    let r = i as f64 * step;
+                    let wgt = if i == 0 || i == m {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    wgt * shell(r) * k.w(r)
+                })
+                .sum::<f64>()
+                * step
+                / 3.0;
+            assert!((integral - 1.0).abs() < 1e-9, "{dim}D: {integral}");
             let e = 1e-7;
             for r in [0.001, 0.005, 0.01, 0.02] {
                 let dw = (k.w(r + e) - k.w(r - e)) / (2.0 * e);

@@ -5,8 +5,10 @@ mod disjoint;
 pub mod effects;
 pub mod forces;
 pub mod grid;
+pub mod hooks;
 pub mod kernel;
 pub mod output;
+pub mod roles;
 pub mod solver;
 pub mod state;
 pub mod timing;
@@ -15,7 +17,7 @@ use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use indicatif::{ProgressBar, ProgressStyle};
-use output::{Checkpoint, RunLog};
+use output::{Checkpoint, Fingerprint, RunLog};
 use solver::Solver;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -122,6 +124,9 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let dir = &args.output;
     // Refuse a scene with effects the solver lacks before anything else.
     let mut effects = effects::assemble(&case, case.resolution.dp)?;
+    // The run folder exists before the run starts, not only at the first snapshot.
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating the run folder {}", dir.display()))?;
     let pfile = args
         .particles
         .clone()
@@ -148,7 +153,8 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
             case.h()
         );
     }
-    let mut solver = Solver::new(&case, &initial);
+    let mut solver = Solver::new(&case, &initial).with_context(|| pfile.display().to_string())?;
+    let fingerprint = Fingerprint::of(&case, &initial);
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
     let (mut next_snap, mut snaps) = (0.0f64, 0u64);
@@ -157,16 +163,25 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let chk_path = dir.join("checkpoint.bin");
     if args.resume {
         let c = Checkpoint::read(&chk_path)?;
-        if c.case != case.name
-            || c.dp != initial.dp
-            || c.h != initial.h
-            || c.effects.len() != effects.len()
-        {
+        let mut differs = c.fingerprint.differences(&fingerprint);
+        if c.case != case.name {
+            differs.insert(
+                0,
+                format!("it is of case {:?}, not {:?}", c.case, case.name),
+            );
+        }
+        if c.effects.len() != effects.len() || !c.state.consistent() {
+            differs.push(format!(
+                "it holds {} effects' states for the run's {}",
+                c.effects.len(),
+                effects.len()
+            ));
+        }
+        if !differs.is_empty() {
             bail!(
-                "{}: checkpoint of case {:?} at dp {}, not of this case and resolution",
+                "{}: refusing to resume: {}; start again without --resume",
                 chk_path.display(),
-                c.case,
-                c.dp
+                differs.join("; ")
             );
         }
         solver.state = c.state;
@@ -230,7 +245,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let outcome = loop {
         if snapshot_due && solver.time + 1e-12 >= next_snap {
             let t = Instant::now();
-            output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, &initial, out.vtk)?;
+            output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, out.vtk)?;
             snaps += 1;
             next_snap = output::next_multiple(solver.time, out.snapshot_interval);
             solver.timers.output += t.elapsed();
@@ -243,6 +258,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
             let following = output::next_multiple(solver.time, out.checkpoint_interval);
             Checkpoint {
                 case: case.name.clone(),
+                fingerprint,
                 dp: initial.dp,
                 h: initial.h,
                 time: solver.time,
@@ -269,24 +285,9 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
             break Outcome::Completed;
         }
         let n = solver.state.len() as f64;
-        let timers_effects = std::mem::take(&mut solver.timers.effects);
-        let mut te = timers_effects;
-        let step = solver.advance(|s, stage| {
-            for (k, e) in effects.iter_mut().enumerate() {
-                let t = Instant::now();
-                e.after_forces(s, stage);
-                te[k].1 += t.elapsed();
-            }
-        });
-        solver.timers.effects = te;
-        match step {
+        match solver.advance(&mut effects) {
             Ok(dt) => {
                 particle_steps += n;
-                for (k, e) in effects.iter_mut().enumerate() {
-                    let t = Instant::now();
-                    e.after_step(&mut solver)?;
-                    solver.timers.effects[k].1 += t.elapsed();
-                }
                 if solver.step.is_multiple_of(20) {
                     bar.set_position((solver.time * 1e4) as u64);
                     bar.set_message(format!(
@@ -308,7 +309,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         Outcome::BlowUp(_) => "blowup",
     };
     if let Outcome::BlowUp(b) = &outcome {
-        output::write_snapshot(dir, "snap_blowup", &solver, &initial, true)?;
+        output::write_snapshot(dir, "snap_blowup", &solver, true)?;
         eprintln!("sph: {b}; wrote {}", dir.join("snap_blowup.vtk").display());
     }
     log(&solver, status, particle_steps, wall)?;

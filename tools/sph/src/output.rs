@@ -10,11 +10,55 @@ use flume_schema::particles::ParticleSet;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Version 2: density in f64, static particle data and the id counter in the state, the
+/// fingerprint of the case, the particles and the layout.
 pub const CHECKPOINT: Kind = Kind {
     magic: *b"FLUMECHK",
-    version: 1,
+    version: 2,
     what: "sph checkpoint",
 };
+
+/// What a checkpoint was made from: a resume with anything else is refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Fingerprint {
+    /// The case after defaults and resolution overrides.
+    pub case: u64,
+    /// The initial particles (whatever file, .bin or .csv, they came from).
+    pub particles: u64,
+    /// The state's layout (state::LAYOUT).
+    pub layout: u64,
+}
+
+impl Fingerprint {
+    pub fn of(case: &flume_schema::Case, particles: &ParticleSet) -> Fingerprint {
+        Fingerprint {
+            case: binfile::fingerprint(case),
+            particles: binfile::fingerprint(particles),
+            layout: binfile::fnv1a(crate::state::LAYOUT.as_bytes()),
+        }
+    }
+
+    /// What differs between the checkpoint's (`self`) and the run's, in words; empty if nothing.
+    pub fn differences(&self, run: &Fingerprint) -> Vec<String> {
+        let mut d = Vec::new();
+        if self.case != run.case {
+            d.push(format!(
+                "the case differs from the one the checkpoint was made with (fingerprint {:016x}, now {:016x})",
+                self.case, run.case
+            ));
+        }
+        if self.particles != run.particles {
+            d.push(format!(
+                "the particle file differs from the one the run started from (fingerprint {:016x}, now {:016x})",
+                self.particles, run.particles
+            ));
+        }
+        if self.layout != run.layout {
+            d.push("the particle state has another layout".to_string());
+        }
+        d
+    }
+}
 
 /// The first multiple of `interval` after `time`: outputs fall on the interval's grid whatever
 /// the time steps. Infinity for interval 0 (never).
@@ -30,6 +74,7 @@ pub fn next_multiple(time: f64, interval: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
     pub case: String,
+    pub fingerprint: Fingerprint,
     pub dp: f64,
     pub h: f64,
     pub time: f64,
@@ -55,40 +100,34 @@ impl Checkpoint {
     }
 }
 
-/// The current state as a particle set (static data from the initial particles by id).
-pub fn snapshot_set(s: &Solver, initial: &ParticleSet) -> ParticleSet {
+/// The current state as a particle set, static data included (from the state, so created
+/// particles have theirs too).
+pub fn snapshot_set(s: &Solver) -> ParticleSet {
     let st = &s.state;
     let mut out = ParticleSet {
-        dimension: initial.dimension,
-        dp: initial.dp,
-        h: initial.h,
+        dimension: if s.dim3 { 3 } else { 2 },
+        dp: s.dp,
+        h: s.kernel.h,
         ..Default::default()
     };
     for i in 0..st.len() {
-        let id = st.id[i] as usize;
         out.push(
             [st.x[i], st.y[i], st.z[i]],
             [st.vx[i] as f64, st.vy[i] as f64, st.vz[i] as f64],
-            st.rho[i] as f64,
+            st.rho[i],
             st.mass[i] as f64,
-            st.kind[i],
-            initial.body[id],
-            initial.normal[id],
-            initial.surface[id],
+            st.kind(i),
+            st.body[i],
+            st.normal[i].map(|c| c as f64),
+            st.surface[i],
         );
     }
     out
 }
 
 /// Writes `snap_NNNNN.bin` and, if asked, `snap_NNNNN.vtk` (with pressure).
-pub fn write_snapshot(
-    dir: &Path,
-    name: &str,
-    s: &Solver,
-    initial: &ParticleSet,
-    vtk: bool,
-) -> Result<()> {
-    let set = snapshot_set(s, initial);
+pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<()> {
+    let set = snapshot_set(s);
     let bin = dir.join(format!("{name}.bin"));
     set.write_bin(&bin)
         .with_context(|| format!("writing {}", bin.display()))?;
@@ -109,7 +148,7 @@ pub fn write_tables(dir: &Path, effects: &[Box<dyn Effect>]) -> Result<()> {
         if let Some(t) = e.table() {
             let path = dir.join(t.file);
             write_atomic(&path, |w| {
-                writeln!(w, "{}", t.header.join(","))?;
+                writeln!(w, "{}", csv_header(t.header))?;
                 for r in t.rows {
                     let cells: Vec<String> = r
                         .iter()
@@ -129,6 +168,22 @@ pub fn write_tables(dir: &Path, effects: &[Box<dyn Effect>]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A CSV header row, each name quoted where it needs to be (a comma or a quote in a gauge
+/// name would otherwise split or break the column).
+pub fn csv_header(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| {
+            if n.contains([',', '"', '\n', '\r']) || n.trim() != n {
+                format!("\"{}\"", n.replace('"', "\"\""))
+            } else {
+                n.clone()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// Fields of the run log, in order.

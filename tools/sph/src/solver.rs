@@ -1,23 +1,32 @@
-//! The solver core: state, neighbour grid, the Symplectic step with a variable dt, DBC walls,
-//! removal of particles that leave the domain, and the blow-up checks. Scene effects plug in
-//! through `effects::Effect`.
+//! The solver core: state, neighbour grid, the Symplectic step with a variable dt, the
+//! integration of each particle role, DBC walls, the one place where particles are added and
+//! removed (between steps), and the blow-up checks. Scene effects plug in through
+//! `effects::Effect` at the step's hooks (hooks.rs).
 //!
 //! Symplectic position Verlet (Leimkuhler 1996, as DualSPHysics), two force evaluations a step:
 //!   predictor  r' = r + dt/2 v,  v' = v + dt/2 a(n),  rho' = rho + dt/2 Drho(n)
 //!   corrector  v+ = v + dt a('),  r+ = r + dt (v + v+) / 2,
-//!              rho+ = rho (2 - e) / (2 + e),  e = -Drho(') / rho' dt
-//! dt = CFL min(min_a sqrt(h / |a_a|), h / (c0 + max_a mu_a)) from the forces at n.
-//! DBC walls: density from the continuity equation, clamped at rho0 from below (a wall never
-//! pulls the fluid), position and velocity fixed.
+//!              rho+ = rho (2 - e) / (2 + e),  e = -Drho(') / rho' dt   (in f64)
+//! dt = CFL min(min_a sqrt(h / |a_a|), h / (max(c0, 10 max_a |v_a|) + max_a mu_a)) from the
+//! forces at n: the speed guard (as DualSPHysics) keeps a particle faster than c0 / 10 (spray,
+//! a slamming hull, a c0 chosen too low) from crossing more than CFL h / 10 a step.
+//! Roles (roles.rs): fluid is integrated in full; walls and bodies only in density (DBC: from
+//! the continuity equation, clamped at rho0 from below, so a wall never pulls the fluid), a
+//! body's effect moves its particles; buffers move with their velocity, which their effect sets.
 
+use crate::effects::Effect;
 use crate::forces::{self, Scheme, Work};
 use crate::grid::Grid;
+use crate::hooks::{Changes, Stage, StepView};
 use crate::kernel::Wendland;
+use crate::roles::{Classes, Role};
 use crate::state::{Scratch, State};
 use crate::timing::Timers;
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
 
 /// Blow-up limits: density outside [0.5, 1.5] rho0 or a speed above c0 (the flow is meant to stay
 /// below 0.1 c0) stops the run.
@@ -25,6 +34,29 @@ pub const DENSITY_BAND: (f32, f32) = (0.5, 1.5);
 pub const SPEED_LIMIT_OVER_C0: f32 = 1.0;
 /// Master arrays are reordered by cell every this many steps, for locality of the gathers.
 pub const REORDER_INTERVAL: u64 = 20;
+/// The speed guard of the time step: a particle's speed times this bounds the signal speed.
+pub const SPEED_GUARD: f32 = 10.0;
+
+/// A particle file the solver cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error(
+        "particle {index} ({kind}) at ({x}, {y}, {z}) m lies outside the domain x [{}, {}], y [{}, {}], z [{}, {}] m (the case's domain grown by {margin} m for the wall layers): the particle file does not belong to this case (run gencase again)",
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+    )]
+    OutsideDomain {
+        index: usize,
+        kind: &'static str,
+        x: f64,
+        y: f64,
+        z: f64,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        margin: f64,
+    },
+    #[error("particle {index}: {what}")]
+    Invalid { index: usize, what: String },
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct BlowUp {
@@ -65,6 +97,8 @@ impl Default for DtStats {
 pub struct Solver {
     pub state: State,
     pub dim3: bool,
+    /// Initial particle spacing [m].
+    pub dp: f64,
     pub time: f64,
     pub step: u64,
     pub dt: DtStats,
@@ -81,19 +115,26 @@ pub struct Solver {
     pub work: Work,
     pub timers: Timers,
     scratch: Scratch,
-    // Saved start-of-step values and predictor-stage densities.
+    // Saved start-of-step values.
     x0: Vec<f64>,
     y0: Vec<f64>,
     z0: Vec<f64>,
     v0: Vec<[f32; 3]>,
-    rho_start: Vec<f32>,
+    rho_start: Vec<f64>,
     gone: Vec<bool>,
-    /// Neighbours per particle at the last evaluation (mean).
-    pub neighbours: f64,
+    /// The grid's order matches the state (just permuted): the next evaluation need not sort.
+    sorted: bool,
+    /// Particles that ended the last corrector outside the grid.
+    escaped: usize,
+    /// What the effects asked for after the step.
+    changes: Changes,
 }
 
 impl Solver {
-    pub fn new(case: &Case, particles: &ParticleSet) -> Solver {
+    /// A solver for `particles` in `case`'s scene. Refuses particles outside the domain (grown by
+    /// the wall layers) and non-finite values: the grid is sized from the domain, never from a
+    /// stray particle.
+    pub fn new(case: &Case, particles: &ParticleSet) -> Result<Solver, SetupError> {
         let dim3 = case.dimension == 3;
         let h = particles.h;
         let kernel = Wendland::new(h, case.dimension as usize);
@@ -113,21 +154,21 @@ impl Solver {
             diffusion: f.density_diffusion,
         };
         let state = State::from_particles(particles);
-        // The grid: the particles' box at the start, grown by a margin of cells; a particle that
-        // leaves it has left the domain.
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in &particles.position {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
+        // The particles must lie in the domain grown by the wall layers (gencase: as many
+        // layers of dp as complete a support 2h), with one dp to spare.
+        let dp = particles.dp;
+        let slack = ((2.0 * h / dp - 1e-9).ceil() + 1.0) * dp;
         let d = &case.domain;
-        let yr = d.y.unwrap_or([0.0, 0.0]);
-        for (k, r) in [d.x, yr, d.z].iter().enumerate() {
-            lo[k] = lo[k].min(r[0]);
-            hi[k] = hi[k].max(r[1]);
-        }
+        let yr = if dim3 {
+            d.y.unwrap_or([0.0, 0.0])
+        } else {
+            [0.0, 0.0]
+        };
+        let dom_lo = [d.x[0] - slack, yr[0] - slack, d.z[0] - slack];
+        let dom_hi = [d.x[1] + slack, yr[1] + slack, d.z[1] + slack];
+        check_particles(&state, dom_lo, dom_hi, slack, dim3)?;
+        // The grid: that box grown by two supports; a particle that leaves it has left the
+        // domain.
         let cell = 2.0 * h / forces::CELLS_PER_SUPPORT as f64;
         let margin = 2.0 * (2.0 * h);
         let (lo, hi): ([f64; 3], [f64; 3]) = (
@@ -135,15 +176,22 @@ impl Solver {
                 if k == 1 && !dim3 {
                     -1.0
                 } else {
-                    lo[k] - margin
+                    dom_lo[k] - margin
                 }
             }),
-            std::array::from_fn(|k| if k == 1 && !dim3 { 1.0 } else { hi[k] + margin }),
+            std::array::from_fn(|k| {
+                if k == 1 && !dim3 {
+                    1.0
+                } else {
+                    dom_hi[k] + margin
+                }
+            }),
         );
         let n = state.len();
-        let grid = Grid::new(lo, hi, cell, dim3, n);
-        Solver {
+        let grid = Grid::new(lo, hi, cell, dim3, Classes::of(&state.role), n);
+        Ok(Solver {
             dim3,
+            dp,
             time: 0.0,
             step: 0,
             dt: DtStats::default(),
@@ -165,35 +213,32 @@ impl Solver {
             v0: Vec::with_capacity(n),
             rho_start: Vec::with_capacity(n),
             gone: Vec::with_capacity(n),
-            neighbours: 0.0,
+            sorted: false,
+            escaped: 0,
+            changes: Changes::default(),
             state,
-        }
+        })
     }
 
     #[inline]
-    pub fn pressure(&self, rho: f32) -> f32 {
-        tait(rho, self.rho0, self.b, self.gamma)
+    pub fn pressure(&self, rho: f64) -> f32 {
+        tait(rho as f32, self.rho0, self.b, self.gamma)
     }
 
-    /// Sorts the particles by cell, first removing (and counting) those outside the grid: they
-    /// left the domain.
+    /// Sorts the particles by cell; those outside the grid go last and take part in nothing
+    /// until `apply_changes` removes them.
     fn sort_by_cell(&mut self) {
-        fn sort(g: &mut Grid, s: &State) -> usize {
-            g.sort(&s.x, &s.y, &s.z, |i| !s.is_fluid(i))
-        }
-        if sort(&mut self.grid, &self.state) > 0 {
-            self.grid.mark_outside(&mut self.gone);
-            let n = self.state.remove(&self.gone);
-            self.removed += n as u64;
-            let left = sort(&mut self.grid, &self.state);
-            assert_eq!(left, 0, "the particles left are inside the grid");
-        }
+        let s = &self.state;
+        self.grid.sort(&s.x, &s.y, &s.z, &s.role);
     }
 
-    /// Sorts by cell, gathers the f32 working copy and runs the pair loop.
+    /// Sorts by cell (unless the state was just put in cell order), gathers the f32 working copy
+    /// and runs the pair loop.
     pub fn evaluate(&mut self) {
         let t = self.timers.start();
-        self.sort_by_cell();
+        if !std::mem::take(&mut self.sorted) {
+            self.sort_by_cell();
+        }
         let s = &self.state;
         let n = s.len();
         let w = &mut self.work;
@@ -206,19 +251,12 @@ impl Solver {
         gather(&mut w.vx, order, |i| s.vx[i]);
         gather(&mut w.vy, order, |i| s.vy[i]);
         gather(&mut w.vz, order, |i| s.vz[i]);
-        gather(&mut w.rho, order, |i| s.rho[i]);
+        gather(&mut w.rho, order, |i| s.rho[i] as f32);
         gather(&mut w.m, order, |i| s.mass[i]);
-        w.fluid.resize(n, false);
-        w.fluid
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(k, f)| *f = s.is_fluid(order[k] as usize));
-        gather(
-            &mut w.fluid_f,
-            order,
-            |i| if s.is_fluid(i) { 1.0 } else { 0.0 },
-        );
+        gather(&mut w.role, order, |i| s.role[i]);
+        gather(&mut w.fluid_f, order, |i| {
+            if s.role[i].fluid_phase() { 1.0 } else { 0.0 }
+        });
         let (b, rho0, gamma) = (self.b, self.rho0, self.gamma);
         w.p.resize(n, 0.0);
         w.inv_rho.resize(n, 0.0);
@@ -238,15 +276,15 @@ impl Solver {
         self.timers.evaluations += 1;
     }
 
-    /// Mean neighbours (of every kind) per fluid particle at the last evaluation. Boundary
-    /// particles are left out: the pair loop only visits their fluid neighbours.
+    /// Mean neighbours (of every kind) per fluid particle at the last evaluation. Solid
+    /// particles are left out: the pair loop only visits their fluid-phase neighbours.
     pub fn mean_neighbours(&self) -> f64 {
         let (sum, count) = self
             .work
             .neighbours
             .iter()
-            .zip(&self.work.fluid)
-            .filter(|(_, f)| **f)
+            .zip(&self.work.role)
+            .filter(|(_, r)| r.is_fluid())
             .fold((0u64, 0u64), |(s, c), (&k, _)| (s + k as u64, c + 1));
         if count == 0 {
             0.0
@@ -255,46 +293,62 @@ impl Solver {
         }
     }
 
-    /// The time step from the forces of the last evaluation.
-    fn time_step(&self) -> f64 {
+    /// The time step from the forces of the last evaluation: the force condition over the
+    /// fluid, the viscous and acoustic one over everything that moves, with the speed guard.
+    pub fn time_step(&self) -> f64 {
         let h = self.kernel.h as f32;
-        let c0 = self.c0;
-        let (amax, mumax) = self
-            .work
-            .out
-            .par_iter()
-            .zip(self.work.fluid.par_iter())
+        let w = &self.work;
+        let inside = self.grid.inside();
+        let (amax, mumax, v2max) = (0..inside)
+            .into_par_iter()
             .with_min_len(4096)
-            .filter(|(_, f)| **f)
-            .map(|(o, _)| ((o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt(), o[4]))
-            .reduce(|| (0.0f32, 0.0f32), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+            .filter(|&k| w.role[k].moves())
+            .map(|k| {
+                let o = &w.out[k];
+                let a = if w.role[k].is_fluid() {
+                    (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt()
+                } else {
+                    0.0
+                };
+                let v2 = w.vx[k] * w.vx[k] + w.vy[k] * w.vy[k] + w.vz[k] * w.vz[k];
+                (a, o[4], v2)
+            })
+            .reduce(
+                || (0.0f32, 0.0f32, 0.0f32),
+                |a, b| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
+            );
         let dt_f = if amax > 0.0 {
             (h / amax).sqrt() as f64
         } else {
             f64::INFINITY
         };
-        let dt_cv = (h / (c0 + mumax)) as f64;
+        let signal = self.c0.max(SPEED_GUARD * v2max.sqrt());
+        let dt_cv = (h / (signal + mumax)) as f64;
         self.cfl * dt_f.min(dt_cv)
     }
 
-    /// One Symplectic step; `before_integration` lets effects adjust the accelerations after each
-    /// force evaluation (stage 0: predictor, 1: corrector). Call it from the thread pool
-    /// (`crate::on_pool`) where speed matters: from outside, each of its parallel loops hands its
-    /// work over to the pool and sleeps until it is done.
-    pub fn advance(
-        &mut self,
-        mut before_integration: impl FnMut(&mut Solver, u8),
-    ) -> Result<f64, BlowUp> {
+    /// One Symplectic step with the effects' hooks (hooks.rs), then the changes they asked for
+    /// and the removal of the particles that left the grid (`apply_changes`). Returns dt. Call
+    /// it from the thread pool (`crate::on_pool`) where speed matters: from outside, each of its
+    /// parallel loops hands its work over to the pool and sleeps until it is done.
+    pub fn advance(&mut self, effects: &mut [Box<dyn Effect>]) -> Result<f64, BlowUp> {
+        if self.timers.effects.len() != effects.len() {
+            self.timers.effects = effects
+                .iter()
+                .map(|e| (e.name(), std::time::Duration::ZERO))
+                .collect();
+        }
         if self.step.is_multiple_of(REORDER_INTERVAL) && !self.state.is_empty() {
             let t = self.timers.start();
             self.sort_by_cell();
             let order = std::mem::take(&mut self.grid.order);
             self.state.permute(&order, &mut self.scratch);
             self.grid.order = order;
+            self.grid.permuted();
+            self.sorted = true;
             self.timers.neighbour_list += t.elapsed();
         }
         self.evaluate();
-        before_integration(self, 0);
         let dt = self.time_step();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(self.find_blow_up().unwrap_or(BlowUp {
@@ -304,11 +358,12 @@ impl Solver {
                 quantity: format!("time step {dt}"),
             }));
         }
+        self.hook(effects, Stage::Predictor, dt);
         let t = self.timers.start();
         self.predictor(dt);
         self.timers.integration += t.elapsed();
         self.evaluate();
-        before_integration(self, 1);
+        self.hook(effects, Stage::Corrector, dt);
         let t = self.timers.start();
         self.corrector(dt);
         self.timers.integration += t.elapsed();
@@ -318,12 +373,102 @@ impl Solver {
         self.dt.max = self.dt.max.max(dt);
         self.dt.sum += dt;
         let t = self.timers.start();
-        let r = match self.find_blow_up() {
-            Some(b) => Err(b),
-            None => Ok(dt),
-        };
+        let blow_up = self.find_blow_up();
         self.timers.checks += t.elapsed();
-        r
+        if let Some(b) = blow_up {
+            return Err(b);
+        }
+        let mut changes = std::mem::take(&mut self.changes);
+        for (k, e) in effects.iter_mut().enumerate() {
+            let t = Instant::now();
+            e.after_step(self, &mut changes);
+            self.timers.effects[k].1 += t.elapsed();
+        }
+        let t = self.timers.start();
+        self.apply_changes(&mut changes);
+        self.changes = changes;
+        self.timers.integration += t.elapsed();
+        Ok(dt)
+    }
+
+    /// Runs every effect's hook for `stage` on a view of the arrays.
+    fn hook(&mut self, effects: &mut [Box<dyn Effect>], stage: Stage, dt: f64) {
+        if effects.is_empty() {
+            return;
+        }
+        let (time, dim3) = (self.time, self.dim3);
+        let s = &mut self.state;
+        let mut view = StepView {
+            time,
+            dt,
+            stage,
+            dim3,
+            x: &mut s.x,
+            y: &mut s.y,
+            z: &mut s.z,
+            vx: &mut s.vx,
+            vy: &mut s.vy,
+            vz: &mut s.vz,
+            rho: &mut s.rho,
+            mass: &s.mass,
+            role: &s.role,
+            id: &s.id,
+            body: &s.body,
+            normal: &s.normal,
+            surface: &s.surface,
+            out: &mut self.work.out,
+            rank: &self.grid.rank,
+        };
+        for (k, e) in effects.iter_mut().enumerate() {
+            let t = Instant::now();
+            match stage {
+                Stage::Predictor => e.before_predictor(&mut view),
+                Stage::Corrector => e.before_corrector(&mut view),
+            }
+            self.timers.effects[k].1 += t.elapsed();
+        }
+    }
+
+    /// The one place where particles are created, removed or change role: between steps.
+    /// Removes the particles that left the grid (counted in `removed`) and applies `changes`
+    /// (roles, removals, then creations, which get fresh ids), then empties it.
+    pub fn apply_changes(&mut self, changes: &mut Changes) {
+        if self.escaped == 0 && changes.is_empty() {
+            return;
+        }
+        let s = &mut self.state;
+        for &(i, role) in &changes.retag {
+            s.role[i as usize] = role;
+        }
+        let n = s.len();
+        self.gone.clear();
+        self.gone.resize(n, false);
+        if self.escaped > 0 {
+            let g = &self.grid;
+            let (x, y, z) = (&s.x, &s.y, &s.z);
+            self.gone
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(4096)
+                .for_each(|(i, gone)| *gone = !g.contains([x[i], y[i], z[i]]));
+        }
+        for &i in &changes.remove {
+            self.gone[i as usize] = true;
+        }
+        self.removed += s.remove(&self.gone) as u64;
+        for p in &changes.add {
+            s.push(p);
+        }
+        self.escaped = 0;
+        // A role that appeared needs its class in the sort; one that vanished keeps its own.
+        let now = Classes::of(&s.role);
+        let had = self.grid.classes;
+        if Role::ALL.iter().any(|&r| now.has(r) && !had.has(r)) {
+            self.grid
+                .set_classes(Classes::new(Role::ALL.map(|r| now.has(r) || had.has(r))));
+        }
+        self.sorted = false;
+        changes.clear();
     }
 
     fn predictor(&mut self, dt: f64) {
@@ -342,26 +487,29 @@ impl Solver {
         self.rho_start.extend_from_slice(&s.rho);
         let out = &self.work.out;
         let rank = &self.grid.rank;
-        let rho0 = self.rho0;
+        let rho0 = self.rho0 as f64;
         let hf = half as f32;
         let dim3 = self.dim3;
         s.par_update(|i, p| {
             let o = out[rank[i] as usize];
-            if p.kind.is_boundary() {
-                *p.rho = (*p.rho + hf * o[3]).max(rho0);
-                return;
+            match p.role {
+                Role::Wall | Role::Body => {
+                    *p.rho = (*p.rho + half * o[3] as f64).max(rho0);
+                    return;
+                }
+                Role::InletBuffer | Role::OutletBuffer => {
+                    move_by(p.x, p.y, p.z, [*p.vx, *p.vy, *p.vz], half, dim3);
+                    return;
+                }
+                Role::Fluid => {}
             }
-            *p.x += half * *p.vx as f64;
-            if dim3 {
-                *p.y += half * *p.vy as f64;
-            }
-            *p.z += half * *p.vz as f64;
+            move_by(p.x, p.y, p.z, [*p.vx, *p.vy, *p.vz], half, dim3);
             *p.vx += hf * o[0];
             if dim3 {
                 *p.vy += hf * o[1];
             }
             *p.vz += hf * o[2];
-            *p.rho += hf * o[3];
+            *p.rho += half * o[3] as f64;
         });
     }
 
@@ -369,39 +517,53 @@ impl Solver {
         let s = &mut self.state;
         let out = &self.work.out;
         let rank = &self.grid.rank;
-        let rho0 = self.rho0;
+        let rho0 = self.rho0 as f64;
         let dtf = dt as f32;
         let dim3 = self.dim3;
         let (x0, y0, z0, v0, rs) = (&self.x0, &self.y0, &self.z0, &self.v0, &self.rho_start);
+        let grid = &self.grid;
+        let escaped = AtomicUsize::new(0);
         s.par_update(|i, p| {
             let o = out[rank[i] as usize];
-            // Density: rho+ = rho (2 - e) / (2 + e) with e = -Drho' / rho' dt.
-            let e = -(o[3] / *p.rho) * dtf;
-            let new_rho = rs[i] * (2.0 - e) / (2.0 + e);
-            if p.kind.is_boundary() {
-                *p.rho = new_rho.max(rho0);
-                return;
-            }
-            *p.rho = new_rho;
             let v = v0[i];
-            let nvx = v[0] + dtf * o[0];
-            let nvy = if dim3 { v[1] + dtf * o[1] } else { 0.0 };
-            let nvz = v[2] + dtf * o[2];
-            *p.x = x0[i] + dt * 0.5 * (v[0] + nvx) as f64;
+            let new_v = match p.role {
+                Role::Wall | Role::Body => {
+                    *p.rho = symplectic_density(rs[i], *p.rho, o[3], dt).max(rho0);
+                    return;
+                }
+                // Buffers keep the velocity their effect set (or had).
+                Role::InletBuffer | Role::OutletBuffer => [*p.vx, *p.vy, *p.vz],
+                Role::Fluid => {
+                    *p.rho = symplectic_density(rs[i], *p.rho, o[3], dt);
+                    [
+                        v[0] + dtf * o[0],
+                        if dim3 { v[1] + dtf * o[1] } else { 0.0 },
+                        v[2] + dtf * o[2],
+                    ]
+                }
+            };
+            *p.x = x0[i] + dt * 0.5 * (v[0] + new_v[0]) as f64;
             if dim3 {
-                *p.y = y0[i] + dt * 0.5 * (v[1] + nvy) as f64;
+                *p.y = y0[i] + dt * 0.5 * (v[1] + new_v[1]) as f64;
             }
-            *p.z = z0[i] + dt * 0.5 * (v[2] + nvz) as f64;
-            *p.vx = nvx;
-            *p.vy = nvy;
-            *p.vz = nvz;
+            *p.z = z0[i] + dt * 0.5 * (v[2] + new_v[2]) as f64;
+            *p.vx = new_v[0];
+            *p.vy = new_v[1];
+            *p.vz = new_v[2];
+            if !grid.contains([*p.x, *p.y, *p.z]) {
+                escaped.fetch_add(1, Ordering::Relaxed);
+            }
         });
+        self.escaped = escaped.into_inner();
     }
 
     /// NaN or Inf, a density out of the band, or a speed over the limit.
     pub fn find_blow_up(&self) -> Option<BlowUp> {
         let s = &self.state;
-        let (lo, hi) = (DENSITY_BAND.0 * self.rho0, DENSITY_BAND.1 * self.rho0);
+        let (lo, hi) = (
+            (DENSITY_BAND.0 * self.rho0) as f64,
+            (DENSITY_BAND.1 * self.rho0) as f64,
+        );
         let vmax2 = (SPEED_LIMIT_OVER_C0 * self.c0).powi(2);
         let bad = (0..s.len())
             .into_par_iter()
@@ -426,7 +588,7 @@ impl Solver {
         } else if !(s.rho[bad] >= lo && s.rho[bad] <= hi) {
             format!(
                 "density {} kg/m^3 outside [{lo}, {hi}] ({:?} at {:.4}, {:.4}, {:.4})",
-                s.rho[bad], s.kind[bad], s.x[bad], s.y[bad], s.z[bad]
+                s.rho[bad], s.role[bad], s.x[bad], s.y[bad], s.z[bad]
             )
         } else {
             format!(
@@ -441,6 +603,65 @@ impl Solver {
             quantity,
         })
     }
+}
+
+/// The corrector's density, rho+ = rho_n (2 - e) / (2 + e) with e = -Drho' / rho' dt, in f64:
+/// in f32 the factor rounds a change below about 6e-8 relative (a wave's few 1e-8 a step) to
+/// nothing, and an f32 density could not hold it either (state.rs).
+#[inline]
+pub fn symplectic_density(rho_start: f64, rho_mid: f64, drho: f32, dt: f64) -> f64 {
+    let e = -(drho as f64 / rho_mid) * dt;
+    rho_start * (2.0 - e) / (2.0 + e)
+}
+
+#[inline(always)]
+fn move_by(x: &mut f64, y: &mut f64, z: &mut f64, v: [f32; 3], dt: f64, dim3: bool) {
+    *x += dt * v[0] as f64;
+    if dim3 {
+        *y += dt * v[1] as f64;
+    }
+    *z += dt * v[2] as f64;
+}
+
+/// Finite values, and positions within [lo, hi] (y only in 3D).
+fn check_particles(
+    s: &State,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    margin: f64,
+    dim3: bool,
+) -> Result<(), SetupError> {
+    let within =
+        |p: [f64; 3]| (0..3).all(|k| (k == 1 && !dim3) || (p[k] >= lo[k] && p[k] <= hi[k]));
+    let bad = (0..s.len()).into_par_iter().find_first(|&i| {
+        let finite = s.vx[i].is_finite()
+            && s.vy[i].is_finite()
+            && s.vz[i].is_finite()
+            && s.rho[i].is_finite()
+            && s.mass[i].is_finite();
+        !(within([s.x[i], s.y[i], s.z[i]]) && finite)
+    });
+    let Some(i) = bad else { return Ok(()) };
+    let p = [s.x[i], s.y[i], s.z[i]];
+    if p.iter().all(|v| v.is_finite()) && !within(p) {
+        return Err(SetupError::OutsideDomain {
+            index: i,
+            kind: s.role[i].kind().name(),
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            lo,
+            hi,
+            margin,
+        });
+    }
+    Err(SetupError::Invalid {
+        index: i,
+        what: format!(
+            "non-finite value: position ({}, {}, {}), velocity ({}, {}, {}), density {}, mass {}",
+            p[0], p[1], p[2], s.vx[i], s.vy[i], s.vz[i], s.rho[i], s.mass[i]
+        ),
+    })
 }
 
 /// Tait's equation of state, p = b ((rho / rho0)^gamma - 1), with gamma = 7 by multiplications.

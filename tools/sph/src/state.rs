@@ -1,14 +1,23 @@
-//! Particle state, structure of arrays.
+//! Particle state, structure of arrays, with each particle's static data (role, body, normal,
+//! surface point, id) carried beside its integrated fields through reordering, removal and
+//! creation.
 //!
-//! Precision: positions and time are f64. In a 10 m flume a step moves a particle by
-//! v dt ~ 4 m/s x 1e-4 s = 4e-4 m, while an f32 position at x = 10 m resolves only 1e-6 m: each
-//! step would round the displacement by up to 0.25 %, a bias that accumulates over 1e5 steps
-//! (test `f32_positions_drift_in_a_long_flume`). Velocities, densities and forces are f32: their
-//! per-step changes are resolved (density ulp 6e-5 kg/m^3 against rho g dp changes of 0.1) and
-//! pair sums of ~100 terms lose under 1e-5 relative. The pair loops work on f32 copies of the
-//! positions, where only differences of nearby particles matter.
+//! Precision: positions, density and time are f64.
+//! - Positions: in a 10 m flume a step moves a particle by v dt ~ 4 m/s x 1e-4 s = 4e-4 m, while
+//!   an f32 position at x = 10 m resolves only 1e-6 m: each step would round the displacement by
+//!   up to 0.25 %, a bias that accumulates over 1e5 steps (test
+//!   `positions_keep_a_long_carry_exact` in tests/integration.rs).
+//! - Density: a wave changes it by a few 1e-8 relative per step (rho g a / c0^2 over a quarter
+//!   period of thousands of steps), below the half ulp of an f32 density near 1000 (3e-8
+//!   relative): in f32 the change is rounded away every step. In f64 it is kept (test
+//!   `a_slow_compression_is_integrated_without_loss`).
+//!
+//! Velocities, masses and forces are f32: their per-step changes are resolved, and pair sums of
+//! ~100 terms lose under 1e-5 relative. The pair loops work on f32 copies of positions (relative
+//! to the grid corner, where only differences of nearby particles matter) and density.
 
-use flume_schema::particles::{ParticleKind, ParticleSet};
+use crate::roles::Role;
+use flume_schema::particles::{NO_BODY, ParticleKind, ParticleSet};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,12 +28,54 @@ pub struct State {
     pub vx: Vec<f32>,
     pub vy: Vec<f32>,
     pub vz: Vec<f32>,
-    pub rho: Vec<f32>,
+    pub rho: Vec<f64>,
     pub mass: Vec<f32>,
-    pub kind: Vec<ParticleKind>,
-    /// Original index in the particle file, kept through reordering and removal.
+    pub role: Vec<Role>,
+    /// Identity: the index in the particle file for the particles it had, then fresh numbers from
+    /// `next_id` for the particles created during the run. Kept through reordering and removal.
     pub id: Vec<u32>,
+    /// Body index (into the case's bodies) or NO_BODY.
+    pub body: Vec<u16>,
+    /// Solid particles: unit normal of the boundary into the fluid (zero for the fluid phase).
+    pub normal: Vec<[f32; 3]>,
+    /// Solid particles: nearest point of the boundary surface (the position for the fluid phase).
+    pub surface: Vec<[f64; 3]>,
+    /// The id the next created particle gets.
+    pub next_id: u32,
 }
+
+/// One particle, for creation (`Changes::add`) and for reading a particle whole.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Particle {
+    pub position: [f64; 3],
+    pub velocity: [f32; 3],
+    pub rho: f64,
+    pub mass: f32,
+    pub role: Role,
+    pub body: u16,
+    pub normal: [f32; 3],
+    pub surface: [f64; 3],
+}
+
+impl Particle {
+    /// A fluid-phase particle of the given role (no body, no normal).
+    pub fn fluid(role: Role, position: [f64; 3], velocity: [f32; 3], rho: f64, mass: f32) -> Self {
+        Particle {
+            position,
+            velocity,
+            rho,
+            mass,
+            role,
+            body: NO_BODY,
+            normal: [0.0; 3],
+            surface: position,
+        }
+    }
+}
+
+/// A description of the state's layout, part of the checkpoint's fingerprint: a checkpoint of
+/// another layout is refused, never decoded into the wrong fields.
+pub const LAYOUT: &str = "x,y,z:f64 vx,vy,vz:f32 rho:f64 mass:f32 role:u8 id:u32 body:u16 normal:3xf32 surface:3xf64 next_id:u32";
 
 impl State {
     pub fn from_particles(p: &ParticleSet) -> State {
@@ -35,10 +86,14 @@ impl State {
             vx: p.velocity.iter().map(|v| v[0] as f32).collect(),
             vy: p.velocity.iter().map(|v| v[1] as f32).collect(),
             vz: p.velocity.iter().map(|v| v[2] as f32).collect(),
-            rho: p.density.iter().map(|&v| v as f32).collect(),
+            rho: p.density.clone(),
             mass: p.mass.iter().map(|&v| v as f32).collect(),
-            kind: p.kind.clone(),
+            role: p.kind.iter().map(|&k| Role::from_kind(k)).collect(),
             id: (0..p.len() as u32).collect(),
+            body: p.body.clone(),
+            normal: p.normal.iter().map(|n| n.map(|c| c as f32)).collect(),
+            surface: p.surface.clone(),
+            next_id: p.len() as u32,
         }
     }
 
@@ -50,13 +105,38 @@ impl State {
         self.x.is_empty()
     }
 
+    /// Integrated by the fluid equations.
+    #[inline]
     pub fn is_fluid(&self, i: usize) -> bool {
-        !self.kind[i].is_boundary()
+        self.role[i].is_fluid()
+    }
+
+    /// The particle file's kind of particle i.
+    pub fn kind(&self, i: usize) -> ParticleKind {
+        self.role[i].kind()
+    }
+
+    /// How many particles have role `r`.
+    pub fn count(&self, r: Role) -> usize {
+        self.role.iter().filter(|&&q| q == r).count()
     }
 
     /// Total mass, summed in f64 in index order.
     pub fn total_mass(&self) -> f64 {
         self.mass.iter().map(|&m| m as f64).sum()
+    }
+
+    pub fn particle(&self, i: usize) -> Particle {
+        Particle {
+            position: [self.x[i], self.y[i], self.z[i]],
+            velocity: [self.vx[i], self.vy[i], self.vz[i]],
+            rho: self.rho[i],
+            mass: self.mass[i],
+            role: self.role[i],
+            body: self.body[i],
+            normal: self.normal[i],
+            surface: self.surface[i],
+        }
     }
 
     /// Updates every particle in parallel through `f(index, particle)`.
@@ -72,10 +152,10 @@ impl State {
             &mut self.rho,
         )
             .into_par_iter()
-            .zip(self.kind.par_iter())
+            .zip(self.role.par_iter())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), &kind))| {
+            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), &role))| {
                 f(
                     i,
                     ParticleMut {
@@ -86,7 +166,7 @@ impl State {
                         vy,
                         vz,
                         rho,
-                        kind,
+                        role,
                     },
                 )
             });
@@ -105,14 +185,18 @@ impl State {
         apply(&mut self.vx, perm, &mut scratch.f32a);
         apply(&mut self.vy, perm, &mut scratch.f32a);
         apply(&mut self.vz, perm, &mut scratch.f32a);
-        apply(&mut self.rho, perm, &mut scratch.f32a);
+        apply(&mut self.rho, perm, &mut scratch.f64a);
         apply(&mut self.mass, perm, &mut scratch.f32a);
-        apply(&mut self.kind, perm, &mut scratch.kinds);
+        apply(&mut self.role, perm, &mut scratch.roles);
         apply(&mut self.id, perm, &mut scratch.u32a);
+        apply(&mut self.body, perm, &mut scratch.u16a);
+        apply(&mut self.normal, perm, &mut scratch.f32x3);
+        apply(&mut self.surface, perm, &mut scratch.f64x3);
     }
 
-    /// Removes the particles for which `gone` is true, keeping the order of the others.
-    pub fn remove(&mut self, gone: &[bool]) -> usize {
+    /// Removes the particles for which `gone` is true, keeping the order of the others. Only
+    /// between steps (`Solver::apply_changes`): mid-step, saved arrays are indexed like the state.
+    pub(crate) fn remove(&mut self, gone: &[bool]) -> usize {
         fn keep<T: Copy>(v: &mut Vec<T>, gone: &[bool]) {
             let mut w = 0;
             for r in 0..v.len() {
@@ -132,9 +216,56 @@ impl State {
         keep(&mut self.vz, gone);
         keep(&mut self.rho, gone);
         keep(&mut self.mass, gone);
-        keep(&mut self.kind, gone);
+        keep(&mut self.role, gone);
         keep(&mut self.id, gone);
+        keep(&mut self.body, gone);
+        keep(&mut self.normal, gone);
+        keep(&mut self.surface, gone);
         before - self.len()
+    }
+
+    /// Appends a particle with a fresh id (returned). Only between steps.
+    pub(crate) fn push(&mut self, p: &Particle) -> u32 {
+        let id = self.next_id;
+        self.next_id = self
+            .next_id
+            .checked_add(1)
+            .expect("fewer than 2^32 particles created in one run");
+        self.x.push(p.position[0]);
+        self.y.push(p.position[1]);
+        self.z.push(p.position[2]);
+        self.vx.push(p.velocity[0]);
+        self.vy.push(p.velocity[1]);
+        self.vz.push(p.velocity[2]);
+        self.rho.push(p.rho);
+        self.mass.push(p.mass);
+        self.role.push(p.role);
+        self.id.push(id);
+        self.body.push(p.body);
+        self.normal.push(p.normal);
+        self.surface.push(p.surface);
+        id
+    }
+
+    /// Every array has one entry per particle.
+    pub fn consistent(&self) -> bool {
+        let n = self.len();
+        [
+            self.y.len(),
+            self.z.len(),
+            self.vx.len(),
+            self.vy.len(),
+            self.vz.len(),
+            self.rho.len(),
+            self.mass.len(),
+            self.role.len(),
+            self.id.len(),
+            self.body.len(),
+            self.normal.len(),
+            self.surface.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
     }
 }
 
@@ -146,8 +277,8 @@ pub struct ParticleMut<'a> {
     pub vx: &'a mut f32,
     pub vy: &'a mut f32,
     pub vz: &'a mut f32,
-    pub rho: &'a mut f32,
-    pub kind: ParticleKind,
+    pub rho: &'a mut f64,
+    pub role: Role,
 }
 
 /// Reusable buffers for reordering (sized once, reused every time).
@@ -155,28 +286,9 @@ pub struct ParticleMut<'a> {
 pub struct Scratch {
     pub f64a: Vec<f64>,
     pub f32a: Vec<f32>,
-    pub kinds: Vec<ParticleKind>,
+    pub roles: Vec<Role>,
     pub u32a: Vec<u32>,
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn f32_positions_drift_in_a_long_flume() {
-        // A particle carried at 3.5 m/s with dt = 1.2e-4 s from x = 9 m for 1e5 steps (12 s).
-        let (v, dt, n) = (3.5f64, 1.2e-4f64, 100_000);
-        let (mut x64, mut x32) = (9.0f64, 9.0f32);
-        for _ in 0..n {
-            x64 += v * dt;
-            x32 += (v * dt) as f32;
-        }
-        let exact = 9.0 + v * dt * n as f64;
-        assert!((x64 - exact).abs() < 1e-9, "f64 keeps the position");
-        // f32 is off by far more than a particle spacing's 1e-3 tolerance would allow.
-        assert!(
-            (x32 as f64 - exact).abs() > 1e-2,
-            "f32 drift {}",
-            x32 as f64 - exact
-        );
-    }
+    pub u16a: Vec<u16>,
+    pub f32x3: Vec<[f32; 3]>,
+    pub f64x3: Vec<[f64; 3]>,
 }

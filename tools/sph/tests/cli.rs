@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const CASE: &str = "version = 1\nname = \"small_dambreak\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
-    [fluid]\nc0 = 20.0\nalpha = 0.02\n[domain]\nx = [0.0, 0.8]\nz = [0.0, 0.4]\nstill_water = false\n\
+    [fluid]\nc0 = 35.0\nalpha = 0.02\n[domain]\nx = [0.0, 0.8]\nz = [0.0, 0.4]\nstill_water = false\n\
     [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.2, 0.3]\n[time]\nend = 0.3\n\
     [output]\ngauge_interval = 0.005\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
     [[gauge]]\nname = \"front\"\nkind = \"front\"\nx = 0.0\n";
@@ -183,4 +183,103 @@ fn refuses_effects_it_does_not_have_and_mismatched_particles() {
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("does not implement yet"), "{err}");
+}
+
+#[test]
+fn resume_refuses_a_changed_case_changed_particles_and_another_format() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "run");
+    let run = sph(&case, &dir, &["--max-steps", "10"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let chk = dir.join("checkpoint.bin");
+    let good = std::fs::read(&chk).unwrap();
+    let refused = |case: &Path, needle: &str| {
+        let run = sph(case, &dir, &["--max-steps", "20", "--resume"]);
+        let err = String::from_utf8_lossy(&run.stderr).to_string();
+        assert!(!run.status.success(), "resumed: {err}");
+        assert!(err.contains(needle), "{err}");
+    };
+    // Same name, same dp and h, another viscosity: the old check let this through.
+    let changed = root.path().join("changed.toml");
+    std::fs::write(&changed, CASE.replace("alpha = 0.02", "alpha = 0.05")).unwrap();
+    refused(&changed, "the case differs");
+    // The same case, but a particle moved in the particle file.
+    let p = dir.join("particles.bin");
+    let original = std::fs::read(&p).unwrap();
+    let mut set = ParticleSet::read(&p).unwrap();
+    set.position[5][0] += 1e-4;
+    set.write_bin(&p).unwrap();
+    refused(&case, "the particle file differs");
+    std::fs::write(&p, original).unwrap();
+    // A checkpoint of another format version is refused, never decoded.
+    let mut other = good.clone();
+    other[8..12].copy_from_slice(&1u32.to_le_bytes());
+    std::fs::write(&chk, other).unwrap();
+    refused(&case, "format version 1");
+    // And the untouched checkpoint still resumes.
+    std::fs::write(&chk, good).unwrap();
+    let run = sph(&case, &dir, &["--max-steps", "20", "--resume"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn a_stray_particle_is_refused_and_a_missing_run_folder_is_made() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "run");
+    let p = dir.join("particles.bin");
+    let good = ParticleSet::read(&p).unwrap();
+    let mut set = good.clone();
+    set.position[3][0] = 1e6;
+    set.write_bin(&p).unwrap();
+    let run = sph(&case, &dir, &["--max-steps", "2"]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("particle 3") && err.contains("1000000") && err.contains("outside the domain"),
+        "{err}"
+    );
+    good.write_bin(&p).unwrap();
+    // -o names a folder that does not exist yet: made before the run, snapshots land in it.
+    let fresh = root.path().join("new/deeper");
+    let run = sph(
+        &case,
+        &fresh,
+        &["--max-steps", "2", "--particles", p.to_str().unwrap()],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(fresh.join("run.csv").exists() && fresh.join("checkpoint.bin").exists());
+}
+
+#[test]
+fn a_gauge_name_with_a_comma_keeps_its_column() {
+    let root = tempfile::tempdir().unwrap();
+    let (_, dir) = folder(root.path(), "run");
+    let case = root.path().join("comma.toml");
+    std::fs::write(
+        &case,
+        CASE.replace("name = \"front\"", "name = \"front, \\\"left\\\"\""),
+    )
+    .unwrap();
+    let run = sph(&case, &dir, &["--max-steps", "5"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let t = flume_schema::csvio::Table::read(&dir.join("gauges.csv")).unwrap();
+    assert_eq!(t.header, ["time_s", "front, \"left\"_front_m"]);
+    assert_eq!(t.rows[0].len(), 2);
+    assert!(t.f64_column("front, \"left\"_front_m").unwrap()[0] > 0.0);
 }

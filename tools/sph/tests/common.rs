@@ -3,7 +3,8 @@
 #![allow(dead_code)]
 
 use flume_schema::Case;
-use flume_schema::particles::{ParticleKind, ParticleSet};
+use flume_schema::particles::ParticleSet;
+use sph::roles::Role;
 use sph::solver::Solver;
 use std::path::Path;
 
@@ -18,13 +19,13 @@ pub fn particles(case: &Case) -> ParticleSet {
 /// Runs until `end` (or a blow-up, which fails the test), calling `each` after every step.
 pub fn run_until(s: &mut Solver, end: f64, mut each: impl FnMut(&Solver)) {
     while s.time < end {
-        s.advance(|_, _| {}).unwrap_or_else(|b| panic!("{b}"));
+        s.advance(&mut []).unwrap_or_else(|b| panic!("{b}"));
         each(s);
     }
 }
 
 pub fn fluid(s: &Solver) -> impl Iterator<Item = usize> + '_ {
-    (0..s.state.len()).filter(|&i| s.state.kind[i] == ParticleKind::Fluid)
+    (0..s.state.len()).filter(|&i| s.state.role[i] == Role::Fluid)
 }
 
 pub fn max_speed(s: &Solver) -> f64 {
@@ -47,7 +48,7 @@ pub fn fluid_energy(s: &Solver, g: f64) -> f64 {
         .map(|i| {
             let m = s.state.mass[i] as f64;
             let v2 = (s.state.vx[i].powi(2) + s.state.vy[i].powi(2) + s.state.vz[i].powi(2)) as f64;
-            m * (0.5 * v2 + g * s.state.z[i] + e(s.state.rho[i] as f64))
+            m * (0.5 * v2 + g * s.state.z[i] + e(s.state.rho[i]))
         })
         .sum()
 }

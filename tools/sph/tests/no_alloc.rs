@@ -44,20 +44,20 @@ fn a_step_allocates_nothing_after_warm_up() {
                 still_water = false\n[[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.08, 0.1, 0.1]\n\
                 [time]\nend = 1.0\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\n";
     let case = case(text);
-    let mut s = Solver::new(&case, &particles(&case));
+    let mut s = Solver::new(&case, &particles(&case)).unwrap();
     // As the binary runs (sph::on_pool): from the pool's threads. A parallel loop started from
     // outside the pool queues its job on rayon's injector, which allocates a block of queue
     // slots now and then: rayon's, not the step's.
     let n = sph::on_pool(|| {
         // Warm-up: the buffers reach their size, and the particles are reordered once (step 0).
         for _ in 0..3 {
-            s.advance(|_, _| {}).unwrap_or_else(|b| panic!("{b}"));
+            s.advance(&mut []).unwrap_or_else(|b| panic!("{b}"));
         }
         // The steps watched include a reorder (every REORDER_INTERVAL steps).
         ALLOCATIONS.store(0, Ordering::SeqCst);
         COUNTING.store(true, Ordering::SeqCst);
         for _ in 0..STEPS {
-            if let Err(b) = s.advance(|_, _| {}) {
+            if let Err(b) = s.advance(&mut []) {
                 COUNTING.store(false, Ordering::SeqCst);
                 panic!("{b}");
             }

@@ -25,7 +25,7 @@ fn scrambled(dim: u8, diffusion: &str) -> Solver {
          x = [0.0, 0.12]\n{y}z = [-0.08, 0.04]\n[time]\nend = 1.0\n[walls]\nsides = [{sides}]\n"
     );
     let case = case(&text);
-    let mut s = Solver::new(&case, &particles(&case));
+    let mut s = Solver::new(&case, &particles(&case)).unwrap();
     // A small linear congruential generator: the same scene on every run.
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut rnd = move || {
@@ -36,7 +36,8 @@ fn scrambled(dim: u8, diffusion: &str) -> Solver {
     };
     let dp = 0.01;
     for i in 0..s.state.len() {
-        s.state.rho[i] = 1000.0 + 8.0 * rnd().abs() as f32;
+        // Densities an f32 holds exactly: the pair loop works on an f32 copy.
+        s.state.rho[i] = (1000.0 + 8.0 * rnd().abs() as f32) as f64;
         if !s.state.is_fluid(i) {
             continue;
         }
@@ -79,7 +80,7 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
             let mut abs = [0.0; 4];
             let mut count = 0;
             let pa = s.pressure(st.rho[a]) as f64;
-            let rho_a = st.rho[a] as f64;
+            let rho_a = st.rho[a];
             for b in 0..n {
                 if b == a {
                     continue;
@@ -102,7 +103,7 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
                     (st.vz[a] - st.vz[b]) as f64,
                 ];
                 let f = s.kernel.f(r2.sqrt());
-                let (mb, rho_b) = (st.mass[b] as f64, st.rho[b] as f64);
+                let (mb, rho_b) = (st.mass[b] as f64, st.rho[b]);
                 let pb = s.pressure(st.rho[b]) as f64;
                 let vr = dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2];
                 let cont = mb * vr * f;

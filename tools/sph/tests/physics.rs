@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use flume_schema::particles::ParticleKind;
+use sph::roles::Role;
 use sph::solver::Solver;
 
 const G: f64 = 9.81;
@@ -32,7 +33,7 @@ fn hydrostatic(dim: u8, width: f64, depth: f64, dp: f64, coefh: f64, settle: f64
     let c0 = 10.0 * (G * depth).sqrt() * 1.2;
     let case = case(&tank_text(dim, width, depth, dp, coefh, c0));
     let p = particles(&case);
-    let mut s = Solver::new(&case, &p);
+    let mut s = Solver::new(&case, &p).unwrap();
     let (n0, m0) = (s.state.len(), s.state.total_mass());
     let top0 = fluid(&s).map(|i| s.state.z[i]).fold(f64::MIN, f64::max);
     run_until(&mut s, settle, |_| {});
@@ -81,7 +82,7 @@ fn hydrostatic_tank_3d() {
 fn dambreak_text(dp: f64) -> String {
     format!(
         "version = 1\nname = \"db\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = 1.0\n\
-         [fluid]\nc0 = 20.0\nalpha = 0.02\n[domain]\nx = [0.0, 1.6]\nz = [0.0, 0.4]\nstill_water = false\n\
+         [fluid]\nc0 = 30.0\nalpha = 0.02\n[domain]\nx = [0.0, 1.6]\nz = [0.0, 0.4]\nstill_water = false\n\
          [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.2]\n[time]\nend = 1.0\n\
          [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n"
     )
@@ -92,7 +93,7 @@ fn dam_break_front_matches_martin_and_moyce() {
     // a = 0.1 m at dp = a / 25.
     let (a, dp) = (0.1, 0.004);
     let case = case(&dambreak_text(dp));
-    let mut s = Solver::new(&case, &particles(&case));
+    let mut s = Solver::new(&case, &particles(&case)).unwrap();
     let m0 = s.state.total_mass();
     let scale = (2.0 * G / a).sqrt();
     // Martin and Moyce's early front is retarded by the release of the column (the model's is
@@ -109,7 +110,7 @@ fn dam_break_front_matches_martin_and_moyce() {
     let mut next = 0.0;
     let mut pmax = 0.0f64;
     while s.time < 1.0 {
-        s.advance(|_, _| {}).unwrap_or_else(|b| panic!("{b}"));
+        s.advance(&mut []).unwrap_or_else(|b| panic!("{b}"));
         if s.time < next {
             continue;
         }
@@ -173,11 +174,11 @@ fn sloshing_energy_decays_and_never_grows() {
     // A column collapsing in a closed box sloshes; with no energy input, the fluid's mechanical
     // plus elastic energy can only fall (viscosity and diffusion dissipate it).
     let text = "version = 1\nname = \"slosh\"\ndimension = 2\n[resolution]\ndp = 0.005\ncoefh = 1.2\n\
-         [fluid]\nc0 = 15.0\nalpha = 0.02\n[domain]\nx = [0.0, 0.4]\nz = [0.0, 0.3]\nstill_water = false\n\
+         [fluid]\nc0 = 25.0\nalpha = 0.02\n[domain]\nx = [0.0, 0.4]\nz = [0.0, 0.3]\nstill_water = false\n\
          [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.2, 0.15]\n[time]\nend = 1.0\n\
          [walls]\nsides = [\"bottom\", \"top\", \"x_min\", \"x_max\"]\n";
     let case = case(text);
-    let mut s = Solver::new(&case, &particles(&case));
+    let mut s = Solver::new(&case, &particles(&case)).unwrap();
     let e0 = fluid_energy(&s, G);
     // Potential energy released if the water settled flat at depth 0.075 m.
     let rest = {
@@ -208,14 +209,7 @@ fn sloshing_energy_decays_and_never_grows() {
         e1 < e0 - 0.3 * avail,
         "energy {e1} after 1 s, {e0} at the start, {avail} available"
     );
-    assert!(
-        s.state
-            .kind
-            .iter()
-            .filter(|&&k| k == ParticleKind::Fluid)
-            .count()
-            > 0
-    );
+    assert!(s.state.count(Role::Fluid) > 0);
 }
 
 #[test]
@@ -235,7 +229,7 @@ fn a_particle_leaving_the_domain_is_removed_and_counted() {
         .unwrap();
     p.position[i][2] = 0.06;
     p.velocity[i] = [0.0, 0.0, 3.0];
-    let mut s = Solver::new(&case, &p);
+    let mut s = Solver::new(&case, &p).unwrap();
     let (n0, m0) = (s.state.len(), s.state.total_mass());
     let mut zmax = 0.0f64;
     run_until(&mut s, 0.1, |s| {

@@ -1,19 +1,28 @@
 //! Gauges, sampled every `output.gauge_interval` of simulated time:
-//! - elevation: the top of the highest fluid particle within dp/2 of the gauge's (x, y)
-//!   horizontally, i.e. its z + dp/2 (the particle's cell reaches that high); empty if none;
+//! - elevation: the free surface along the vertical through the gauge's (x, y), found as
+//!   DualSPHysics' MeasureTool does: the kernel sum of the fluid phase, S(z) = sum_b V_b W(r - r_b)
+//!   (1 inside the water, 0 in the air, 1/2 on a flat surface), sampled every dp/4 upwards from
+//!   one support above the bottom (where no wall truncates it), and the first crossing of
+//!   S = 1/2 interpolated linearly between samples. A droplet above the surface does not move
+//!   it; empty if S < 1/2 already at the start (a dry gauge);
 //! - pressure: Shepard interpolation sum p_b W_ab V_b / sum W_ab V_b over fluid particles
 //!   within 2h of the probe point; empty if none is there;
 //! - front: the largest x of any fluid particle plus dp/2, minus the gauge's x.
 
 use super::{Effect, EffectState, Table};
+use crate::hooks::Changes;
 use crate::solver::Solver;
-use anyhow::Result;
 use flume_schema::Case;
 use flume_schema::case::{Gauge, GaugeKind};
+
+/// The level of the kernel sum that marks the free surface.
+pub const SURFACE_LEVEL: f64 = 0.5;
 
 pub struct Gauges {
     gauges: Vec<Gauge>,
     dp: f64,
+    /// Bottom and top of the domain [m].
+    z_range: [f64; 2],
     interval: f64,
     next: f64,
     /// Header and rows of gauges.csv (time first); NaN is written as an empty cell.
@@ -34,6 +43,7 @@ impl Gauges {
         Gauges {
             gauges: case.gauge.clone(),
             dp,
+            z_range: case.domain.z,
             interval: case.output.gauge_interval,
             next: 0.0,
             header,
@@ -48,14 +58,7 @@ impl Gauges {
         let mut row = vec![s.time];
         for g in &self.gauges {
             let v = match g.kind {
-                GaugeKind::Elevation => (0..n)
-                    .filter(|&i| {
-                        st.is_fluid(i)
-                            && (st.x[i] - g.x).abs() <= half
-                            && (!s.dim3 || (st.y[i] - g.y).abs() <= half)
-                    })
-                    .map(|i| st.z[i] + half)
-                    .fold(f64::NAN, f64::max),
+                GaugeKind::Elevation => self.elevation(s, g.x, g.y),
                 GaugeKind::Front => (0..n)
                     .filter(|&i| st.is_fluid(i))
                     .map(|i| st.x[i] + half - g.x)
@@ -68,7 +71,7 @@ impl Gauges {
                         let r = ((st.x[i] - g.x).powi(2) + dy * dy + (st.z[i] - z).powi(2)).sqrt();
                         let w = s.kernel.w(r);
                         if w > 0.0 {
-                            let vol = st.mass[i] as f64 / st.rho[i] as f64;
+                            let vol = st.mass[i] as f64 / st.rho[i];
                             num += s.pressure(st.rho[i]) as f64 * w * vol;
                             den += w * vol;
                         }
@@ -79,6 +82,47 @@ impl Gauges {
             row.push(v);
         }
         row
+    }
+
+    /// The free surface above (x, y): the first upward crossing of S(z) = 1/2 (module header).
+    pub fn elevation(&self, s: &Solver, x: f64, y: f64) -> f64 {
+        let st = &s.state;
+        let k = &s.kernel;
+        let support = k.support();
+        // The fluid-phase particles whose support reaches the vertical, by height.
+        let mut near: Vec<(f64, f64, f64)> = (0..st.len())
+            .filter(|&i| st.role[i].fluid_phase())
+            .filter_map(|i| {
+                let dy = if s.dim3 { st.y[i] - y } else { 0.0 };
+                let d2 = (st.x[i] - x).powi(2) + dy * dy;
+                (d2 < support * support).then(|| (st.z[i], d2, st.mass[i] as f64 / st.rho[i]))
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let sum = |z: f64| -> f64 {
+            let from = near.partition_point(|p| p.0 < z - support);
+            near[from..]
+                .iter()
+                .take_while(|p| p.0 <= z + support)
+                .map(|&(zb, d2, vol)| vol * k.w((d2 + (z - zb).powi(2)).sqrt()))
+                .sum()
+        };
+        let dz = 0.25 * self.dp;
+        let mut z = self.z_range[0] + support;
+        let mut below = sum(z);
+        if below < SURFACE_LEVEL {
+            return f64::NAN;
+        }
+        let top = near.last().map_or(z, |p| p.0) + support;
+        while z < top {
+            let above = sum(z + dz);
+            if above < SURFACE_LEVEL {
+                return z + dz * (below - SURFACE_LEVEL) / (below - above);
+            }
+            below = above;
+            z += dz;
+        }
+        top
     }
 }
 
@@ -107,7 +151,7 @@ impl Effect for Gauges {
         self.next = state.scalars.first().copied().unwrap_or(0.0);
     }
 
-    fn after_step(&mut self, s: &mut Solver) -> Result<()> {
+    fn after_step(&mut self, s: &Solver, _changes: &mut Changes) {
         if s.time + 1e-12 >= self.next {
             let row = self.sample(s);
             self.rows.push(row);
@@ -118,6 +162,5 @@ impl Effect for Gauges {
                 s.time
             };
         }
-        Ok(())
     }
 }

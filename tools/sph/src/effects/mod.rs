@@ -2,12 +2,16 @@
 //! returns them, each in its own file. Adding an effect means one file and one line here.
 //!
 //! The core (solver.rs) always has: the pair loop with the scheme's terms (pressure, artificial
-//! viscosity, gravity, the chosen density diffusion), DBC walls and removal of particles that
-//! leave the domain. Effects hook in after each force evaluation (to change accelerations: body
-//! forces, sponges, relaxation) and after each step (to sample, move, add or remove particles).
+//! viscosity, gravity, the chosen density diffusion), the integration of each role, DBC walls
+//! and removal of particles that leave the domain. Effects hook in at the step's boundaries
+//! (hooks.rs): before the predictor and before the corrector, with dt known, on a view of the
+//! arrays that cannot resize them (to change accelerations or impose velocities: body forces,
+//! sponges, relaxation, buffers), and after the step (to sample, or to ask for particles to be
+//! created, removed or given another role, which the solver does between steps).
 
 pub mod gauges;
 
+use crate::hooks::{Changes, StepView};
 use crate::solver::Solver;
 use anyhow::{Result, bail};
 use flume_schema::Case;
@@ -37,12 +41,12 @@ pub trait Effect: Send {
         EffectState::default()
     }
     fn restore(&mut self, _state: EffectState) {}
-    /// After each force evaluation; stage 0 is the predictor's, 1 the corrector's.
-    fn after_forces(&mut self, _solver: &mut Solver, _stage: u8) {}
-    /// After each complete step.
-    fn after_step(&mut self, _solver: &mut Solver) -> Result<()> {
-        Ok(())
-    }
+    /// After the force evaluation at the start of the step, dt known, before the predictor.
+    fn before_predictor(&mut self, _step: &mut StepView<'_>) {}
+    /// After the force evaluation at the predicted state, before the corrector.
+    fn before_corrector(&mut self, _step: &mut StepView<'_>) {}
+    /// After each complete step (and its checks): sample the state, ask for changes.
+    fn after_step(&mut self, _solver: &Solver, _changes: &mut Changes) {}
 }
 
 /// The effects of a scene, or a clear refusal for those the solver does not have yet.

@@ -1,0 +1,127 @@
+//! What effects see and may do at the step's boundaries (docs/solver.md, "Hooks").
+//!
+//! A step is: force evaluation at t, `before_predictor` (dt known), predictor, force evaluation
+//! at t + dt/2, `before_corrector`, corrector, blow-up checks, `after_step`, then
+//! `Solver::apply_changes`. During the step an effect works on a [`StepView`]: slices of the
+//! particle arrays, which it can change but not resize, so the core's saved start-of-step arrays
+//! stay indexed like the state. After the step it reads the solver and asks, through
+//! [`Changes`], for particles to be created, removed or given another role; the solver applies
+//! every change in one place between steps, together with the removal of the particles that
+//! left the grid.
+
+use crate::roles::Role;
+use crate::state::Particle;
+
+/// Which force evaluation a hook follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// After the evaluation at the start of the step (time t), before the predictor.
+    Predictor,
+    /// After the evaluation at the predicted state (time t + dt/2), before the corrector.
+    Corrector,
+}
+
+/// The particle arrays during a step: every field can change, none can grow or shrink.
+pub struct StepView<'a> {
+    /// Time at the start of the step [s].
+    pub time: f64,
+    /// This step's time step [s].
+    pub dt: f64,
+    pub stage: Stage,
+    pub dim3: bool,
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub z: &'a mut [f64],
+    pub vx: &'a mut [f32],
+    pub vy: &'a mut [f32],
+    pub vz: &'a mut [f32],
+    pub rho: &'a mut [f64],
+    pub mass: &'a [f32],
+    pub role: &'a [Role],
+    pub id: &'a [u32],
+    pub body: &'a [u16],
+    pub normal: &'a [[f32; 3]],
+    pub surface: &'a [[f64; 3]],
+    /// The pair loop's results in cell order, reached through `rank`.
+    pub(crate) out: &'a mut [[f32; 5]],
+    pub(crate) rank: &'a [u32],
+}
+
+impl StepView<'_> {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// The stage's evaluation time: t for the predictor, t + dt/2 for the corrector.
+    pub fn stage_time(&self) -> f64 {
+        match self.stage {
+            Stage::Predictor => self.time,
+            Stage::Corrector => self.time + 0.5 * self.dt,
+        }
+    }
+
+    /// Particle i's acceleration from the pair loop (with gravity for fluid; for a body
+    /// particle, the fluid's force on it per unit mass).
+    #[inline]
+    pub fn acceleration(&self, i: usize) -> [f32; 3] {
+        let o = self.out[self.rank[i] as usize];
+        [o[0], o[1], o[2]]
+    }
+
+    #[inline]
+    pub fn set_acceleration(&mut self, i: usize, a: [f32; 3]) {
+        let o = &mut self.out[self.rank[i] as usize];
+        o[..3].copy_from_slice(&a);
+    }
+
+    /// Particle i's density rate of change from the pair loop.
+    #[inline]
+    pub fn density_rate(&self, i: usize) -> f32 {
+        self.out[self.rank[i] as usize][3]
+    }
+
+    #[inline]
+    pub fn set_density_rate(&mut self, i: usize, d: f32) {
+        self.out[self.rank[i] as usize][3] = d;
+    }
+}
+
+/// Changes asked for after a step, applied by `Solver::apply_changes` in this order: roles,
+/// removals, creations. Indices are those of the state after the step, before any change.
+#[derive(Debug, Default)]
+pub struct Changes {
+    pub(crate) retag: Vec<(u32, Role)>,
+    pub(crate) remove: Vec<u32>,
+    pub(crate) add: Vec<Particle>,
+}
+
+impl Changes {
+    /// Gives particle i another role (a fluid particle entering an outlet buffer, say).
+    pub fn set_role(&mut self, i: usize, role: Role) {
+        self.retag.push((i as u32, role));
+    }
+
+    /// Removes particle i (counted in `Solver::removed`).
+    pub fn remove(&mut self, i: usize) {
+        self.remove.push(i as u32);
+    }
+
+    /// Creates a particle; it gets a fresh id.
+    pub fn add(&mut self, p: Particle) {
+        self.add.push(p);
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.retag.is_empty() && self.remove.is_empty() && self.add.is_empty()
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.retag.clear();
+        self.remove.clear();
+        self.add.clear();
+    }
+}

@@ -1,0 +1,185 @@
+//! Particle roles: what the core does with each particle. The sort, the pair loop's blocks and
+//! the integration dispatch on the role (docs/solver.md, "Roles").
+//!
+//! | role          | pair loop (its own sums)                     | integration                      |
+//! |---------------|----------------------------------------------|----------------------------------|
+//! | fluid         | momentum, continuity, diffusion vs everyone  | Symplectic, all fields           |
+//! | inlet buffer  | none (the open boundary imposes v, rho)      | position by its velocity only    |
+//! | outlet buffer | none (the open boundary imposes v, rho)      | position by its velocity only    |
+//! | body          | continuity and the fluid's force, vs fluid   | density; moved by its body       |
+//! | wall          | continuity vs fluid                          | density only (fixed)             |
+//!
+//! Fluid and the two buffers are the *fluid phase*: they are every particle's candidates and take
+//! part in the density diffusion. Walls and bodies (the *solid* roles) only meet the fluid phase:
+//! between two solid particles the terms the core computes vanish or are not wanted (DBC, as in
+//! DualSPHysics). A second resolution level, when it comes, is another per-particle field beside
+//! the role, not a role: a fine fluid particle is still fluid.
+
+use flume_schema::particles::ParticleKind;
+use serde::{Deserialize, Serialize};
+
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[repr(u8)]
+pub enum Role {
+    #[default]
+    Fluid = 0,
+    InletBuffer = 1,
+    OutletBuffer = 2,
+    Body = 3,
+    Wall = 4,
+}
+
+/// What a role's blocks compute in the pair loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BlockWork {
+    /// Momentum (pressure, viscosity, gravity), continuity and diffusion against every candidate.
+    Full,
+    /// Continuity and the fluid's force per unit mass (no gravity), against the fluid phase.
+    ContinuityAndForce,
+    /// Continuity against the fluid phase.
+    Continuity,
+    /// Nothing: an effect sets the particle's fields.
+    Nothing,
+}
+
+impl Role {
+    /// Every role, in sort order: the fluid phase first.
+    pub const ALL: [Role; 5] = [
+        Role::Fluid,
+        Role::InletBuffer,
+        Role::OutletBuffer,
+        Role::Body,
+        Role::Wall,
+    ];
+    pub const COUNT: usize = 5;
+
+    pub fn from_kind(k: ParticleKind) -> Role {
+        match k {
+            ParticleKind::Fluid => Role::Fluid,
+            ParticleKind::Wall => Role::Wall,
+            ParticleKind::Body => Role::Body,
+            ParticleKind::InletBuffer => Role::InletBuffer,
+            ParticleKind::OutletBuffer => Role::OutletBuffer,
+        }
+    }
+
+    pub fn kind(self) -> ParticleKind {
+        match self {
+            Role::Fluid => ParticleKind::Fluid,
+            Role::Wall => ParticleKind::Wall,
+            Role::Body => ParticleKind::Body,
+            Role::InletBuffer => ParticleKind::InletBuffer,
+            Role::OutletBuffer => ParticleKind::OutletBuffer,
+        }
+    }
+
+    /// Fluid and buffers: candidates of every particle, with density diffusion between them.
+    #[inline]
+    pub fn fluid_phase(self) -> bool {
+        (self as u8) < Role::Body as u8
+    }
+
+    /// Integrated by the fluid equations (momentum and continuity).
+    #[inline]
+    pub fn is_fluid(self) -> bool {
+        self == Role::Fluid
+    }
+
+    /// Walls and bodies: boundary particles (DBC density, a normal and a surface point for mDBC).
+    #[inline]
+    pub fn is_solid(self) -> bool {
+        !self.fluid_phase()
+    }
+
+    pub fn block_work(self) -> BlockWork {
+        match self {
+            Role::Fluid => BlockWork::Full,
+            Role::InletBuffer | Role::OutletBuffer => BlockWork::Nothing,
+            Role::Body => BlockWork::ContinuityAndForce,
+            Role::Wall => BlockWork::Continuity,
+        }
+    }
+
+    /// Whether the particle's speed bounds the time step (everything that moves).
+    #[inline]
+    pub fn moves(self) -> bool {
+        self != Role::Wall
+    }
+}
+
+/// The sort classes of a scene: one per role present, in role order, so that a scene without
+/// buffers or bodies sorts and searches exactly two classes (fluid, wall) and pays nothing for
+/// the roles it lacks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Classes {
+    /// Class of each role (meaningful for the roles present).
+    pub of_role: [u8; Role::COUNT],
+    /// Role of each class.
+    pub role: [Role; Role::COUNT],
+    /// Number of classes.
+    pub count: usize,
+    /// The first `fluid_phase` classes are the fluid phase.
+    pub fluid_phase: usize,
+}
+
+impl Classes {
+    /// The classes of the roles for which `present` is true.
+    pub fn new(present: [bool; Role::COUNT]) -> Classes {
+        let mut c = Classes {
+            of_role: [0; Role::COUNT],
+            role: [Role::Wall; Role::COUNT],
+            count: 0,
+            fluid_phase: 0,
+        };
+        for r in Role::ALL {
+            if present[r as usize] {
+                c.of_role[r as usize] = c.count as u8;
+                c.role[c.count] = r;
+                c.count += 1;
+                if r.fluid_phase() {
+                    c.fluid_phase += 1;
+                }
+            }
+        }
+        c
+    }
+
+    /// The classes of the roles in `roles`.
+    pub fn of(roles: &[Role]) -> Classes {
+        let mut present = [false; Role::COUNT];
+        for &r in roles {
+            present[r as usize] = true;
+        }
+        Classes::new(present)
+    }
+
+    pub fn has(&self, r: Role) -> bool {
+        let c = self.of_role[r as usize] as usize;
+        c < self.count && self.role[c] == r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn classes_follow_the_roles_present_fluid_phase_first() {
+        let c = Classes::of(&[Role::Wall, Role::Fluid, Role::Wall]);
+        assert_eq!((c.count, c.fluid_phase), (2, 1));
+        assert_eq!(c.role[..2], [Role::Fluid, Role::Wall]);
+        assert!(c.has(Role::Wall) && !c.has(Role::Body));
+        let c = Classes::of(&[Role::Body, Role::OutletBuffer, Role::Fluid, Role::Wall]);
+        assert_eq!((c.count, c.fluid_phase), (4, 2));
+        assert_eq!(
+            c.role[..4],
+            [Role::Fluid, Role::OutletBuffer, Role::Body, Role::Wall]
+        );
+        assert_eq!(c.of_role[Role::Body as usize], 2);
+        for r in Role::ALL {
+            assert_eq!(Role::from_kind(r.kind()), r);
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! The core's contracts: particles leave and arrive only between steps, the time step's speed
+//! guard, the precision of the density and position integration, roles and static data, and the
+//! refusal of particle files that do not belong to the case.
+
+mod common;
+
+use common::*;
+use flume_schema::particles::{NO_BODY, ParticleKind};
+use sph::effects::Effect;
+use sph::hooks::{Changes, StepView};
+use sph::roles::Role;
+use sph::solver::{SetupError, Solver};
+use sph::state::Particle;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// A still 2D tank, 0.3 m wide and 0.2 m deep, open at the top (z = 0.1).
+fn tank() -> flume_schema::Case {
+    case(
+        "version = 1\nname = \"tank\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.2\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.1\n[domain]\nx = [0.0, 0.3]\nz = [-0.2, 0.1]\n\
+         [time]\nend = 1.0\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n",
+    )
+}
+
+fn lowest_fluid_mid_tank(p: &flume_schema::particles::ParticleSet) -> usize {
+    (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .min_by(|&a, &b| {
+            let key = |i: usize| (p.position[i][2], (p.position[i][0] - 0.15).abs());
+            key(a).partial_cmp(&key(b)).unwrap()
+        })
+        .unwrap()
+}
+
+#[test]
+fn a_particle_leaving_mid_step_changes_no_other_particle() {
+    // Scene A has one particle more than scene B: a fluid particle placed just inside the
+    // bottom of the grid, far below the tank floor (two supports from any other particle), and
+    // moving down. It is inside at the first force evaluation and outside after the predictor.
+    // It is the lowest particle, so it sorts first: removing it mid-step would shift every
+    // other particle's index against the predictor's saved arrays.
+    let case = tank();
+    let mut pa = particles(&case);
+    let leaving = lowest_fluid_mid_tank(&pa);
+    let mut pb = pa.clone();
+    let keep: Vec<bool> = (0..pb.len()).map(|i| i != leaving).collect();
+    let filter = |v: &mut Vec<_>| {
+        let mut k = keep.iter();
+        v.retain(|_| *k.next().unwrap());
+    };
+    filter(&mut pb.position);
+    filter(&mut pb.velocity);
+    filter(&mut pb.normal);
+    filter(&mut pb.surface);
+    let mut k = keep.iter();
+    pb.density.retain(|_| *k.next().unwrap());
+    let mut k = keep.iter();
+    pb.mass.retain(|_| *k.next().unwrap());
+    let mut k = keep.iter();
+    pb.kind.retain(|_| *k.next().unwrap());
+    let mut k = keep.iter();
+    pb.body.retain(|_| *k.next().unwrap());
+    pa.velocity[leaving] = [0.0, 0.0, -0.5];
+    let mut a = Solver::new(&case, &pa).unwrap();
+    let mut b = Solver::new(&case, &pb).unwrap();
+    // Just inside the grid's bottom: half a step at 0.5 m/s (dt ~ 1e-4 s) takes it out.
+    a.state.z[leaving] = a.grid.lo[2] + 1e-6;
+    assert!(
+        a.grid
+            .contains([a.state.x[leaving], 0.0, a.state.z[leaving]])
+    );
+    let dt_a = a.advance(&mut []).unwrap();
+    let dt_b = b.advance(&mut []).unwrap();
+    assert!(0.5 * dt_a * 0.5 > 1e-6, "it leaves during the predictor");
+    assert_eq!(dt_a.to_bits(), dt_b.to_bits(), "the same time step");
+    assert_eq!(a.removed, 1, "removed after the step");
+    assert_eq!(a.state.len(), b.state.len());
+    for _ in 0..4 {
+        a.advance(&mut []).unwrap();
+        b.advance(&mut []).unwrap();
+    }
+    let (sa, sb) = (&a.state, &b.state);
+    let differ = (0..sb.len())
+        .filter(|&i| {
+            (sa.x[i], sa.z[i], sa.vx[i], sa.vz[i], sa.rho[i])
+                != (sb.x[i], sb.z[i], sb.vx[i], sb.vz[i], sb.rho[i])
+        })
+        .count();
+    assert_eq!(
+        differ, 0,
+        "particles not bitwise those of the scene without it"
+    );
+    assert_eq!(a.removed, 1);
+}
+
+#[test]
+fn the_time_step_covers_a_fast_jet() {
+    // A jet of fluid through the air above a still tank at 4 m/s, a fifth of c0: with
+    // dt = CFL h / c0 it would cross 0.2 CFL h a step; the speed guard holds it to CFL h / 10.
+    let case = tank();
+    let mut p = particles(&case);
+    let jet: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid && p.position[i][2] > -0.035)
+        .filter(|&i| (p.position[i][0] - 0.15).abs() < 0.02)
+        .collect();
+    assert!(jet.len() >= 8, "{} jet particles", jet.len());
+    for &i in &jet {
+        // Lifted clear of the water (beyond the kernel support), moving along x.
+        p.position[i][2] += 0.09;
+        p.velocity[i] = [4.0, 0.0, 0.0];
+    }
+    let mut s = Solver::new(&case, &p).unwrap();
+    let h = s.kernel.h;
+    let cfl = s.cfl;
+    for _ in 0..30 {
+        // The speed at the start of the step, which the step's dt is made for.
+        let vmax = max_speed(&s);
+        let dt = s.advance(&mut []).unwrap_or_else(|b| panic!("{b}"));
+        assert!(
+            vmax * dt <= 0.1 * cfl * h * (1.0 + 1e-5),
+            "a particle at {vmax} m/s crosses {:.3} h in a step",
+            vmax * dt / h
+        );
+    }
+    // The jet flew on untouched: 30 steps at 4 m/s.
+    assert!(max_speed(&s) > 3.99);
+}
+
+/// A test effect that imposes a density rate on every fluid particle and holds it still.
+struct SlowCompression {
+    rate: f32,
+}
+
+impl Effect for SlowCompression {
+    fn name(&self) -> String {
+        "slow_compression".into()
+    }
+    fn before_predictor(&mut self, v: &mut StepView<'_>) {
+        self.impose(v);
+    }
+    fn before_corrector(&mut self, v: &mut StepView<'_>) {
+        self.impose(v);
+    }
+}
+
+impl SlowCompression {
+    fn impose(&self, v: &mut StepView<'_>) {
+        for i in 0..v.len() {
+            if v.role[i] == Role::Fluid {
+                v.set_acceleration(i, [0.0; 3]);
+                v.set_density_rate(i, self.rate);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_slow_compression_is_integrated_without_loss() {
+    // 0.1 kg/m^3/s is 1e-8 relative a step at dt ~ 1e-4 s: the size of a small wave's density
+    // change (rho0 g a / c0^2 over a quarter period of thousands of steps). An f32 factor
+    // (2 - e) / (2 + e) rounds it to exactly 1, and an f32 density near 1000 could not hold it
+    // either; the f64 integration keeps every step's change.
+    let case = tank();
+    let mut s = Solver::new(&case, &particles(&case)).unwrap();
+    let start: Vec<(u32, f64)> = fluid(&s).map(|i| (s.state.id[i], s.state.rho[i])).collect();
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(SlowCompression { rate: 0.1 })];
+    for _ in 0..2000 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+    }
+    let expected = 0.1 * s.time;
+    assert!(expected > 0.02, "{expected}");
+    let mut worst = 0.0f64;
+    for i in fluid(&s) {
+        let rho0 = start.iter().find(|p| p.0 == s.state.id[i]).unwrap().1;
+        worst = worst.max(((s.state.rho[i] - rho0) - expected).abs());
+    }
+    assert!(
+        worst < 1e-6 * expected,
+        "density change off by {worst:.3e} kg/m^3 of {expected:.4e}"
+    );
+}
+
+#[test]
+fn positions_keep_a_long_carry_exact() {
+    // An inlet-buffer particle moves by its velocity alone: carried at 3.5 m/s for 20 000 steps
+    // (about 1.6 s, 5.6 m) from x = 9 m, it ends where x0 + v t says to 1e-9 m. In f32 the
+    // position's ulp at 9 m (1e-6 m) against a step of 3e-4 m would round each step by 0.3 %.
+    let text = "version = 1\nname = \"carry\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 16.0]\nz = [0.0, 0.1]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.02, 0.02]\n[time]\nend = 10.0\n";
+    // The scene's particles are made here: the carried particle alone.
+    let case = case(text);
+    let mut p = flume_schema::particles::ParticleSet {
+        dimension: 2,
+        dp: 0.01,
+        h: case.h(),
+        ..Default::default()
+    };
+    p.push(
+        [9.0, 0.0, 0.05],
+        [3.5, 0.0, 0.0],
+        1000.0,
+        0.1,
+        ParticleKind::InletBuffer,
+        NO_BODY,
+        [0.0; 3],
+        [9.0, 0.0, 0.05],
+    );
+    let mut s = Solver::new(&case, &p).unwrap();
+    for _ in 0..20_000 {
+        s.advance(&mut []).unwrap_or_else(|b| panic!("{b}"));
+    }
+    let exact = 9.0 + 3.5f32 as f64 * s.time;
+    assert!(s.time > 1.5, "{}", s.time);
+    assert!(
+        (s.state.x[0] - exact).abs() < 1e-9,
+        "x = {} against {exact}",
+        s.state.x[0]
+    );
+    assert_eq!(s.state.z[0], 0.05, "no force moves a buffer particle");
+}
+
+/// A test effect that creates one inlet-buffer particle and removes one fluid particle after
+/// step 3.
+struct CreateAndRemove {
+    removed_id: Arc<AtomicU32>,
+}
+
+impl Effect for CreateAndRemove {
+    fn name(&self) -> String {
+        "create_and_remove".into()
+    }
+    fn after_step(&mut self, s: &Solver, changes: &mut Changes) {
+        if s.step == 3 {
+            let mut p = Particle::fluid(
+                Role::InletBuffer,
+                [0.05, 0.0, 0.05],
+                [0.25, 0.0, 0.0],
+                1000.0,
+                0.1,
+            );
+            p.normal = [0.0, 0.0, 1.0];
+            changes.add(p);
+            let i = fluid(s).next().unwrap();
+            self.removed_id.store(s.state.id[i], Ordering::SeqCst);
+            changes.remove(i);
+        }
+    }
+}
+
+#[test]
+fn created_particles_get_fresh_ids_and_keep_their_own_data() {
+    let case = tank();
+    let p = particles(&case);
+    let n0 = p.len();
+    let mut s = Solver::new(&case, &p).unwrap();
+    let removed_id = Arc::new(AtomicU32::new(u32::MAX));
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(CreateAndRemove {
+        removed_id: removed_id.clone(),
+    })];
+    for _ in 0..3 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+    }
+    assert_eq!(
+        s.state.len(),
+        n0,
+        "nothing changes mid-run before step 3's end"
+    );
+    let t3 = s.time;
+    // Twenty steps take the state through a reorder (every 20 steps).
+    for _ in 0..20 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+    }
+    assert_eq!(s.state.len(), n0);
+    assert_eq!(s.removed, 1);
+    assert!(s.state.consistent());
+    let k = s.state.id.iter().position(|&id| id as usize == n0).unwrap();
+    assert_eq!(s.state.role[k], Role::InletBuffer);
+    assert_eq!(s.state.next_id as usize, n0 + 1);
+    // It moved with its velocity from the end of step 3 on.
+    let x = 0.05 + 0.25f32 as f64 * (s.time - t3);
+    assert!((s.state.x[k] - x).abs() < 1e-12, "{} vs {x}", s.state.x[k]);
+    // Its static data, and every original particle's, are in the snapshot.
+    let snap = sph::output::snapshot_set(&s);
+    let j = (0..snap.len())
+        .find(|&j| snap.kind[j] == ParticleKind::InletBuffer)
+        .unwrap();
+    assert_eq!(snap.normal[j], [0.0, 0.0, 1.0]);
+    let removed = removed_id.load(Ordering::SeqCst);
+    assert!((removed as usize) < n0 && !s.state.id.contains(&removed));
+    for i in 0..s.state.len() {
+        let id = s.state.id[i] as usize;
+        if id < n0 {
+            assert_eq!(s.state.kind(i), p.kind[id]);
+            assert_eq!(snap.surface[i], p.surface[id]);
+            assert_eq!(snap.normal[i], p.normal[id].map(|c| c as f32 as f64));
+        }
+    }
+}
+
+#[test]
+fn particles_outside_the_domain_are_refused_before_anything_is_sized() {
+    let case = tank();
+    for (k, v) in [(0usize, 1e6), (2, -1e7)] {
+        let mut p = particles(&case);
+        p.position[7][k] = v;
+        let e = Solver::new(&case, &p).err().expect("refused");
+        assert!(
+            matches!(e, SetupError::OutsideDomain { index: 7, .. }),
+            "{e}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains("particle 7") && msg.contains("outside the domain"),
+            "{msg}"
+        );
+        assert!(msg.contains(&format!("{v}")), "{msg}");
+    }
+    let mut p = particles(&case);
+    p.velocity[3][0] = f64::NAN;
+    let e = Solver::new(&case, &p).err().expect("refused");
+    assert!(e.to_string().contains("non-finite"), "{e}");
+}
