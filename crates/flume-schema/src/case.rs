@@ -1162,6 +1162,38 @@ impl Case {
                     "cannot combine the y = 0 symmetry plane with periodic_y",
                 ));
             }
+            // Only a body symmetric about y = 0 can be cut there: its CG on the plane, no roll
+            // and no yaw (gencase checks that its mesh is symmetric too).
+            for (i, b) in self.body.iter().enumerate() {
+                let f = format!("body[{i}]");
+                if b.position[1] != 0.0 {
+                    return Err(issue(
+                        format!("{f}.position"),
+                        format!(
+                            "y = {}: with symmetry_y0 the body's CG must lie on the plane y = 0",
+                            b.position[1]
+                        ),
+                    ));
+                }
+                if b.rotation[0] != 0.0 || b.rotation[2] != 0.0 {
+                    return Err(issue(
+                        format!("{f}.rotation"),
+                        format!(
+                            "roll {} and yaw {} rad: with symmetry_y0 the body may only pitch (roll and yaw would make it lopsided about y = 0)",
+                            b.rotation[0], b.rotation[2]
+                        ),
+                    ));
+                }
+                if b.dof
+                    .iter()
+                    .any(|d| !matches!(d, Dof::Heave | Dof::Pitch | Dof::Surge))
+                {
+                    return Err(issue(
+                        format!("{f}.dof"),
+                        "with symmetry_y0 the body may only surge, heave and pitch (sway, roll and yaw break the symmetry)",
+                    ));
+                }
+            }
         }
         Ok(())
     }

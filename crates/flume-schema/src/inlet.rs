@@ -28,6 +28,27 @@ pub enum InletError {
     Grid { path: String, message: String },
 }
 
+/// A lookup the grid cannot answer: it holds the wave only over its own x and z, and an x
+/// outside would need the wave's phase there.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LookupError {
+    #[error("inlet grid lookup: {what} = {value} is not finite")]
+    NotFinite { what: &'static str, value: f64 },
+    #[error(
+        "inlet grid lookup: {what} = {value} m lies outside the grid's {what} [{lo}, {hi}] m (the grid holds the wave there only)"
+    )]
+    Outside {
+        what: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
+}
+
+/// Lookups within this fraction of the first spacing outside an axis are taken at its end
+/// (rounding of a position that lies on the grid's edge).
+const EDGE: f64 = 1e-9;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InletGrid {
     /// Encounter period T [s].
@@ -46,18 +67,35 @@ pub struct InletGrid {
     pub w: Vec<f64>,
 }
 
-/// Linear interpolation weights of `v` in the increasing array `a` (clamped at the ends).
-fn bracket(a: &[f64], v: f64) -> (usize, usize, f64) {
-    if a.len() == 1 || v <= a[0] {
-        return (0, 0, 0.0);
+/// Linear interpolation weights of `v` in the increasing array `a`; outside [a_0, a_n-1] (beyond
+/// a rounding margin) an error.
+fn bracket(a: &[f64], v: f64, what: &'static str) -> Result<(usize, usize, f64), LookupError> {
+    if !v.is_finite() {
+        return Err(LookupError::NotFinite { what, value: v });
     }
     let n = a.len();
+    let margin = if n > 1 {
+        EDGE * (a[1] - a[0])
+    } else {
+        EDGE * a[0].abs().max(1.0)
+    };
+    if v < a[0] - margin || v > a[n - 1] + margin {
+        return Err(LookupError::Outside {
+            what,
+            value: v,
+            lo: a[0],
+            hi: a[n - 1],
+        });
+    }
+    if n == 1 || v <= a[0] {
+        return Ok((0, 0, 0.0));
+    }
     if v >= a[n - 1] {
-        return (n - 1, n - 1, 0.0);
+        return Ok((n - 1, n - 1, 0.0));
     }
     let j = a.partition_point(|&x| x <= v).min(n - 1);
     let i = j - 1;
-    (i, j, (v - a[i]) / (a[j] - a[i]))
+    Ok((i, j, (v - a[i]) / (a[j] - a[i])))
 }
 
 impl InletGrid {
@@ -77,29 +115,37 @@ impl InletGrid {
         (k * self.nx() + i) * self.nz() + j
     }
     /// Time sample index k of t (periodic), with k + 1 wrapped.
-    pub fn time_bracket(&self, t: f64) -> (usize, usize, f64) {
+    pub fn time_bracket(&self, t: f64) -> Result<(usize, usize, f64), LookupError> {
+        if !t.is_finite() {
+            return Err(LookupError::NotFinite {
+                what: "t",
+                value: t,
+            });
+        }
         let s = (t / self.dt()).rem_euclid(self.nt as f64);
         let k0 = (s.floor() as usize).min(self.nt - 1);
-        (k0, (k0 + 1) % self.nt, s - k0 as f64)
+        Ok((k0, (k0 + 1) % self.nt, s - k0 as f64))
     }
 
-    /// Surface elevation at (x, t): linear in x and periodic-linear in t; x is clamped to the grid.
-    pub fn eta_at(&self, x: f64, t: f64) -> f64 {
-        let (k0, k1, ft) = self.time_bracket(t);
-        let (i0, i1, fx) = bracket(&self.x, x);
+    /// Surface elevation at (x, t): linear in x and periodic-linear in t. An x outside the grid
+    /// (or a non-finite x or t) is an error, never a clamped value with the wrong phase.
+    pub fn eta_at(&self, x: f64, t: f64) -> Result<f64, LookupError> {
+        let (k0, k1, ft) = self.time_bracket(t)?;
+        let (i0, i1, fx) = bracket(&self.x, x, "x")?;
         let at = |k| {
             let a = self.eta[self.idx_eta(k, i0)];
             let b = self.eta[self.idx_eta(k, i1)];
             a + fx * (b - a)
         };
-        at(k0) + ft * (at(k1) - at(k0))
+        Ok(at(k0) + ft * (at(k1) - at(k0)))
     }
 
-    /// (u, w) at (x, z, t): trilinear, periodic in t, clamped in x and z.
-    pub fn velocity_at(&self, x: f64, z: f64, t: f64) -> (f64, f64) {
-        let (k0, k1, ft) = self.time_bracket(t);
-        let (i0, i1, fx) = bracket(&self.x, x);
-        let (j0, j1, fz) = bracket(&self.z, z);
+    /// (u, w) at (x, z, t): trilinear, periodic in t. Outside the grid in x or z (or a
+    /// non-finite coordinate) an error.
+    pub fn velocity_at(&self, x: f64, z: f64, t: f64) -> Result<(f64, f64), LookupError> {
+        let (k0, k1, ft) = self.time_bracket(t)?;
+        let (i0, i1, fx) = bracket(&self.x, x, "x")?;
+        let (j0, j1, fz) = bracket(&self.z, z, "z")?;
         let field = |f: &[f64]| {
             let at = |k| {
                 let c = |i| {
@@ -110,7 +156,7 @@ impl InletGrid {
             };
             at(k0) + ft * (at(k1) - at(k0))
         };
-        (field(&self.u), field(&self.w))
+        Ok((field(&self.u), field(&self.w)))
     }
 
     /// Checks the array sizes against the axes.
@@ -172,7 +218,9 @@ impl InletGrid {
     }
 
     /// Rebuilds a grid from CSV rows. The rows may come in any order but must fill a regular
-    /// (t, x, z) grid with uniform time steps; the period is nt times the time step.
+    /// (t, x, z) grid with uniform time steps; the period is nt times the time step. A single
+    /// time sample (at t = 0) is a steady field, a current without a wave, as wavegen writes it:
+    /// its period is arbitrary and read as 1 s.
     pub fn from_table(t: &Table) -> Result<InletGrid, InletError> {
         let cols: Vec<Vec<f64>> = CSV_HEADER
             .iter()
@@ -197,10 +245,7 @@ impl InletGrid {
                 nt * nx * nz
             )));
         }
-        if nt < 2 {
-            return Err(grid_err("needs at least 2 time samples".into()));
-        }
-        let dt = ts[1] - ts[0];
+        let dt = if nt == 1 { 1.0 } else { ts[1] - ts[0] };
         if ts
             .windows(2)
             .any(|p| ((p[1] - p[0]) - dt).abs() > 1e-9 * dt.max(1.0))
@@ -270,9 +315,58 @@ mod tests {
         let back = InletGrid::from_table(&t).unwrap();
         assert_eq!(back, g);
         // Periodic in t: t and t + T interpolate identically, and the last interval blends into sample 0.
-        assert!((g.eta_at(0.2, 0.3) - g.eta_at(0.2, 2.3)).abs() < 1e-12);
-        let mid = g.eta_at(0.0, 1.75); // halfway between sample 3 (t=1.5) and sample 0 (t=2.0)
+        assert!((g.eta_at(0.2, 0.3).unwrap() - g.eta_at(0.2, 2.3).unwrap()).abs() < 1e-12);
+        // Halfway between sample 3 (t=1.5) and sample 0 (t=2.0).
+        let mid = g.eta_at(0.0, 1.75).unwrap();
         assert!((mid - 0.5 * (g.eta[g.idx_eta(3, 0)] + g.eta[g.idx_eta(0, 0)])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lookups_outside_the_grid_or_not_finite_are_errors() {
+        let g = sample();
+        // x in [0, 0.5], z in [-1, 0.1].
+        assert!(g.velocity_at(0.5, 0.1, 0.3).is_ok(), "the edges are inside");
+        assert!(
+            g.eta_at(-1e-12, 0.3).is_ok(),
+            "rounding at the edge is forgiven"
+        );
+        for (x, z, t, what) in [
+            (7.0, 0.0, 0.3, "x = 7"),
+            (-0.1, 0.0, 0.3, "x = -0.1"),
+            (0.2, 0.5, 0.3, "z = 0.5"),
+            (f64::NAN, 0.0, 0.3, "x = NaN"),
+            (0.2, 0.0, f64::INFINITY, "t = inf"),
+        ] {
+            let e = g.velocity_at(x, z, t).unwrap_err().to_string();
+            assert!(e.contains(what), "{e}");
+        }
+        assert!(
+            g.eta_at(7.0, 0.0)
+                .unwrap_err()
+                .to_string()
+                .contains("outside")
+        );
+        assert!(g.eta_at(0.2, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn a_steady_grid_round_trips_through_csv() {
+        // A current without a wave: one time sample, as wavegen writes it.
+        let (x, z) = (vec![0.0, 0.5], vec![-1.0, 0.0]);
+        let g = InletGrid {
+            period: 1.0,
+            nt: 1,
+            eta: vec![0.0; 2],
+            u: vec![1.2; 4],
+            w: vec![0.0; 4],
+            x,
+            z,
+        };
+        let mut buf = Vec::new();
+        g.write_csv(&mut buf).unwrap();
+        let t = Table::parse(std::str::from_utf8(&buf).unwrap(), "steady.csv").unwrap();
+        assert_eq!(InletGrid::from_table(&t).unwrap(), g);
+        assert_eq!(g.velocity_at(0.3, -0.4, 12.7).unwrap(), (1.2, 0.0));
     }
 
     #[test]

@@ -150,7 +150,9 @@ impl ParticleSet {
         self.kind.iter().filter(|&&k| k == kind).count()
     }
 
-    /// Checks that every array has one entry per particle and that values are finite.
+    /// Checks that every array has one entry per particle, that every value is finite, that
+    /// masses and densities are positive, that every boundary particle (wall, body) has a unit
+    /// normal, and that no two particles share a position.
     pub fn check(&self) -> Result<(), String> {
         let n = self.len();
         let lens = [
@@ -168,13 +170,53 @@ impl ParticleSet {
         if self.dimension != 2 && self.dimension != 3 {
             return Err(format!("dimension {} is not 2 or 3", self.dimension));
         }
-        if let Some(i) = (0..n).find(|&i| {
-            !(self.position[i].iter().all(|v| v.is_finite())
-                && self.density[i] > 0.0
-                && self.mass[i] > 0.0)
-        }) {
+        let finite = |v: &[f64; 3]| v.iter().all(|c| c.is_finite());
+        for i in 0..n {
+            let what = if !finite(&self.position[i]) {
+                Some(format!("position {:?} is not finite", self.position[i]))
+            } else if !finite(&self.velocity[i]) {
+                Some(format!("velocity {:?} is not finite", self.velocity[i]))
+            } else if !(self.density[i] > 0.0 && self.density[i].is_finite()) {
+                Some(format!("density {} is not positive", self.density[i]))
+            } else if !(self.mass[i] > 0.0 && self.mass[i].is_finite()) {
+                Some(format!("mass {} is not positive", self.mass[i]))
+            } else if !finite(&self.normal[i]) || !finite(&self.surface[i]) {
+                Some(format!(
+                    "normal {:?} or surface point {:?} is not finite",
+                    self.normal[i], self.surface[i]
+                ))
+            } else if self.kind[i].is_boundary() {
+                let nn = self.normal[i].iter().map(|c| c * c).sum::<f64>().sqrt();
+                ((nn - 1.0).abs() > 1e-6).then(|| {
+                    format!(
+                        "{} particle with normal {:?} (length {nn}): a boundary particle needs a unit normal into the fluid",
+                        self.kind[i].name(),
+                        self.normal[i]
+                    )
+                })
+            } else {
+                None
+            };
+            if let Some(w) = what {
+                return Err(format!("particle {i} at {:?}: {w}", self.position[i]));
+            }
+        }
+        // Two particles at one position: sorted by position, equal neighbours.
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        let key = |i: u32| self.position[i as usize];
+        order.sort_unstable_by(|&a, &b| {
+            let (p, q) = (key(a), key(b));
+            p[0].total_cmp(&q[0])
+                .then(p[1].total_cmp(&q[1]))
+                .then(p[2].total_cmp(&q[2]))
+        });
+        if let Some(w) = order.windows(2).find(|w| key(w[0]) == key(w[1])) {
+            let (a, b) = (w[0].min(w[1]) as usize, w[0].max(w[1]) as usize);
             return Err(format!(
-                "particle {i}: non-finite position or non-positive density or mass"
+                "particles {a} ({}) and {b} ({}) are both at {:?}",
+                self.kind[a].name(),
+                self.kind[b].name(),
+                self.position[a]
             ));
         }
         Ok(())
@@ -356,6 +398,56 @@ mod tests {
         s.write_csv(&mut f).unwrap();
         drop(f);
         assert_eq!(ParticleSet::read(&c).unwrap(), s);
+    }
+
+    #[test]
+    fn check_refuses_bad_normals_shared_positions_and_non_finite_values() {
+        let mut s = ParticleSet {
+            dimension: 3,
+            dp: 0.01,
+            h: 0.026,
+            ..Default::default()
+        };
+        s.push(
+            [0.0, 0.0, -0.005],
+            [0.0; 3],
+            1000.0,
+            0.001,
+            ParticleKind::Fluid,
+            NO_BODY,
+            [0.0; 3],
+            [0.0, 0.0, -0.005],
+        );
+        s.push(
+            [0.0, 0.0, -0.015],
+            [0.0; 3],
+            1000.0,
+            0.001,
+            ParticleKind::Wall,
+            NO_BODY,
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -0.01],
+        );
+        assert!(s.check().is_ok());
+        let refused = |t: &ParticleSet, needle: &str| {
+            let e = t.check().unwrap_err();
+            assert!(e.contains(needle), "{e}");
+        };
+        let mut t = s.clone();
+        t.normal[1] = [0.0; 3];
+        refused(&t, "unit normal");
+        let mut t = s.clone();
+        t.normal[1] = [0.0, 0.0, 0.5];
+        refused(&t, "unit normal");
+        let mut t = s.clone();
+        t.position[1] = t.position[0];
+        refused(&t, "are both at");
+        let mut t = s.clone();
+        t.velocity[0][1] = f64::NAN;
+        refused(&t, "velocity");
+        let mut t = s.clone();
+        t.surface[1][2] = f64::INFINITY;
+        refused(&t, "surface point");
     }
 
     #[test]

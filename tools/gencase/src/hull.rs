@@ -178,37 +178,51 @@ pub struct FittedHull {
 /// (reported, not fitted: Table 1 does not state it). Deterministic: the same targets always give
 /// the same mesh.
 pub fn fit(t: &Targets, rho: f64) -> Result<FittedHull, String> {
+    fit_within(t, rho, FIT_ITERATIONS)
+}
+
+/// Iterations `fit` allows; it converges in about 10.
+pub const FIT_ITERATIONS: usize = 60;
+/// Relative error of B_WL and L_WL at which the fit stops.
+pub const FIT_TOLERANCE: f64 = 1e-5;
+
+/// `fit` with at most `iterations` iterations: an error, not the last iterate, if the waterline
+/// is not within FIT_TOLERANCE of the targets by then.
+pub fn fit_within(t: &Targets, rho: f64, iterations: usize) -> Result<FittedHull, String> {
     let mut p = HullParams {
         loa: t.loa,
         deck_half_beam: t.beam / 2.0,
         ..Default::default()
     };
     let cog = t.cog();
-    let mut last = None;
-    for it in 0..60 {
+    let mut worst = (f64::NAN, f64::NAN);
+    for it in 0..iterations {
         let m = mesh(&p);
         let f = hydrostatics::float(&Surface::new(&m), cog, t.mass, rho)?;
         let (e_b, e_l) = (f.bwl / t.bwl - 1.0, f.lwl / t.lwl - 1.0);
-        last = Some(FittedHull {
-            params: p,
-            mesh: m,
-            floating: f,
-            iterations: it + 1,
-        });
+        worst = (e_b, e_l);
         if std::env::var_os("FLUME_FIT_DEBUG").is_some() {
             eprintln!(
                 "fit {it}: bwl {e_b:+.2e} lwl {e_l:+.2e} trim {:+.2e} {p:?}",
                 f.pitch
             );
         }
-        if e_b.abs() < 1e-5 && e_l.abs() < 1e-5 {
-            break;
+        if e_b.abs() < FIT_TOLERANCE && e_l.abs() < FIT_TOLERANCE {
+            return Ok(FittedHull {
+                params: p,
+                mesh: m,
+                floating: f,
+                iterations: it + 1,
+            });
         }
         p.chine_half_beam = (p.chine_half_beam / (1.0 + 0.8 * e_b)).min(p.deck_half_beam);
         // A later forefoot keeps the keel down longer: a longer waterline.
         p.rise_start = (p.rise_start - e_l * t.lwl / t.loa).clamp(0.3, 0.95);
     }
-    last.ok_or_else(|| "no iteration".to_string())
+    Err(format!(
+        "the default hull's fit did not converge in {iterations} iterations: its waterline beam is {:+.2e} and its waterline length {:+.2e} off Table 1 (tolerance {FIT_TOLERANCE:e})",
+        worst.0, worst.1
+    ))
 }
 
 #[cfg(test)]
@@ -224,5 +238,21 @@ mod tests {
         assert_eq!(s.report.flipped, 0);
         assert!(!s.report.inverted);
         assert!(s.volume() > 0.05);
+    }
+}
+
+#[cfg(test)]
+mod fit_tests {
+    use super::*;
+
+    #[test]
+    fn a_fit_that_does_not_converge_says_so() {
+        let t = Targets::table1();
+        let Err(e) = fit_within(&t, 1000.0, 1) else {
+            panic!("one iteration is not enough")
+        };
+        assert!(e.contains("did not converge in 1 iterations"), "{e}");
+        let ok = fit(&t, 1000.0).unwrap();
+        assert!(ok.iterations < FIT_ITERATIONS);
     }
 }

@@ -186,6 +186,26 @@ pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(Str
         ),
         ("domain_z_min_m".into(), d.z[0].to_string()),
         ("domain_z_max_m".into(), d.z[1].to_string()),
+        (
+            "lattice_cells".into(),
+            scene.cells.cells[..case.dimension as usize]
+                .iter()
+                .enumerate()
+                .filter(|&(k, _)| !(case.dimension == 2 && k == 1))
+                .map(|(_, c)| c.to_string())
+                .collect::<Vec<_>>()
+                .join("x"),
+        ),
+        (
+            "snapped".into(),
+            scene
+                .cells
+                .snapped()
+                .iter()
+                .map(|(a, e, c)| format!("{a}: {e:.3} dp -> {c}"))
+                .collect::<Vec<_>>()
+                .join("; "),
+        ),
         ("particles_total".into(), set.len().to_string()),
     ];
     for k in ParticleKind::ALL {
@@ -260,6 +280,13 @@ pub fn run(args: &Args) -> Result<()> {
         seconds,
         bin.display()
     );
+    for (axis, extent, kept) in scene.cells.snapped() {
+        eprintln!(
+            "gencase: note: domain.{axis} spans {extent:.3} dp, not a whole number: the lattice fills {kept} cells ({:.6} m) and leaves the last {:.3} dp empty",
+            kept as f64 * set.dp,
+            extent - kept as f64
+        );
+    }
     for b in &scene.bodies {
         eprintln!(
             "gencase: body {}: {} particles, mesh volume {:.6}, particle volume {:.6} ({:+.2} %)",

@@ -3,6 +3,12 @@
 //! One lattice for everything, anchored at the domain's minimum corner: particle centres at
 //! min + (i + 1/2) dp. Fluid, walls and bodies on the same lattice never overlap and sit dp
 //! apart, and a particle's cell of volume dp^D lies inside what it represents.
+//!
+//! Particles are classified by lattice index with half-open ranges: the domain is the cells
+//! 0..n_k along each axis, n_k = floor(L_k / dp) (an extent that is not a whole number of dp is
+//! snapped down to one and the summary says so: the last fraction of dp stays empty), fluid is
+//! made once per index however many regions claim it, and walls are the layers of cells just
+//! outside the domain on the sides that have a wall, nowhere else.
 
 use crate::geom::{self, V3, norm, sub};
 use crate::section::Section;
@@ -84,6 +90,65 @@ impl Lattice {
     }
 }
 
+/// The domain as lattice cells: indices 0..cells[k] along each axis (0..1 for y in 2D).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DomainCells {
+    pub cells: [i64; 3],
+    /// The extent of each axis in dp (not whole where the extent was snapped).
+    pub extent_dp: [f64; 3],
+}
+
+impl DomainCells {
+    pub fn new(case: &Case) -> DomainCells {
+        let d = &case.domain;
+        let dp = case.resolution.dp;
+        let y = d.y.unwrap_or([0.0, dp]);
+        let extent_dp = [
+            (d.x[1] - d.x[0]) / dp,
+            if case.dimension == 3 {
+                (y[1] - y[0]) / dp
+            } else {
+                1.0
+            },
+            (d.z[1] - d.z[0]) / dp,
+        ];
+        DomainCells {
+            cells: extent_dp.map(|e| (e + 1e-9).floor() as i64),
+            extent_dp,
+        }
+    }
+
+    /// The axes whose extent is not a whole number of dp: (axis name, extent in dp, kept cells).
+    pub fn snapped(&self) -> Vec<(&'static str, f64, i64)> {
+        (0..3)
+            .filter(|&k| (self.extent_dp[k] - self.cells[k] as f64).abs() > 1e-6)
+            .map(|k| (["x", "y", "z"][k], self.extent_dp[k], self.cells[k]))
+            .collect()
+    }
+
+    /// The far corner of the cells the lattice fills (the domain's, snapped down to whole dp).
+    pub fn hi(&self, lat: &Lattice) -> V3 {
+        std::array::from_fn(|k| {
+            if lat.dim == 2 && k == 1 {
+                0.0
+            } else {
+                lat.origin[k] + self.cells[k] as f64 * lat.dp
+            }
+        })
+    }
+
+    /// Whether a lattice index is a cell of the domain.
+    pub fn contains(&self, idx: [i64; 3]) -> bool {
+        (0..3).all(|k| idx[k] >= 0 && idx[k] < self.cells[k])
+    }
+
+    /// An index range clipped to the domain's cells along axis k.
+    pub fn clip(&self, k: usize, r: (i64, i64)) -> (i64, i64) {
+        let (a, b) = (r.0.max(0), r.1.min(self.cells[k]));
+        (a, b.max(a))
+    }
+}
+
 /// Number of boundary layers that completes a kernel support 2h.
 pub fn layers(case: &Case) -> usize {
     (case.support() / case.resolution.dp - 1e-9).ceil() as usize
@@ -131,6 +196,12 @@ fn density_at(case: &Case, p: V3) -> f64 {
     surface_above(case, p).map_or(case.fluid.rho0, |zs| hydrostatic_density(case, p[2], zs))
 }
 
+/// A wall particle's density: hydrostatic at its depth under the water that stands at its
+/// surface point (beside a column, the column's height; its own (x, y) may lie outside it).
+fn wall_density(case: &Case, p: V3, s: V3) -> f64 {
+    surface_above(case, s).map_or(case.fluid.rho0, |zs| hydrostatic_density(case, p[2], zs))
+}
+
 /// Particleises body `bi` (3D: generalised winding number; 2D: its section at y = 0).
 fn body_particles(
     case: &Case,
@@ -149,7 +220,10 @@ fn body_particles(
     // Clip to the domain (with symmetry_y0 the y < 0 half is not made).
     let lo = [lo[0].max(d.x[0]), lo[1].max(yr[0]), lo[2].max(d.z[0])];
     let hi = [hi[0].min(d.x[1]), hi[1].min(yr[1]), hi[2].min(d.z[1])];
-    let r: Vec<(i64, i64)> = (0..3).map(|k| lat.range(k, lo[k], hi[k])).collect();
+    let cells = DomainCells::new(case);
+    let r: Vec<(i64, i64)> = (0..3)
+        .map(|k| cells.clip(k, lat.range(k, lo[k], hi[k])))
+        .collect();
     let dims: [usize; 3] = std::array::from_fn(|k| (r[k].1 - r[k].0) as usize);
     let total = dims[0] * dims[1] * dims[2];
     let unflat = |n: usize| -> [i64; 3] {
@@ -240,6 +314,20 @@ fn body_particles(
     }
     let (mesh_volume, particle_volume) = match &section {
         Some(sec) => (sec.area(), inside_count as f64 * dp * dp),
+        // With the symmetry plane only the y >= 0 half is made: compare with the mesh's half,
+        // and refuse a body that is not symmetric (the case check holds its CG on the plane and
+        // forbids roll and yaw; this catches a lopsided mesh).
+        None if case.symmetry_y0 => {
+            let (whole, half) = (placed.volume(), placed.volume_y_positive());
+            if (2.0 * half / whole - 1.0).abs() > 1e-3 {
+                bail!(
+                    "body {:?}: its y >= 0 half holds {:.2} % of its volume, not 50 %: with symmetry_y0 the body must be symmetric about y = 0",
+                    b.name,
+                    100.0 * half / whole
+                );
+            }
+            (half, inside_count as f64 * dp.powi(3))
+        }
         None => (surface.volume(), inside_count as f64 * dp.powi(3)),
     };
     Ok(BodyStats {
@@ -255,25 +343,21 @@ fn body_particles(
     })
 }
 
-/// The expanded wall box: each side that has a wall grows by the boundary layers.
-fn wall_box(case: &Case, lat: &Lattice) -> (V3, V3, V3, V3) {
-    let d = &case.domain;
-    let y = d.y.unwrap_or([0.0, 0.0]);
-    let inner_lo = [d.x[0], y[0], d.z[0]];
-    let inner_hi = [d.x[1], y[1], d.z[1]];
-    let l = layers(case) as f64 * lat.dp;
+/// The wall cells' index box: the domain's cells grown by the boundary layers on each side that
+/// has a wall, and only there.
+fn wall_box(case: &Case, cells: &DomainCells) -> [(i64, i64); 3] {
+    let l = layers(case) as i64;
     let has = |s: Side| case.walls.as_ref().is_some_and(|w| w.sides.contains(&s));
-    let outer_lo = [
-        inner_lo[0] - if has(Side::XMin) { l } else { 0.0 },
-        inner_lo[1] - if has(Side::YMin) { l } else { 0.0 },
-        inner_lo[2] - if has(Side::Bottom) { l } else { 0.0 },
+    let grow = |side: Side| if has(side) { l } else { 0 };
+    let mut r = [
+        (-grow(Side::XMin), cells.cells[0] + grow(Side::XMax)),
+        (-grow(Side::YMin), cells.cells[1] + grow(Side::YMax)),
+        (-grow(Side::Bottom), cells.cells[2] + grow(Side::Top)),
     ];
-    let outer_hi = [
-        inner_hi[0] + if has(Side::XMax) { l } else { 0.0 },
-        inner_hi[1] + if has(Side::YMax) { l } else { 0.0 },
-        inner_hi[2] + if has(Side::Top) { l } else { 0.0 },
-    ];
-    (inner_lo, inner_hi, outer_lo, outer_hi)
+    if case.dimension == 2 {
+        r[1] = (0, 1);
+    }
+    r
 }
 
 /// Everything gencase makes of a case.
@@ -281,6 +365,8 @@ pub struct Scene {
     pub particles: ParticleSet,
     pub bodies: Vec<BodyStats>,
     pub layers: usize,
+    /// The domain's lattice cells; `cells.snapped()` lists the extents snapped to whole dp.
+    pub cells: DomainCells,
 }
 
 /// Builds the particles of a case; `surfaces[i]` is body i's checked surface (STL frame).
@@ -313,9 +399,11 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
     let inlet_end = case.inlet.as_ref().map(|i| d.x[0] + i.length);
     let outlet_start = case.outlet.as_ref().map(|o| d.x[1] - o.length);
     let in_body = |idx: [i64; 3]| bodies.iter().any(|b| b.inside.get(idx));
+    let cells = DomainCells::new(case);
+    let inner_lo = lat.origin;
+    let inner_hi = cells.hi(&lat);
 
-    // Fluid: still water below z = 0 and the fluid blocks, clipped to the domain.
-    let (inner_lo, inner_hi, outer_lo, outer_hi) = wall_box(case, &lat);
+    // Fluid: still water below z = 0 and the fluid blocks, clipped to the domain's cells.
     let mut regions: Vec<(V3, V3)> = Vec::new();
     if d.still_water {
         regions.push((inner_lo, [inner_hi[0], inner_hi[1], 0.0]));
@@ -332,25 +420,29 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
         regions.push((lo, hi));
     }
     let ranges = |lo: V3, hi: V3| -> Vec<(i64, i64)> {
-        (0..3).map(|k| lat.range(k, lo[k], hi[k])).collect()
+        (0..3)
+            .map(|k| cells.clip(k, lat.range(k, lo[k], hi[k])))
+            .collect()
     };
-    let total: i64 = regions
+    let region_ranges: Vec<Vec<(i64, i64)>> =
+        regions.iter().map(|(lo, hi)| ranges(*lo, *hi)).collect();
+    let in_ranges =
+        |r: &[(i64, i64)], idx: [i64; 3]| (0..3).all(|k| idx[k] >= r[k].0 && idx[k] < r[k].1);
+    let total: i64 = region_ranges
         .iter()
-        .map(|(lo, hi)| ranges(*lo, *hi).iter().map(|r| r.1 - r.0).product::<i64>())
+        .map(|r| r.iter().map(|r| r.1 - r.0).product::<i64>())
         .sum();
     let progress = bar(total.max(0) as u64, "gencase: fluid");
-    for (ri, (lo, hi)) in regions.iter().enumerate() {
-        let r = ranges(*lo, *hi);
+    for (ri, r) in region_ranges.iter().enumerate() {
         for i in r[0].0..r[0].1 {
             progress.inc(((r[1].1 - r[1].0) * (r[2].1 - r[2].0)) as u64);
             for j in r[1].0..r[1].1 {
                 for k in r[2].0..r[2].1 {
                     let idx = [i, j, k];
                     let p = lat.point(idx);
-                    // A block point already made by the still water (or an earlier block).
-                    let dup = regions[..ri].iter().any(|(a, b)| {
-                        (0..3).all(|c| (dim == 2 && c == 1) || (p[c] > a[c] && p[c] < b[c]))
-                    });
+                    // A lattice index an earlier region (the still water, an earlier block)
+                    // already made: by index, so a centre on a shared edge is made once.
+                    let dup = region_ranges[..ri].iter().any(|e| in_ranges(e, idx));
                     if dup || in_body(idx) {
                         continue;
                     }
@@ -368,19 +460,17 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
     }
     progress.finish_and_clear();
 
-    // Walls: lattice points of the expanded box outside the domain box.
+    // Walls: the cells of the grown box outside the domain's cells (the box grows only on the
+    // sides that have a wall).
     if case.walls.is_some() {
-        let r = ranges(outer_lo, outer_hi);
-        let inside_domain = |p: V3| {
-            (0..3).all(|k| (dim == 2 && k == 1) || (p[k] > inner_lo[k] && p[k] < inner_hi[k]))
-        };
+        let r = wall_box(case, &cells);
         for i in r[0].0..r[0].1 {
             for j in r[1].0..r[1].1 {
                 for k in r[2].0..r[2].1 {
-                    let p = lat.point([i, j, k]);
-                    if inside_domain(p) {
+                    if cells.contains([i, j, k]) {
                         continue;
                     }
+                    let p = lat.point([i, j, k]);
                     // Nearest point of the domain box: the wall surface; normal towards the fluid.
                     let s: V3 = std::array::from_fn(|c| {
                         if dim == 2 && c == 1 {
@@ -394,7 +484,7 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
                     set.push(
                         p,
                         [0.0; 3],
-                        density_at(case, p),
+                        wall_density(case, p, s),
                         mass,
                         ParticleKind::Wall,
                         NO_BODY,
@@ -410,5 +500,6 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
         particles: set,
         bodies,
         layers: layers(case),
+        cells,
     })
 }

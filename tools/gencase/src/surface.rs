@@ -19,8 +19,12 @@ pub struct MeshReport {
     pub flipped: usize,
     /// Triangles of (near) zero area (dropped).
     pub degenerate: usize,
-    /// The whole surface faced inwards (negative volume) and was turned.
+    /// A shell faced inwards (negative volume of its own) and was turned.
     pub inverted: bool,
+    /// Connected pieces of the surface.
+    pub shells: usize,
+    /// Shells that faced inwards and were turned.
+    pub inverted_shells: usize,
     /// Where the surface is open: first open edge and the box around all open edges.
     pub open_at: Option<(V3, V3)>,
     pub open_box: Option<(V3, V3)>,
@@ -41,7 +45,10 @@ impl MeshReport {
             self.degenerate
         );
         if self.inverted {
-            s += ", normals pointed inwards";
+            s += &format!(
+                ", {} of {} shells pointed inwards (turned)",
+                self.inverted_shells, self.shells
+            );
         }
         if let (Some((a, b)), Some((lo, hi))) = (self.open_at, self.open_box) {
             s += &format!(
@@ -128,6 +135,7 @@ impl Surface {
         let directed =
             |t: &[usize; 3], a: usize, b: usize| (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b);
         let mut state: Vec<Option<bool>> = vec![None; tris.len()]; // Some(true) = turn it
+        let mut pieces: Vec<Vec<usize>> = Vec::new();
         for seed in 0..tris.len() {
             if state[seed].is_some() {
                 continue;
@@ -163,24 +171,39 @@ impl Surface {
                 }
             }
             report.flipped += turned.min(piece.len() - turned);
+            pieces.push(piece);
         }
         for (t, s) in tris.iter_mut().zip(&state) {
             if *s == Some(true) {
                 t.swap(1, 2);
             }
         }
-        let mut surface = Surface {
+        // Each closed shell faces outwards by its own signed volume: judged on the total, a
+        // second, inverted shell would subtract its volume and lose its particles. (So a
+        // cavity modelled as an inward-facing shell is not supported: it becomes a solid.)
+        report.shells = pieces.len();
+        for piece in &pieces {
+            let v: f64 = piece
+                .iter()
+                .map(|&i| {
+                    let t = tris[i];
+                    let (a, b, c) = (vertices[t[0]], vertices[t[1]], vertices[t[2]]);
+                    dot(a, cross(b, c))
+                })
+                .sum();
+            if v < 0.0 {
+                for &i in piece {
+                    tris[i].swap(1, 2);
+                }
+                report.inverted_shells += 1;
+            }
+        }
+        report.inverted = report.inverted_shells > 0;
+        Surface {
             vertices,
             triangles: tris,
             report,
-        };
-        if surface.volume() < 0.0 {
-            for t in &mut surface.triangles {
-                t.swap(1, 2);
-            }
-            surface.report.inverted = true;
         }
-        surface
     }
 
     pub fn tri(&self, i: usize) -> (V3, V3, V3) {
@@ -190,6 +213,37 @@ impl Surface {
             self.vertices[t[1]],
             self.vertices[t[2]],
         )
+    }
+
+    /// The enclosed volume on the y >= 0 side of the plane y = 0. By the divergence theorem
+    /// with the field (0, y, 0), whose divergence is 1 and which vanishes on the plane (so the
+    /// cut face adds nothing): the sum over the surface clipped to y >= 0 of y n_y dA, exact
+    /// for flat triangles as (area vector)_y times the mean y of the piece.
+    pub fn volume_y_positive(&self) -> f64 {
+        let mut v = 0.0;
+        let mut poly: Vec<V3> = Vec::with_capacity(4);
+        for i in 0..self.triangles.len() {
+            let (a, b, c) = self.tri(i);
+            // Sutherland-Hodgman against y >= 0.
+            poly.clear();
+            let tri = [a, b, c];
+            for k in 0..3 {
+                let (p, q) = (tri[k], tri[(k + 1) % 3]);
+                if p[1] >= 0.0 {
+                    poly.push(p);
+                }
+                if (p[1] >= 0.0) != (q[1] >= 0.0) {
+                    let t = p[1] / (p[1] - q[1]);
+                    poly.push(std::array::from_fn(|d| p[d] + t * (q[d] - p[d])));
+                }
+            }
+            for k in 1..poly.len().saturating_sub(1) {
+                let (p, q, r) = (poly[0], poly[k], poly[k + 1]);
+                let area_y = 0.5 * cross(sub(q, p), sub(r, p))[1];
+                v += area_y * (p[1] + q[1] + r[1]) / 3.0;
+            }
+        }
+        v
     }
 
     /// Enclosed volume, sum of signed tetrahedra (divergence theorem).

@@ -106,12 +106,25 @@ fn sphere_particle_volume_and_normals() {
         assert!((gencase::geom::norm(set.surface[i]) - r).abs() < 2e-4);
     }
     assert!(worst < 10.0, "worst normal {worst:.2} degrees");
-    // Fluid never inside the sphere, and never closer than the lattice spacing to a body particle.
-    for i in 0..set.len() {
-        if set.kind[i] == ParticleKind::Fluid {
-            assert!(gencase::geom::norm(set.position[i]) > r - 1e-3);
+    // Fluid never inside the sphere, and never closer than the lattice spacing to a body
+    // particle: both sit on one lattice.
+    let near: Vec<usize> = (0..set.len())
+        .filter(|&i| {
+            set.kind[i] == ParticleKind::Fluid && gencase::geom::norm(set.position[i]) < r + 0.03
+        })
+        .collect();
+    assert!(near.len() > 1000);
+    let mut closest = f64::INFINITY;
+    for &i in &near {
+        assert!(gencase::geom::norm(set.position[i]) > r - 1e-3);
+        for &j in &idx {
+            closest = closest.min(gencase::geom::norm(sub(set.position[i], set.position[j])));
         }
     }
+    assert!(
+        (closest - 0.01).abs() < 1e-9,
+        "closest fluid-body pair {closest} m, dp 0.01 m"
+    );
 }
 
 #[test]
@@ -122,12 +135,18 @@ fn cube_particle_volume_and_normals() {
     let case = body_case(dir.path(), "c.stl", 0.01, 3);
     let scene = particleise(&case);
     let b = &scene.bodies[0];
-    assert!(
-        (b.particle_volume - 0.008).abs() / 0.008 < 0.02,
+    // 20 lattice centres per side inside: 8000 cells of dp^3, exactly.
+    assert_eq!(
+        (b.particle_volume / 1e-6).round(),
+        8000.0,
         "{}",
         b.particle_volume
     );
+    assert!((b.particle_volume - 0.008).abs() < 1e-12);
     assert!((b.mesh_volume - 0.008).abs() < 1e-9);
+    let dp = 0.01;
+    let layers = scene.layers;
+    let mut depths_seen = vec![0usize; layers];
     let set = &scene.particles;
     for i in body_points(set) {
         let p = set.position[i];
@@ -144,10 +163,25 @@ fn cube_particle_volume_and_normals() {
             .count()
             > 1;
         assert!(tie || ang < 10.0, "normal {:?} at {p:?}", set.normal[i]);
-        // The outermost layer lies half a spacing inside the surface.
+        // Layer j lies (j + 1/2) dp inside the surface, j < boundary_layers: the shell is
+        // as thick as the kernel support needs, no thicker.
         let depth = 0.1 - p[k].abs();
-        assert!(depth > 0.0 && depth < 0.1);
+        let j = depth / dp - 0.5;
+        assert!(
+            (j - j.round()).abs() < 1e-9 && j.round() >= 0.0 && (j.round() as usize) < layers,
+            "body particle at {p:?}: depth {depth} m"
+        );
+        depths_seen[j.round() as usize] += 1;
     }
+    assert!(
+        depths_seen.iter().all(|&c| c > 0),
+        "every one of the {layers} layers is there: {depths_seen:?}"
+    );
+    assert_eq!(
+        body_points(set).len(),
+        8000 - (20 - 2 * layers).pow(3),
+        "the shell: the cube less its core"
+    );
     let outer = body_points(set)
         .iter()
         .filter(|&&i| {
@@ -344,4 +378,181 @@ fn default_hull_regenerates_and_floats_in_balance() {
         (case.body[0].position[2] - f.cg_z).abs() < 1e-4
             && (case.body[0].rotation[1] - f.pitch).abs() < 1e-5
     );
+}
+
+#[test]
+fn extents_that_are_not_whole_dp_make_no_wall_on_an_open_side() {
+    // 1.01 m and 0.61 m at dp = 0.02 m: 50.5 and 30.5 spacings. Walls at the bottom and at
+    // x_min only: the x_max side is open (an outlet) and must stay open.
+    let text = "version = 1\nname = \"t\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 1.01]\nz = [-0.4, 0.21]\n[time]\nend = 1.0\n\
+                [walls]\nsides = [\"bottom\", \"x_min\"]\n";
+    let case = Case::from_str_at(text, Path::new("t.toml")).unwrap();
+    let scene = gencase::scene::build(&case, &[]).unwrap();
+    let set = &scene.particles;
+    set.check().unwrap();
+    assert_eq!(scene.cells.cells[0], 50);
+    let snapped: Vec<&str> = scene.cells.snapped().iter().map(|s| s.0).collect();
+    assert_eq!(snapped, ["x", "z"]);
+    assert_eq!(set.count(ParticleKind::Fluid), 50 * 20);
+    for i in 0..set.len() {
+        let p = set.position[i];
+        if set.kind[i] == ParticleKind::Wall {
+            // Only in the layers beyond x = 0 or below z = -0.4.
+            assert!(p[0] < 0.0 || p[2] < -0.4, "wall particle at {p:?}");
+            assert!(p[0] < 1.0, "a wall across the open outlet at {p:?}");
+            let n = set.normal[i];
+            assert!(
+                (gencase::geom::norm(n) - 1.0).abs() < 1e-12,
+                "{n:?} at {p:?}"
+            );
+        } else {
+            assert!(p[0] > 0.0 && p[0] < 1.0, "fluid at {p:?}");
+        }
+    }
+    // 3 layers under 50 + 3 columns, 3 layers beside 30 rows of the domain's height.
+    assert_eq!(set.count(ParticleKind::Wall), 3 * 53 + 3 * 30);
+}
+
+#[test]
+fn blocks_meeting_on_a_lattice_centre_make_it_once() {
+    // x = 0.11 is a lattice centre at dp = 0.02 (0.01 + 5 dp): both blocks claim it.
+    let text = "version = 1\nname = \"t\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 0.4]\nz = [0.0, 0.2]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.11, 0.1]\n\
+                [[fluid_block]]\nmin = [0.11, 0.0]\nmax = [0.31, 0.1]\n[time]\nend = 1.0\n";
+    let case = Case::from_str_at(text, Path::new("t.toml")).unwrap();
+    let set = gencase::scene::build(&case, &[]).unwrap().particles;
+    set.check().unwrap();
+    // Columns at x = 0.01 .. 0.31 (16), rows at z = 0.01 .. 0.09 (5).
+    assert_eq!(set.count(ParticleKind::Fluid), 16 * 5);
+}
+
+#[test]
+fn walls_beside_a_column_start_hydrostatic() {
+    let text = "version = 1\nname = \"db\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+                [fluid]\nc0 = 30.0\n[domain]\nx = [0.0, 0.5]\nz = [0.0, 0.3]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.2]\n[time]\nend = 1.0\n\
+                [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n";
+    let case = Case::from_str_at(text, Path::new("db.toml")).unwrap();
+    let set = gencase::scene::build(&case, &[]).unwrap().particles;
+    let mut checked = 0;
+    for i in 0..set.len() {
+        let p = set.position[i];
+        if set.kind[i] != ParticleKind::Wall {
+            continue;
+        }
+        // The x_min wall beside the column, and the floor under it: the column's hydrostatic
+        // density at the particle's depth. The far wall (x_max, no water there) at rho0.
+        let beside = p[0] < 0.0 && p[2] < 0.2;
+        let under = p[2] < 0.0 && p[0] < 0.1;
+        let want = if beside || under {
+            gencase::scene::hydrostatic_density(&case, p[2], 0.2)
+        } else {
+            1000.0
+        };
+        assert!(
+            (set.density[i] - want).abs() < 1e-9,
+            "wall at {p:?}: {} against {want}",
+            set.density[i]
+        );
+        if beside {
+            checked += 1;
+        }
+    }
+    // Three layers beside the column's 20 rows and the 3 rows of the corner under it.
+    assert_eq!(checked, 3 * 23);
+    // Under the foot of the column the excess is rho0 g H / c0^2 to first order (2.2 kg/m^3
+    // here), not the 0 of a wall started at rho0.
+    let foot = gencase::scene::hydrostatic_density(&case, -0.005, 0.2);
+    let linear = 1000.0 * 9.81 * 0.205 / (30.0 * 30.0);
+    assert!(((foot - 1000.0) - linear).abs() < 0.02 * linear, "{foot}");
+}
+
+#[test]
+fn each_shell_faces_outwards_by_its_own_volume() {
+    // Two cubes of side 0.2 m in one mesh, the second one turned inside out: judged on the
+    // total (0.008 - 0.008 = 0) it would be lost; each shell is turned by its own volume.
+    let a = cube_mesh(0.1);
+    let mut b = Mesh::cuboid([0.3, -0.1, -0.1], [0.5, 0.1, 0.1]);
+    for t in &mut b.triangles {
+        t.swap(1, 2);
+    }
+    let offset = a.vertices.len();
+    let mut m = a.clone();
+    m.vertices.extend(b.vertices.iter().copied());
+    m.triangles
+        .extend(b.triangles.iter().map(|t| t.map(|v| v + offset)));
+    let s = Surface::new(&m);
+    assert_eq!((s.report.shells, s.report.inverted_shells), (2, 1));
+    assert!((s.volume() - 0.016).abs() < 1e-12, "{}", s.volume());
+    assert!(s.report.describe().contains("1 of 2 shells"));
+}
+
+#[test]
+fn a_symmetric_body_is_cut_at_y_0_and_a_lopsided_one_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let case_text = |stl: &str| {
+        format!(
+            "version = 1\nname = \"t\"\ndimension = 3\nsymmetry_y0 = true\n[resolution]\ndp = 0.02\ncoefh = 1.0\n\
+             [domain]\nx = [-0.4, 0.4]\ny = [0.0, 0.4]\nz = [-0.4, 0.4]\n[time]\nend = 1.0\n\
+             [[body]]\nname = \"b\"\nstl = \"{stl}\"\nmass = 1.0\ncog = [0.0, 0.0, 0.0]\ninertia = [1.0, 1.0, 1.0]\n\
+             dof = [\"heave\", \"pitch\"]\nposition = [0.0, 0.0, 0.0]\n"
+        )
+    };
+    let load = |stl: &str| {
+        let p = dir.path().join("case.toml");
+        std::fs::write(&p, case_text(stl)).unwrap();
+        Case::load(&p).unwrap_or_else(|e| panic!("{e}"))
+    };
+    // A box symmetric about y = 0: the summary's mesh volume is its y >= 0 half.
+    write_ascii_stl(
+        &dir.path().join("sym.stl"),
+        &Mesh::cuboid([-0.2, -0.1, -0.1], [0.2, 0.1, 0.1]),
+    );
+    let case = load("sym.stl");
+    let s = gencase::load_surface(&case.body_stl(0), false).unwrap();
+    let scene = gencase::scene::build(&case, &[s]).unwrap();
+    let b = &scene.bodies[0];
+    // (The STL holds f32 vertices: 0.1 is 0.1 + 1.5e-9.)
+    assert!(
+        (b.mesh_volume - 0.008).abs() < 1e-6 * 0.008,
+        "{}",
+        b.mesh_volume
+    );
+    assert!((b.particle_volume - b.mesh_volume).abs() / b.mesh_volume < 0.05);
+    // A box reaching further to +y than to -y is refused.
+    write_ascii_stl(
+        &dir.path().join("lop.stl"),
+        &Mesh::cuboid([-0.2, -0.05, -0.1], [0.2, 0.15, 0.1]),
+    );
+    let case = load("lop.stl");
+    let s = gencase::load_surface(&case.body_stl(0), false).unwrap();
+    let e = gencase::scene::build(&case, &[s])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("75.00 %") && e.contains("symmetric"), "{e}");
+    // A body placed off the plane, or rolled, is refused by the case check.
+    for (from, to, field) in [
+        (
+            "position = [0.0, 0.0, 0.0]",
+            "position = [0.0, 0.05, 0.0]",
+            "position",
+        ),
+        (
+            "position = [0.0, 0.0, 0.0]",
+            "position = [0.0, 0.0, 0.0]\nrotation = [0.1, 0.0, 0.0]",
+            "rotation",
+        ),
+    ] {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, case_text("sym.stl").replace(from, to)).unwrap();
+        let e = Case::load(&p).unwrap_err();
+        assert_eq!(
+            e.field.as_deref(),
+            Some(&*format!("body[0].{field}")),
+            "{e}"
+        );
+    }
 }

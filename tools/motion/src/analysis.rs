@@ -261,7 +261,8 @@ pub fn analyse(
         });
     }
     let transient_end = match transient {
-        Transient::Time(t) => t,
+        // A cut before the first sample cuts nothing: the series starts at t0.
+        Transient::Time(t) => t.max(t0),
         Transient::Periods(n) => t0 + n * period,
         Transient::Auto { tolerance } => {
             let n = ((t_last - t0) / period + 1e-9).floor() as usize;
@@ -290,12 +291,23 @@ pub fn analyse(
         .filter(|&i| time[i] >= window.0 - 1e-12 * period)
         .collect();
     let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
-    let stats = |y: &[f64]| {
+    let stats = |y: &[f64]| -> Result<Stats, MotionError> {
         let ys: Vec<f64> = sel.iter().map(|&i| y[i]).collect();
         let mut s = fit(&ts, &ys, omega);
         let h = half_ptt_per_period(&ts, &ys, window.0, period, periods);
+        // A period without a sample has no peak or trough (its half height would be -inf).
+        if let Some(k) = h.iter().position(|v| !v.is_finite()) {
+            return Err(MotionError::TooShort {
+                path: path.into(),
+                message: format!(
+                    "encounter period {k} of the window [{:.4}, {:.4}] s holds no sample",
+                    window.0 + k as f64 * period,
+                    window.0 + (k + 1) as f64 * period
+                ),
+            });
+        }
         s.half_peak_to_trough = h.iter().sum::<f64>() / h.len() as f64;
-        s
+        Ok(s)
     };
     Ok(Analysis {
         f_enc,
@@ -304,8 +316,8 @@ pub fn analyse(
         window,
         periods,
         samples: ts.len(),
-        heave: stats(heave),
-        pitch: stats(pitch),
+        heave: stats(heave)?,
+        pitch: stats(pitch)?,
     })
 }
 

@@ -11,7 +11,10 @@ use std::process::Command;
 const F: f64 = 2.234; // case 4's encounter frequency
 const Z_REST: f64 = 0.1084;
 
-/// heave = s + A1 cos(w t - p1) + A2 cos(2 w t - p2) + A3 cos(3 w t - p3) + transient, pitch alike.
+/// heave = s + A1 cos(w t - p1) + A2 cos(2 w t - p2) + A3 cos(3 w t - p3) + A4 cos(4 w t - p4) plus
+/// the transient, pitch alike without the fourth harmonic. The fit has three harmonics: the
+/// fourth is orthogonal to them over whole encounter periods only, so any window that is not a
+/// whole number of periods leaks it into the fitted ones (and the clean-signal test fails).
 fn signal(t: f64, transient: f64) -> (f64, f64) {
     let w = 2.0 * PI * F;
     let decay = transient * (-t / 0.6).exp() * (2.0 * PI * 1.3 * t).cos();
@@ -19,6 +22,7 @@ fn signal(t: f64, transient: f64) -> (f64, f64) {
         + 0.0125 * (w * t - 0.7).cos()
         + 0.002 * (2.0 * w * t - 0.2).cos()
         + 0.0007 * (3.0 * w * t - 1.9).cos()
+        + 0.003 * (4.0 * w * t - 0.3).cos()
         + decay;
     let pitch =
         0.035 + 0.06 * (w * t + 0.9).cos() + 0.008 * (2.0 * w * t - 2.5).cos() + 0.5 * decay;
@@ -57,10 +61,14 @@ fn recovers_amplitudes_phases_means_and_harmonics() {
     let s = series(&samples(8.0, 0.0));
     let a = motion::analyse_series(&s, F, Transient::Periods(2.0), Some(Z_REST)).unwrap();
     // Clean signal, integer periods: least squares is exact to rounding, whatever the sampling.
+    // Pitch has the fitted harmonics only: 1e-9. Heave also has a fourth harmonic, orthogonal
+    // to the fit over whole periods: on these uneven samples it still leaks 2.3e-7 m into the
+    // mean (measured), while a window 0.3 period too long leaks 6e-6 m: 1e-6 tells them apart.
     let close = |x: f64, y: f64| (x - y).abs() < 1e-9;
-    assert!(close(a.heave.mean, -0.004), "{}", a.heave.mean);
-    assert!(close(a.heave.amplitude[0], 0.0125) && close(a.heave.phase[0], 0.7));
-    assert!(close(a.heave.amplitude[1], 0.002) && close(a.heave.amplitude[2], 0.0007));
+    let near = |x: f64, y: f64| (x - y).abs() < 1e-6;
+    assert!(near(a.heave.mean, -0.004), "{}", a.heave.mean);
+    assert!(near(a.heave.amplitude[0], 0.0125) && (a.heave.phase[0] - 0.7).abs() < 1e-4);
+    assert!(near(a.heave.amplitude[1], 0.002) && near(a.heave.amplitude[2], 0.0007));
     assert!(
         close(a.pitch.mean, 0.035)
             && close(a.pitch.amplitude[0], 0.06)
@@ -137,6 +145,23 @@ fn refuses_short_gappy_nan_and_unordered_series() {
 }
 
 #[test]
+fn a_cut_before_the_first_sample_counts_only_the_periods_there_are() {
+    // The series starts at t = 3 s; a cut at -10 s once counted periods before the first
+    // sample, whose empty peak-to-trough (-inf) reached motion.csv.
+    let late: Vec<BodySample> = samples(8.0, 0.0)
+        .into_iter()
+        .filter(|b| b.time >= 3.0)
+        .collect();
+    let s = series(&late);
+    let a = motion::analyse_series(&s, F, Transient::Time(-10.0), Some(Z_REST)).unwrap();
+    assert_eq!(a.transient_end, s.time[0]);
+    assert!(a.window.0 >= s.time[0]);
+    assert_eq!(a.periods, ((8.0 - s.time[0]) * F + 1e-9).floor() as usize);
+    assert!(a.heave.half_peak_to_trough.is_finite() && a.pitch.half_peak_to_trough.is_finite());
+    assert!((a.heave.amplitude[0] - 0.0125).abs() < 1e-6);
+}
+
+#[test]
 fn cli_reads_stdin_and_writes_motion_csv() {
     let dir = tempfile::tempdir().unwrap();
     let body_csv = dir.path().join("body_hull.csv");
@@ -164,11 +189,11 @@ fn cli_reads_stdin_and_writes_motion_csv() {
     assert_eq!(q.get("case"), Some("case4"));
     assert!(q.get("transient_method").unwrap().starts_with("auto"));
     let amp = q.f64("heave_amplitude_m").unwrap().unwrap();
-    assert!((amp - 0.0125).abs() < 1e-9);
+    assert!((amp - 0.0125).abs() < 1e-6);
     // Heave is relative to the first sample by default: the mean shifts by -heave(0).
     let mean = q.f64("heave_mean_m").unwrap().unwrap();
     assert!(
-        (mean - (-0.004 - signal(0.0, 0.0).0)).abs() < 1e-9,
+        (mean - (-0.004 - signal(0.0, 0.0).0)).abs() < 1e-6,
         "{mean}"
     );
     assert!(q.f64("periods_used").unwrap().unwrap() >= 2.0);

@@ -79,15 +79,17 @@ impl Row {
     }
 }
 
-/// The paper case number in a name such as `case4` (the digits after the last "case").
+/// The paper case number of a seakeeping run folder: `case1` to `case5`, alone or followed by a
+/// separator and a tag (`case4_dp0.01`, `case4-fine`). Anything else, `flume2d_case2` (a 2D
+/// flume without the hull) included, is not a row of Table 4.
 pub fn case_number(name: &str) -> Option<u32> {
-    let i = name.rfind("case")?;
-    let n: u32 = name[i + 4..]
-        .chars()
-        .take_while(char::is_ascii_digit)
-        .collect::<String>()
-        .parse()
-        .ok()?;
+    let rest = name.strip_prefix("case")?;
+    let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+    let tail = &rest[digits.len()..];
+    if !(tail.is_empty() || tail.starts_with(['_', '-', '.'])) {
+        return None;
+    }
+    let n: u32 = digits.parse().ok()?;
     (1..=5).contains(&n).then_some(n)
 }
 
@@ -305,4 +307,27 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
         s += &format!("| {} |\n", c.join(" | "));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::case_number;
+
+    #[test]
+    fn only_the_seakeeping_cases_are_table_4_rows() {
+        assert_eq!(case_number("case4"), Some(4));
+        assert_eq!(case_number("case1_dp0.01"), Some(1));
+        assert_eq!(case_number("case5-fine"), Some(5));
+        for other in [
+            "flume2d_case2",
+            "case6",
+            "case",
+            "case42",
+            "mycase3",
+            "case3x",
+            "dambreak2d",
+        ] {
+            assert_eq!(case_number(other), None, "{other}");
+        }
+    }
 }

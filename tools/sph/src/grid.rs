@@ -170,7 +170,7 @@ impl Grid {
                         Some(c) => {
                             let row = c[2] * n[1] + c[1];
                             let class = classes.of_role[role[i] as usize] as usize;
-                            debug_assert!(classes.has(role[i]), "{:?} has no class", role[i]);
+                            assert!(classes.has(role[i]), "{:?} has no sort class", role[i]);
                             ((row * classes.count + class) * n[0] + c[0]) as u32
                         }
                         None => outside_key,

@@ -88,6 +88,40 @@ impl StepView<'_> {
     pub fn set_density_rate(&mut self, i: usize, d: f32) {
         self.out[self.rank[i] as usize][3] = d;
     }
+
+    /// The fluid's force and moment on each body, summed in f64 over its particles from the
+    /// pair loop's body blocks: F_k = sum m_a a_a, M_k = sum (r_a - c_k) x m_a a_a about
+    /// `centres[k]`. `loads[k]` receives body k's (force, moment); the bodies are those with an
+    /// index below `centres.len()` (the case's bodies). O(N): one pass over the particles.
+    pub fn body_loads(&self, centres: &[[f64; 3]], loads: &mut Vec<BodyLoad>) {
+        loads.clear();
+        loads.resize(centres.len(), BodyLoad::default());
+        for i in 0..self.len() {
+            let k = self.body[i] as usize;
+            if self.role[i] != Role::Body || k >= centres.len() {
+                continue;
+            }
+            let a = self.acceleration(i);
+            let m = self.mass[i] as f64;
+            let f = [m * a[0] as f64, m * a[1] as f64, m * a[2] as f64];
+            let c = centres[k];
+            let r = [self.x[i] - c[0], self.y[i] - c[1], self.z[i] - c[2]];
+            let l = &mut loads[k];
+            for d in 0..3 {
+                l.force[d] += f[d];
+            }
+            l.moment[0] += r[1] * f[2] - r[2] * f[1];
+            l.moment[1] += r[2] * f[0] - r[0] * f[2];
+            l.moment[2] += r[0] * f[1] - r[1] * f[0];
+        }
+    }
+}
+
+/// The fluid's force [N] and moment [N m] on one body (per metre of width in 2D).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BodyLoad {
+    pub force: [f64; 3],
+    pub moment: [f64; 3],
 }
 
 /// Changes asked for after a step, applied by `Solver::apply_changes` in this order: roles,

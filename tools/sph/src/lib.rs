@@ -184,7 +184,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 differs.join("; ")
             );
         }
-        solver.state = c.state;
+        solver.restore_state(c.state);
         solver.time = c.time;
         solver.step = c.step;
         solver.dt = c.dt;

@@ -429,6 +429,17 @@ impl Solver {
         }
     }
 
+    /// Replaces the state (from a checkpoint): the sort gets a class for every role in it.
+    pub fn restore_state(&mut self, state: State) {
+        let had = self.grid.classes;
+        let now = Classes::of(&state.role);
+        self.grid
+            .set_classes(Classes::new(Role::ALL.map(|r| now.has(r) || had.has(r))));
+        self.state = state;
+        self.sorted = false;
+        self.escaped = 0;
+    }
+
     /// The one place where particles are created, removed or change role: between steps.
     /// Removes the particles that left the grid (counted in `removed`) and applies `changes`
     /// (roles, removals, then creations, which get fresh ids), then empties it.

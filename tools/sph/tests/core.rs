@@ -297,6 +297,16 @@ fn created_particles_get_fresh_ids_and_keep_their_own_data() {
             assert_eq!(snap.normal[i], p.normal[id].map(|c| c as f32 as f64));
         }
     }
+    // A solver started from the file and given this state (as --resume does) goes on exactly
+    // as this one: the buffer's role gets its sort class, the id counter goes on.
+    let mut r = Solver::new(&case, &p).unwrap();
+    r.restore_state(s.state.clone());
+    (r.time, r.step) = (s.time, s.step);
+    for _ in 0..25 {
+        s.advance(&mut []).unwrap();
+        r.advance(&mut []).unwrap();
+    }
+    assert_eq!(r.state, s.state, "bitwise the same run");
 }
 
 #[test]
@@ -321,4 +331,69 @@ fn particles_outside_the_domain_are_refused_before_anything_is_sized() {
     p.velocity[3][0] = f64::NAN;
     let e = Solver::new(&case, &p).err().expect("refused");
     assert!(e.to_string().contains("non-finite"), "{e}");
+}
+
+/// A test effect that records the fluid's load on body 0 at the first force evaluation.
+struct Loads {
+    centre: [f64; 3],
+    seen: Arc<std::sync::Mutex<Vec<sph::hooks::BodyLoad>>>,
+}
+
+impl Effect for Loads {
+    fn name(&self) -> String {
+        "loads".into()
+    }
+    fn before_predictor(&mut self, v: &mut StepView<'_>) {
+        let mut loads = Vec::new();
+        v.body_loads(&[self.centre], &mut loads);
+        self.seen.lock().unwrap().push(loads[0]);
+    }
+}
+
+#[test]
+fn a_submerged_body_feels_its_buoyancy() {
+    // A square of 8 x 8 body particles (0.08 m, the particles' own cells) in the middle of a
+    // still tank 0.2 m deep, in hydrostatic equilibrium at t = 0: the fluid's force on it,
+    // summed from the body blocks, is Archimedes' rho0 g A upwards (per metre, 2D), and its
+    // moment about the square's centre vanishes by symmetry. Measured: 61.80 N/m against
+    // 62.78 (1.6 % low: a DBC body meets the water a fraction of dp off its particles' cells);
+    // bound 5 %.
+    let case = tank();
+    let mut p = particles(&case);
+    let (cx, cz) = (0.15, -0.1);
+    let mut n = 0;
+    for i in 0..p.len() {
+        let [x, _, z] = p.position[i];
+        if p.kind[i] == ParticleKind::Fluid && (x - cx).abs() < 0.04 && (z - cz).abs() < 0.04 {
+            p.kind[i] = ParticleKind::Body;
+            p.body[i] = 0;
+            p.normal[i] = [0.0, 0.0, 1.0];
+            n += 1;
+        }
+    }
+    assert_eq!(n, 64);
+    let mut s = Solver::new(&case, &p).unwrap();
+    let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(Loads {
+        centre: [cx, 0.0, cz],
+        seen: seen.clone(),
+    })];
+    s.advance(&mut effects).unwrap();
+    let l = seen.lock().unwrap()[0];
+    let buoyancy = 1000.0 * 9.81 * 0.08 * 0.08;
+    assert!(
+        (l.force[2] - buoyancy).abs() < 0.05 * buoyancy,
+        "vertical force {:.2} N/m against rho g A = {buoyancy:.2} N/m",
+        l.force[2]
+    );
+    assert!(
+        l.force[0].abs() < 0.01 * buoyancy,
+        "sideways {}",
+        l.force[0]
+    );
+    assert!(
+        l.moment[1].abs() < 0.01 * buoyancy * 0.08,
+        "moment {}",
+        l.moment[1]
+    );
 }

@@ -1,11 +1,14 @@
-//! The cell-list pair loop (blocks of particles against the cells around them, f32, boundary
-//! particles against fluid only) against a direct f64 sum over every pair of the scene, written
-//! from the equations in forces.rs's header: same accelerations, density rates, viscous
-//! time-step factor and neighbour counts for every particle.
+//! The cell-list pair loop (blocks of particles against the cells around them, f32, solid
+//! particles against the fluid phase only) against a direct f64 sum over every pair of the
+//! scene, written from the equations in forces.rs's header: same accelerations, density rates,
+//! viscous time-step factor and neighbour counts for every particle, in a scene with every role
+//! (fluid, inlet buffer, body, wall), each computing only what its role needs.
 
 mod common;
 
 use common::*;
+use flume_schema::particles::ParticleKind;
+use sph::roles::Role;
 use sph::solver::Solver;
 
 /// A tank with walls on the sides it names, fluid jittered by up to 0.3 dp and given random
@@ -25,7 +28,23 @@ fn scrambled(dim: u8, diffusion: &str) -> Solver {
          x = [0.0, 0.12]\n{y}z = [-0.08, 0.04]\n[time]\nend = 1.0\n[walls]\nsides = [{sides}]\n"
     );
     let case = case(&text);
-    let mut s = Solver::new(&case, &particles(&case)).unwrap();
+    let mut p = particles(&case);
+    // Every fifth wall particle becomes a body particle, the fluid nearest the x_max wall an
+    // outlet buffer and the fluid nearest the x_min wall an inlet buffer: each role sorts into
+    // its own class and computes its own terms.
+    for i in 0..p.len() {
+        let x = p.position[i][0];
+        match p.kind[i] {
+            ParticleKind::Wall if i % 5 == 0 => p.kind[i] = ParticleKind::Body,
+            ParticleKind::Fluid if x > 0.1 => p.kind[i] = ParticleKind::OutletBuffer,
+            ParticleKind::Fluid if x < 0.02 => p.kind[i] = ParticleKind::InletBuffer,
+            _ => {}
+        }
+    }
+    let mut s = Solver::new(&case, &p).unwrap();
+    for r in Role::ALL {
+        assert!(s.state.count(r) > 0, "{r:?} is in the scene");
+    }
     // A small linear congruential generator: the same scene on every run.
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut rnd = move || {
@@ -38,7 +57,12 @@ fn scrambled(dim: u8, diffusion: &str) -> Solver {
     for i in 0..s.state.len() {
         // Densities an f32 holds exactly: the pair loop works on an f32 copy.
         s.state.rho[i] = (1000.0 + 8.0 * rnd().abs() as f32) as f64;
-        if !s.state.is_fluid(i) {
+        // Bodies move as a whole: their particles keep their places but get a velocity.
+        if s.state.role[i] == Role::Body {
+            s.state.vx[i] = 0.3 * rnd() as f32;
+            s.state.vz[i] = 0.3 * rnd() as f32;
+        }
+        if !s.state.role[i].fluid_phase() {
             continue;
         }
         s.state.x[i] += 0.3 * dp * rnd();
@@ -79,6 +103,11 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
             let mut sum = [0.0; 5];
             let mut abs = [0.0; 4];
             let mut count = 0;
+            let role = st.role[a];
+            // Buffers: the open boundary sets their fields; the pair loop computes nothing.
+            if role.fluid_phase() && !role.is_fluid() {
+                return (sum, abs, count);
+            }
             let pa = s.pressure(st.rho[a]) as f64;
             let rho_a = st.rho[a];
             for b in 0..n {
@@ -91,9 +120,9 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
                 if r2 >= 4.0 * h * h {
                     continue;
                 }
-                let fluid_b = st.is_fluid(b);
-                if !st.is_fluid(a) && !fluid_b {
-                    // Fixed walls: v_ab = 0, no term.
+                let fluid_b = st.role[b].fluid_phase();
+                if role.is_solid() && !fluid_b {
+                    // Solid particles only meet the fluid phase.
                     continue;
                 }
                 count += 1;
@@ -109,7 +138,7 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
                 let cont = mb * vr * f;
                 sum[3] += cont;
                 abs[3] += cont.abs();
-                if !st.is_fluid(a) {
+                if role == Role::Wall {
                     continue;
                 }
                 let mu = if vr < 0.0 { h * vr / (r2 + eta2) } else { 0.0 };
@@ -120,7 +149,9 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
                     abs[c] += (k * d[c]).abs();
                 }
                 sum[4] = f64::max(sum[4], -mu);
-                if fluid_b && diffusion != "none" {
+                // Diffusion between fluid-phase particles; no gravity on a body particle's sum
+                // (its body's weight is the body's business).
+                if role.is_fluid() && fluid_b && diffusion != "none" {
                     let mut drho = rho_a - rho_b;
                     if diffusion == "fourtakas" {
                         // rho^H_a - rho^H_b = rho0 g (z_b - z_a) / c0^2.

@@ -128,8 +128,8 @@ fn grid_is_one_encounter_period_and_periodic() {
         let (x, z) = (g.x[g.nx() / 2], -0.05);
         for s in 0..50 {
             let t = s as f64 * 0.0371;
-            let (u, w) = g.velocity_at(x, z, t);
-            let (u2, w2) = g.velocity_at(x, z, t + 3.0 * g.period);
+            let (u, w) = g.velocity_at(x, z, t).unwrap();
+            let (u2, w2) = g.velocity_at(x, z, t + 3.0 * g.period).unwrap();
             assert!((u - u2).abs() < 1e-9 && (w - w2).abs() < 1e-9);
             // Linear interpolation error <= (pi / nt)^2 / 2 of the amplitude, plus the z step.
             let amp = wv.amplitude * wv.omega;
@@ -141,7 +141,7 @@ fn grid_is_one_encounter_period_and_periodic() {
                 (w - wv.w(x, z, t)).abs() < 2e-3 * amp + 1e-12,
                 "{name}: w interp"
             );
-            assert!((g.eta_at(x, t) - wv.eta(x, t)).abs() < 2e-3 * wv.amplitude);
+            assert!((g.eta_at(x, t).unwrap() - wv.eta(x, t)).abs() < 2e-3 * wv.amplitude);
         }
         // The grid covers the inlet buffer and the water column.
         let inlet = c.inlet.as_ref().unwrap();
