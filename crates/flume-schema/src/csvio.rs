@@ -123,23 +123,34 @@ impl Table {
 
     /// A numeric column; empty cells and non-numbers are errors naming the line.
     pub fn f64_column(&self, column: &str) -> Result<Vec<f64>, CsvError> {
+        self.cells(column, |i, cell| self.number(i, column, cell))
+    }
+
+    /// Row i's cell as a finite number. Rust parses "NaN" and "inf": a stage never takes them
+    /// as data.
+    fn number(&self, i: usize, column: &str, cell: &str) -> Result<f64, CsvError> {
+        match cell.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(CsvError::BadNumber {
+                path: self.path.clone(),
+                line: self.line_of(i),
+                column: column.to_string(),
+                value: cell.to_string(),
+            }),
+        }
+    }
+
+    /// `f(row, cell)` over a column's cells (an absent cell reads as empty).
+    fn cells<T>(
+        &self,
+        column: &str,
+        f: impl Fn(usize, &str) -> Result<T, CsvError>,
+    ) -> Result<Vec<T>, CsvError> {
         let c = self.column_index(column)?;
         self.rows
             .iter()
             .enumerate()
-            .map(|(i, r)| {
-                let cell = r.get(c).map(String::as_str).unwrap_or("");
-                // Rust parses "NaN" and "inf": a stage never takes them as data.
-                match cell.parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(CsvError::BadNumber {
-                        path: self.path.clone(),
-                        line: self.line_of(i),
-                        column: column.to_string(),
-                        value: cell.to_string(),
-                    }),
-                }
-            })
+            .map(|(i, r)| f(i, r.get(c).map(String::as_str).unwrap_or("")))
             .collect()
     }
 
@@ -221,16 +232,20 @@ impl Quantities {
         self.rows.iter().find(|r| r.0 == name).map(|r| r.1.as_str())
     }
 
-    /// A numeric quantity; a missing row or an empty value is None, a non-number an error.
+    /// A numeric quantity; a missing row or an empty value is None, a non-number or a
+    /// non-finite number ("NaN", "-inf") an error.
     pub fn f64(&self, name: &str) -> Result<Option<f64>, CsvError> {
         match self.get(name) {
             None | Some("") => Ok(None),
-            Some(v) => v.parse().map(Some).map_err(|_| CsvError::BadNumber {
-                path: self.path.clone(),
-                line: self.rows.iter().position(|r| r.0 == name).unwrap() + 2,
-                column: name.to_string(),
-                value: v.to_string(),
-            }),
+            Some(v) => match v.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(Some(x)),
+                _ => Err(CsvError::BadNumber {
+                    path: self.path.clone(),
+                    line: self.rows.iter().position(|r| r.0 == name).unwrap() + 2,
+                    column: name.to_string(),
+                    value: v.to_string(),
+                }),
+            },
         }
     }
 
@@ -245,11 +260,16 @@ impl Quantities {
 }
 
 impl Table {
-    /// A numeric column where empty cells are None (missing values).
-    pub fn f64_column_opt(&self, column: &str) -> Vec<Option<f64>> {
-        self.str_column(column)
-            .map(|c| c.iter().map(|s| s.parse().ok()).collect())
-            .unwrap_or_default()
+    /// A numeric column where empty cells are None (missing values); a cell that is not a finite
+    /// number is an error naming its line.
+    pub fn f64_column_opt(&self, column: &str) -> Result<Vec<Option<f64>>, CsvError> {
+        self.cells(column, |i, cell| {
+            if cell.is_empty() {
+                Ok(None)
+            } else {
+                self.number(i, column, cell).map(Some)
+            }
+        })
     }
 }
 
@@ -267,5 +287,13 @@ mod tests {
         let t = Table::parse("x_m\n1\ninf\n", "u.csv").unwrap();
         let e = t.f64_column("x_m").unwrap_err().to_string();
         assert!(e.starts_with("u.csv:3:") && e.contains("inf"), "{e}");
+        let t = Table::parse("x_m\n1\n\"\"\n-inf\n", "v.csv").unwrap();
+        let e = t.f64_column_opt("x_m").unwrap_err().to_string();
+        assert!(e.starts_with("v.csv:4:") && e.contains("-inf"), "{e}");
+        let q = Quantities {
+            path: "motion.csv".into(),
+            rows: vec![("a_m".into(), "-inf".into()), ("b_m".into(), "".into())],
+        };
+        assert!(q.f64("a_m").is_err() && q.f64("b_m").unwrap().is_none());
     }
 }

@@ -90,7 +90,7 @@ pub fn run(args: &FrontArgs) -> Result<()> {
     let col = front_column(&t)?;
     let time = t.f64_column("time_s")?;
     let front: Vec<f64> = t
-        .f64_column_opt(&col)
+        .f64_column_opt(&col)?
         .into_iter()
         .map(|v| v.unwrap_or(f64::NAN))
         .collect();

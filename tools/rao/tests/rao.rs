@@ -130,7 +130,7 @@ fn peak_to_trough_amplitude_option_and_bad_folder() {
         String::from_utf8_lossy(&run.stderr)
     );
     let t = Table::read(&out).unwrap();
-    let e = t.f64_column_opt("heave_err_pct");
+    let e = t.f64_column_opt("heave_err_pct").unwrap();
     assert!((e[4].unwrap() - 10.0).abs() < 1e-9, "{e:?}");
     let run = Command::new(env!("CARGO_BIN_EXE_rao"))
         .args(["/no/such/run"])
