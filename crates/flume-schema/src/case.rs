@@ -461,6 +461,12 @@ pub struct Body {
     /// Initial attitude [rad]: roll about x, pitch (trim, bow up positive) about y, yaw about z.
     #[serde(default)]
     pub rotation: [f64; 3],
+    /// Initial velocity of the CG [m/s] (the held components are ignored).
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Initial angular velocity [rad/s] about x, y, z (the held components are ignored).
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
 }
 
 /// A case-file error: the file, the line when known, the field and what is wrong.
@@ -1291,6 +1297,8 @@ impl Case {
                 .iter()
                 .chain(&b.position)
                 .chain(&b.rotation)
+                .chain(&b.velocity)
+                .chain(&b.angular_velocity)
                 .enumerate()
             {
                 if !v.is_finite() {

@@ -123,7 +123,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     let dir = &args.output;
     // Refuse a scene with effects the solver lacks before anything else.
-    let mut effects = effects::assemble(&case, case.resolution.dp)?;
+    effects::refuse_missing(&case)?;
     // The run folder exists before the run starts, not only at the first snapshot.
     std::fs::create_dir_all(dir)
         .with_context(|| format!("creating the run folder {}", dir.display()))?;
@@ -155,6 +155,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     }
     let mut solver = Solver::new(&case, &initial).with_context(|| pfile.display().to_string())?;
     let fingerprint = Fingerprint::of(&case, &initial);
+    let mut effects = effects::assemble(&case, &solver)?;
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
     let (mut next_snap, mut snaps) = (0.0f64, 0u64);

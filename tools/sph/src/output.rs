@@ -145,8 +145,8 @@ pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<(
 /// Writes every effect's table (gauges.csv, ...).
 pub fn write_tables(dir: &Path, effects: &[Box<dyn Effect>]) -> Result<()> {
     for e in effects {
-        if let Some(t) = e.table() {
-            let path = dir.join(t.file);
+        for t in e.tables() {
+            let path = dir.join(&t.file);
             write_atomic(&path, |w| {
                 writeln!(w, "{}", csv_header(t.header))?;
                 for r in t.rows {

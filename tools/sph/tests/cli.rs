@@ -283,3 +283,63 @@ fn a_gauge_name_with_a_comma_keeps_its_column() {
     assert_eq!(t.rows[0].len(), 2);
     assert!(t.f64_column("front, \"left\"_front_m").unwrap()[0] > 0.0);
 }
+
+#[test]
+fn a_floating_body_writes_its_series_and_resumes_bitwise() {
+    let root = tempfile::tempdir().unwrap();
+    let stl = root.path().join("box.stl");
+    std::fs::write(
+        &stl,
+        flume_schema::mesh::Mesh::cuboid([-0.1, -0.1, -0.05], [0.1, 0.1, 0.05]).to_ascii_stl(),
+    )
+    .unwrap();
+    let text = "version = 1\nname = \"float\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [-0.4, 0.4]\nz = [-0.3, 0.2]\n[time]\nend = 1.0\n\
+                [output]\ngauge_interval = 0.0005\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
+                [[body]]\nname = \"box\"\nstl = \"box.stl\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
+                inertia = [1.0, 0.05, 1.0]\ndof = [\"heave\", \"pitch\"]\nposition = [0.0, 0.0, 0.01]\n\
+                rotation = [0.0, 0.05, 0.0]\n";
+    let case_path = root.path().join("float.toml");
+    std::fs::write(&case_path, text).unwrap();
+    let case = Case::load(&case_path).unwrap();
+    let surface = gencase::load_surface(&stl, false).unwrap();
+    let set = gencase::scene::build(&case, &[surface]).unwrap().particles;
+    let (a, b) = (root.path().join("a"), root.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+        set.write_bin(&d.join("particles.bin")).unwrap();
+    }
+    let ok = |run: Output| {
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    };
+    ok(sph(&case_path, &a, &["--max-steps", "60"]));
+    ok(sph(&case_path, &b, &["--max-steps", "25"]));
+    ok(sph(&case_path, &b, &["--max-steps", "60", "--resume"]));
+    let series = flume_schema::body::HeavePitch::read(&a.join("body_box.csv")).unwrap();
+    assert!(series.time.len() > 10);
+    assert!(
+        (series.pitch[0] - 0.05).abs() < 0.01,
+        "starts trimmed: {}",
+        series.pitch[0]
+    );
+    assert_eq!(
+        std::fs::read(a.join("body_box.csv")).unwrap(),
+        std::fs::read(b.join("body_box.csv")).unwrap(),
+        "the resumed run's series is the uninterrupted one"
+    );
+    let (ca, cb) = (
+        Checkpoint::read(&a.join("checkpoint.bin")).unwrap(),
+        Checkpoint::read(&b.join("checkpoint.bin")).unwrap(),
+    );
+    assert_eq!(ca.state, cb.state);
+    let log = flume_schema::csvio::Table::read(&a.join("run.csv")).unwrap();
+    assert!(
+        log.str_column("effects").unwrap()[0].contains("bod"),
+        "{:?}",
+        log.rows
+    );
+}

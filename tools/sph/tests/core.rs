@@ -181,6 +181,23 @@ fn a_slow_compression_is_integrated_without_loss() {
     );
 }
 
+/// A 2D particle set of one particle (the scenes of the tests that watch one particle alone).
+fn lone(
+    case: &flume_schema::Case,
+    kind: ParticleKind,
+    at: [f64; 3],
+    v: [f64; 3],
+) -> flume_schema::particles::ParticleSet {
+    let mut p = flume_schema::particles::ParticleSet {
+        dimension: 2,
+        dp: case.resolution.dp,
+        h: case.h(),
+        ..Default::default()
+    };
+    p.push(at, v, 1000.0, 0.1, kind, NO_BODY, [0.0; 3], at);
+    p
+}
+
 #[test]
 fn positions_keep_a_long_carry_exact() {
     // An inlet-buffer particle moves by its velocity alone: carried at 3.5 m/s for 20 000 steps
@@ -191,21 +208,11 @@ fn positions_keep_a_long_carry_exact() {
                 [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.02, 0.02]\n[time]\nend = 10.0\n";
     // The scene's particles are made here: the carried particle alone.
     let case = case(text);
-    let mut p = flume_schema::particles::ParticleSet {
-        dimension: 2,
-        dp: 0.01,
-        h: case.h(),
-        ..Default::default()
-    };
-    p.push(
+    let p = lone(
+        &case,
+        ParticleKind::InletBuffer,
         [9.0, 0.0, 0.05],
         [3.5, 0.0, 0.0],
-        1000.0,
-        0.1,
-        ParticleKind::InletBuffer,
-        NO_BODY,
-        [0.0; 3],
-        [9.0, 0.0, 0.05],
     );
     let mut s = Solver::new(&case, &p).unwrap();
     for _ in 0..20_000 {
@@ -396,4 +403,34 @@ fn a_submerged_body_feels_its_buoyancy() {
         "moment {}",
         l.moment[1]
     );
+}
+
+#[test]
+fn a_sponge_damps_the_velocity_at_its_rate() {
+    // A lone fluid particle in the air, inside the full-rate part of a sponge along x (rate
+    // 5 1/s from x = 1.5 m on): its horizontal velocity decays as exp(-5 t), gravity acting on
+    // the vertical only. The Symplectic scheme integrates the drag to O((k dt)^2) a step.
+    let text = "version = 1\nname = \"sponge\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 3.0]\nz = [-2.0, 0.5]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, -2.0]\nmax = [0.02, -1.98]\n[time]\nend = 1.0\n\
+                [[sponge]]\naxis = \"x\"\nfrom = 1.0\nto = 1.5\nrate = 5.0\n";
+    let case = case(text);
+    let p = lone(&case, ParticleKind::Fluid, [2.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
+    let mut s = Solver::new(&case, &p).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> =
+        vec![Box::new(sph::effects::sponge::Sponges::new(&case))];
+    while s.time < 0.2 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+    }
+    let want = (-5.0 * s.time).exp();
+    assert!(
+        (s.state.vx[0] as f64 - want).abs() < 1e-4,
+        "vx = {} against {want}",
+        s.state.vx[0]
+    );
+    // The ramp: nothing before `from`, half the rate halfway, the rate from `to` on.
+    let sp = sph::effects::sponge::Sponges::new(&case);
+    assert_eq!(sp.rate(0.9, 0.0), 0.0);
+    assert!((sp.rate(1.25, 0.0) - 2.5).abs() < 1e-12);
+    assert_eq!(sp.rate(2.5, 0.0), 5.0);
 }

@@ -131,12 +131,12 @@ impl Effect for Gauges {
         format!("gauges({})", self.gauges.len())
     }
 
-    fn table(&self) -> Option<Table<'_>> {
-        Some(Table {
-            file: "gauges.csv",
+    fn tables(&self) -> Vec<Table<'_>> {
+        vec![Table {
+            file: "gauges.csv".into(),
             header: &self.header,
             rows: &self.rows,
-        })
+        }]
     }
 
     fn save(&self) -> EffectState {

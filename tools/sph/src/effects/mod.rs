@@ -10,6 +10,8 @@
 //! created, removed or given another role, which the solver does between steps).
 
 pub mod gauges;
+pub mod rigid_body;
+pub mod sponge;
 
 use crate::hooks::{Changes, StepView};
 use crate::solver::Solver;
@@ -26,16 +28,16 @@ pub struct EffectState {
 
 /// A CSV table an effect writes into the run folder.
 pub struct Table<'a> {
-    pub file: &'static str,
+    pub file: String,
     pub header: &'a [String],
     pub rows: &'a [Vec<f64>],
 }
 
 pub trait Effect: Send {
     fn name(&self) -> String;
-    /// Output table, if the effect writes one.
-    fn table(&self) -> Option<Table<'_>> {
-        None
+    /// The tables the effect writes (gauges.csv, body_<name>.csv, ...).
+    fn tables(&self) -> Vec<Table<'_>> {
+        Vec::new()
     }
     fn save(&self) -> EffectState {
         EffectState::default()
@@ -49,8 +51,9 @@ pub trait Effect: Send {
     fn after_step(&mut self, _solver: &Solver, _changes: &mut Changes) {}
 }
 
-/// The effects of a scene, or a clear refusal for those the solver does not have yet.
-pub fn assemble(case: &Case, dp: f64) -> Result<Vec<Box<dyn Effect>>> {
+/// A clear refusal of a scene with an effect the solver does not have yet; run it before
+/// reading anything else.
+pub fn refuse_missing(case: &Case) -> Result<()> {
     let missing = |what: &str, issue: &str| -> Result<()> {
         bail!(
             "{}: the case uses {what}, which the solver does not implement yet ({issue})",
@@ -67,9 +70,6 @@ pub fn assemble(case: &Case, dp: f64) -> Result<Vec<Box<dyn Effect>>> {
             "mDBC issue",
         )?;
     }
-    if !case.body.is_empty() {
-        missing("floating bodies", "rigid-body issue")?;
-    }
     if case.inlet.is_some() || case.outlet.is_some() {
         missing("open boundaries (inlet, outlet)", "open-boundary issue")?;
     }
@@ -79,12 +79,22 @@ pub fn assemble(case: &Case, dp: f64) -> Result<Vec<Box<dyn Effect>>> {
     if case.periodic_y || case.symmetry_y0 {
         missing("periodic or symmetric y boundaries", "periodicity issue")?;
     }
-    if !case.sponge.is_empty() {
-        missing("sponge layers", "roll decay issue")?;
-    }
+    Ok(())
+}
+
+/// The effects of a scene, in the order their hooks run: bodies first (they move their
+/// particles), then sponges (they change accelerations), then the gauges (they sample).
+pub fn assemble(case: &Case, solver: &Solver) -> Result<Vec<Box<dyn Effect>>> {
+    refuse_missing(case)?;
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
+    if !case.body.is_empty() {
+        effects.push(Box::new(rigid_body::RigidBodies::new(case, solver)));
+    }
+    if !case.sponge.is_empty() {
+        effects.push(Box::new(sponge::Sponges::new(case)));
+    }
     if !case.gauge.is_empty() {
-        effects.push(Box::new(gauges::Gauges::new(case, dp)));
+        effects.push(Box::new(gauges::Gauges::new(case, solver.dp)));
     }
     Ok(effects)
 }

@@ -1,0 +1,215 @@
+//! Rigid bodies: in a vacuum against Newton (free fall, free rotation, a held body), and
+//! floating in a tank against Archimedes.
+
+mod common;
+
+use common::*;
+use flume_schema::body::COLUMNS;
+use flume_schema::particles::{NO_BODY, ParticleKind, ParticleSet};
+use sph::effects::Effect;
+use sph::effects::rigid_body::RigidBodies;
+use sph::solver::Solver;
+
+const G: f64 = 9.81;
+
+/// A 2D case with one body (a square section 0.1 m wide) named "box"; a small fluid block far
+/// away makes it a valid scene, the particles are made by the tests.
+fn vacuum_case(dof: &str, extra: &str) -> flume_schema::Case {
+    case(&format!(
+        "version = 1\nname = \"vacuum\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+         [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 4.0]\nz = [-0.5, 1.0]\nstill_water = false\n\
+         [[fluid_block]]\nmin = [0.0, -0.5]\nmax = [0.02, -0.48]\n[time]\nend = 10.0\n\
+         [output]\ngauge_interval = 0.0\n\
+         [[body]]\nname = \"box\"\nstl = \"box.stl\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
+         inertia = [1.0, 0.05, 1.0]\ndof = [{dof}]\nposition = [2.0, 0.0, 0.5]\n{extra}"
+    ))
+}
+
+/// The body's particles alone: a 10 x 10 square of body particles centred on (2, 0.5).
+fn square() -> ParticleSet {
+    let mut p = ParticleSet {
+        dimension: 2,
+        dp: 0.01,
+        h: 0.01 * 2f64.sqrt(),
+        ..Default::default()
+    };
+    for i in 0..10 {
+        for k in 0..10 {
+            let x = 2.0 - 0.045 + 0.01 * i as f64;
+            let z = 0.5 - 0.045 + 0.01 * k as f64;
+            p.push(
+                [x, 0.0, z],
+                [0.0; 3],
+                1000.0,
+                0.1,
+                ParticleKind::Body,
+                0,
+                [0.0, 0.0, 1.0],
+                [x, 0.0, z],
+            );
+        }
+    }
+    p
+}
+
+/// Runs `steps` steps and returns the body's last row of body_box.csv and the solver.
+fn run(case: &flume_schema::Case, p: &ParticleSet, steps: usize) -> (Vec<f64>, Solver) {
+    let mut s = Solver::new(case, p).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(case, &s))];
+    for _ in 0..steps {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+    }
+    let t = &effects[0].tables()[0];
+    assert_eq!(t.file, "body_box.csv");
+    assert_eq!(t.header, COLUMNS);
+    (t.rows.last().unwrap().clone(), s)
+}
+
+fn column(name: &str) -> usize {
+    COLUMNS.iter().position(|c| *c == name).unwrap()
+}
+
+#[test]
+fn a_body_in_a_vacuum_falls_as_newton_says() {
+    let case = vacuum_case("\"heave\"", "");
+    let (row, s) = run(&case, &square(), 400);
+    let t = row[column("time_s")];
+    assert!((t - s.time).abs() < 1e-15 && t > 0.05, "{t}");
+    // The Symplectic scheme is exact for a constant acceleration: rounding only.
+    let z = 0.5 - 0.5 * G * t * t;
+    assert!(
+        (row[column("z_m")] - z).abs() < 1e-9,
+        "{} vs {z}",
+        row[column("z_m")]
+    );
+    assert!((row[column("vz_m_s")] + G * t).abs() < 1e-9);
+    assert_eq!(row[column("x_m")], 2.0, "surge is held");
+    // Every particle fell with it, rigidly.
+    let (zmin, zmax) = (0..s.state.len())
+        .map(|i| s.state.z[i])
+        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    assert!((zmin - (z - 0.045)).abs() < 1e-9 && (zmax - (z + 0.045)).abs() < 1e-9);
+    assert_eq!(row[column("fz_n")], 0.0, "no fluid, no force");
+}
+
+#[test]
+fn a_free_rotation_about_a_principal_axis_keeps_its_rate() {
+    let case = vacuum_case("\"pitch\"", "angular_velocity = [0.0, 3.0, 0.0]\n");
+    let (row, s) = run(&case, &square(), 400);
+    let t = s.time;
+    assert!((row[column("wy_rad_s")] - 3.0).abs() < 1e-12);
+    // The attitude turned by w t (the Euler pitch is that angle while it is within +-pi/2).
+    let turned = 3.0 * t;
+    assert!(turned < std::f64::consts::FRAC_PI_2, "{turned}");
+    assert!(
+        (row[column("pitch_rad")] - turned).abs() < 1e-9,
+        "{}",
+        row[column("pitch_rad")]
+    );
+    // The particles kept their distances from the CG and turned with the body: the corner that
+    // started at (+0.045, +0.045) from the CG is now at R_y(w t) of it.
+    let c = [2.0, 0.5];
+    let k = (0..s.state.len()).find(|&i| s.state.id[i] == 99).unwrap();
+    let (dx, dz) = (s.state.x[k] - c[0], s.state.z[k] - c[1]);
+    let (sn, cs) = turned.sin_cos();
+    let want = (0.045 * cs + 0.045 * sn, -0.045 * sn + 0.045 * cs);
+    assert!(
+        (dx - want.0).abs() < 1e-9 && (dz - want.1).abs() < 1e-9,
+        "{dx} {dz} vs {want:?}"
+    );
+    assert_eq!(row[column("z_m")], 0.5, "heave is held");
+}
+
+#[test]
+fn a_held_body_does_not_move() {
+    let case = vacuum_case(
+        "",
+        "velocity = [1.0, 0.0, 1.0]\nangular_velocity = [0.0, 3.0, 0.0]\n",
+    );
+    let p = square();
+    let (row, s) = run(&case, &p, 200);
+    for (name, want) in [
+        ("x_m", 2.0),
+        ("z_m", 0.5),
+        ("pitch_rad", 0.0),
+        ("vz_m_s", 0.0),
+    ] {
+        assert_eq!(row[column(name)], want, "{name}");
+    }
+    for i in 0..s.state.len() {
+        let id = s.state.id[i] as usize;
+        assert!((s.state.x[i] - p.position[id][0]).abs() < 1e-12);
+        assert!((s.state.z[i] - p.position[id][2]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
+    // A 0.3 m x 0.2 m box of relative density 0.5 (30 kg per metre of width) in a 2D tank
+    // 1.2 m wide and 0.4 m deep: its Archimedes draft is 0.1 m. Released 0.02 m above that, it
+    // heaves about its equilibrium at the natural period
+    //   T = 2 pi sqrt((m + a33) / (rho g B)),
+    // with the hydrostatic stiffness rho g B and, for the added mass, that of the semicircle of
+    // diameter B at high frequency, a33 = rho pi B^2 / 8 (35.3 kg/m): T = 0.935 s.
+    let dir = tempfile::tempdir().unwrap();
+    let stl = dir.path().join("box.stl");
+    std::fs::write(
+        &stl,
+        flume_schema::mesh::Mesh::cuboid([-0.15, -0.1, -0.1], [0.15, 0.1, 0.1]).to_ascii_stl(),
+    )
+    .unwrap();
+    let text = format!(
+        "version = 1\nname = \"float\"\ndimension = 2\n[resolution]\ndp = 0.0125\ncoefh = 1.2\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.05\n[domain]\nx = [-0.6, 0.6]\nz = [-0.4, 0.3]\n\
+         [time]\nend = 3.0\n[output]\ngauge_interval = 0.005\n\
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
+         [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 30.0\ncog = [0.0, 0.0, 0.0]\n\
+         inertia = [1.0, 1.0, 1.0]\ndof = [\"heave\"]\nposition = [0.0, 0.0, 0.02]\n",
+        stl.display()
+    );
+    let case = case(&text);
+    let surface = gencase::load_surface(&stl, false).unwrap();
+    let p = gencase::scene::build(&case, &[surface]).unwrap().particles;
+    assert!(p.count(ParticleKind::Body) > 100);
+    assert!(p.body.iter().all(|&b| b == 0 || b == NO_BODY));
+    let mut s = Solver::new(&case, &p).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s))];
+    // Troughs at about T/2 and 3T/2.
+    while s.time < 1.6 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+    }
+    let rows = &effects[0].tables()[0].rows;
+    let (t, z): (Vec<f64>, Vec<f64>) = rows
+        .iter()
+        .map(|r| (r[column("time_s")], r[column("z_m")]))
+        .unzip();
+    // The troughs of the heave (local minima of the CG height): two successive ones are one
+    // damped period apart (damping changes the period by under 1 % at these rates), and the
+    // mean between them is the equilibrium.
+    let troughs: Vec<f64> = (1..t.len() - 1)
+        .filter(|&i| z[i] < z[i - 1] && z[i] <= z[i + 1])
+        .map(|i| t[i])
+        .collect();
+    assert!(troughs.len() >= 2, "troughs {troughs:?}");
+    let period = troughs[1] - troughs[0];
+    let window: Vec<f64> = (0..t.len())
+        .filter(|&i| t[i] >= troughs[0] && t[i] < troughs[1])
+        .map(|i| 0.1 - z[i])
+        .collect();
+    let draft = window.iter().sum::<f64>() / window.len() as f64;
+    let estimate = 2.0
+        * std::f64::consts::PI
+        * ((30.0 + 1000.0 * std::f64::consts::PI * 0.09 / 8.0) / (1000.0 * G * 0.3)).sqrt();
+    // Measured (dp = 0.0125 m, 2026-12-16): 0.970 s, 3.6 % above the estimate; bound 10 %.
+    assert!(
+        (period - estimate).abs() < 0.1 * estimate,
+        "heave period {period:.4} s against {estimate:.4} s"
+    );
+    // Measured: 0.0973 m at dp = 0.0125 m (2026-12-16). DBC holds
+    // the water a fraction of dp off the body's particles, which floats the box 3 % high here;
+    // mDBC (the paper's boundary, to come) is meant to bring it within 2 %. Bound: 5 %.
+    assert!(
+        (draft - 0.1).abs() < 0.05 * 0.1,
+        "draft {draft:.5} m against 0.1 m"
+    );
+}
