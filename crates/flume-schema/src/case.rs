@@ -461,10 +461,10 @@ pub struct Body {
     /// Initial attitude [rad]: roll about x, pitch (trim, bow up positive) about y, yaw about z.
     #[serde(default)]
     pub rotation: [f64; 3],
-    /// Initial velocity of the CG [m/s] (the held components are ignored).
+    /// Initial velocity of the CG [m/s]; non-zero only along free degrees of freedom.
     #[serde(default)]
     pub velocity: [f64; 3],
-    /// Initial angular velocity [rad/s] about x, y, z (the held components are ignored).
+    /// Initial angular velocity [rad/s] about x, y, z; non-zero only along free ones.
     #[serde(default)]
     pub angular_velocity: [f64; 3],
 }
@@ -1190,15 +1190,6 @@ impl Case {
                         ),
                     ));
                 }
-                if b.dof
-                    .iter()
-                    .any(|d| !matches!(d, Dof::Heave | Dof::Pitch | Dof::Surge))
-                {
-                    return Err(issue(
-                        format!("{f}.dof"),
-                        "with symmetry_y0 the body may only surge, heave and pitch (sway, roll and yaw break the symmetry)",
-                    ));
-                }
             }
         }
         Ok(())
@@ -1339,6 +1330,28 @@ impl Case {
                     format!("{f}.position"),
                     "a 2D case cuts the body at y = 0: position[1] must be 0",
                 ));
+            }
+            // An initial motion along a held degree of freedom asks for what cannot happen.
+            for (key, v, dofs) in [
+                ("velocity", b.velocity, [Dof::Surge, Dof::Sway, Dof::Heave]),
+                (
+                    "angular_velocity",
+                    b.angular_velocity,
+                    [Dof::Roll, Dof::Pitch, Dof::Yaw],
+                ),
+            ] {
+                if let Some(k) = (0..3).find(|&k| v[k] != 0.0 && !b.dof.contains(&dofs[k])) {
+                    return Err(issue(
+                        format!("{f}.{key}"),
+                        format!(
+                            "component {} = {} but {:?} is held (dof = {:?}): free it or leave the component 0",
+                            ["x", "y", "z"][k],
+                            v[k],
+                            dofs[k],
+                            b.dof
+                        ),
+                    ));
+                }
             }
         }
         Ok(())

@@ -18,15 +18,11 @@ pub struct Mesh {
 
 /// Rotation matrix for roll (x), pitch (y), yaw (z), applied in the order roll, pitch, yaw
 /// (R = Rz Ry Rx). Pitch is positive about +y; with the bow at -x, a positive pitch raises the bow.
+/// The same rotation as nalgebra's `from_euler_angles(roll, pitch, yaw)`, which the solver's
+/// bodies use, so a placed mesh and a body's attitude agree.
 pub fn rotation_matrix(rot: [f64; 3]) -> [[f64; 3]; 3] {
-    let (sr, cr) = rot[0].sin_cos();
-    let (sp, cp) = rot[1].sin_cos();
-    let (sy, cy) = rot[2].sin_cos();
-    [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
+    let r = nalgebra::Rotation3::from_euler_angles(rot[0], rot[1], rot[2]);
+    std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]))
 }
 
 impl Mesh {
@@ -140,5 +136,41 @@ mod tests {
         let q = Mesh::place([-1.0, 0.0, 0.0], [0.0; 3], [0.0; 3], [0.0, 0.1, 0.0]);
         assert!(q[2] > 0.0, "{q:?}");
         assert!((q[2] - 0.1f64.sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_rotation_is_yaw_after_pitch_after_roll() {
+        // R = Rz(yaw) Ry(pitch) Rx(roll), from the elementary rotations multiplied by hand.
+        let (r, p, y) = (0.3f64, -0.2f64, 1.1f64);
+        let rx = [
+            [1.0, 0.0, 0.0],
+            [0.0, r.cos(), -r.sin()],
+            [0.0, r.sin(), r.cos()],
+        ];
+        let ry = [
+            [p.cos(), 0.0, p.sin()],
+            [0.0, 1.0, 0.0],
+            [-p.sin(), 0.0, p.cos()],
+        ];
+        let rz = [
+            [y.cos(), -y.sin(), 0.0],
+            [y.sin(), y.cos(), 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let mul = |a: [[f64; 3]; 3], b: [[f64; 3]; 3]| -> [[f64; 3]; 3] {
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum())
+            })
+        };
+        let want = mul(rz, mul(ry, rx));
+        let got = rotation_matrix([r, p, y]);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(
+                    (got[i][j] - want[i][j]).abs() < 1e-15,
+                    "{got:?} vs {want:?}"
+                );
+            }
+        }
     }
 }

@@ -158,33 +158,21 @@ fn fit(t: &[f64], y: &[f64], omega: f64) -> Stats {
         }
         b
     };
-    // Normal equations; 7 unknowns, so Gaussian elimination with partial pivoting is exact enough
-    // (the basis is near-orthogonal over an integer number of periods: condition number ~ 2).
-    let mut a = [[0.0f64; N + 1]; N];
+    // Normal equations, 7 unknowns, solved by LU with partial pivoting (nalgebra): the basis
+    // is near-orthogonal over an integer number of periods (condition number ~ 2), so they are
+    // as exact as a QR of the samples would be.
+    let mut a = nalgebra::SMatrix::<f64, N, N>::zeros();
+    let mut rhs = nalgebra::SVector::<f64, N>::zeros();
     for (&ti, &yi) in t.iter().zip(y) {
-        let b = basis(ti);
-        for r in 0..N {
-            for c in 0..N {
-                a[r][c] += b[r] * b[c];
-            }
-            a[r][N] += b[r] * yi;
-        }
+        let b = nalgebra::SVector::<f64, N>::from(basis(ti));
+        a += b * b.transpose();
+        rhs += b * yi;
     }
-    for col in 0..N {
-        let p = (col..N)
-            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-            .unwrap();
-        a.swap(col, p);
-        for r in 0..N {
-            if r != col {
-                let f = a[r][col] / a[col][col];
-                for c in col..=N {
-                    a[r][c] -= f * a[col][c];
-                }
-            }
-        }
-    }
-    let coef: [f64; N] = std::array::from_fn(|r| a[r][N] / a[r][r]);
+    let sol = a
+        .lu()
+        .solve(&rhs)
+        .expect("the sampling checks (8 samples a period, 2 periods) keep the equations regular");
+    let coef: [f64; N] = sol.into();
     let mut s = Stats {
         mean: coef[0],
         ..Default::default()

@@ -121,11 +121,8 @@ fn a_free_rotation_about_a_principal_axis_keeps_its_rate() {
 }
 
 #[test]
-fn a_held_body_does_not_move() {
-    let case = vacuum_case(
-        "",
-        "velocity = [1.0, 0.0, 1.0]\nangular_velocity = [0.0, 3.0, 0.0]\n",
-    );
+fn a_held_body_does_not_move_and_cannot_be_given_a_motion() {
+    let case = vacuum_case("", "");
     let p = square();
     let (row, s) = run(&case, &p, 200);
     for (name, want) in [
@@ -141,6 +138,16 @@ fn a_held_body_does_not_move() {
         assert!((s.state.x[i] - p.position[id][0]).abs() < 1e-12);
         assert!((s.state.z[i] - p.position[id][2]).abs() < 1e-12);
     }
+    // An initial velocity along a held degree of freedom is refused by the case check.
+    let text = "version = 1\nname = \"v\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 4.0]\nz = [-0.5, 1.0]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, -0.5]\nmax = [0.02, -0.48]\n[time]\nend = 1.0\n\
+                [[body]]\nname = \"box\"\nstl = \"box.stl\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
+                inertia = [1.0, 0.05, 1.0]\ndof = [\"heave\"]\nposition = [2.0, 0.0, 0.5]\n\
+                velocity = [1.0, 0.0, 0.0]\n";
+    let e = flume_schema::Case::from_str_at(text, std::path::Path::new("v.toml")).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("body[0].velocity"), "{e}");
+    assert!(e.to_string().contains("Surge is held"), "{e}");
 }
 
 #[test]
