@@ -467,6 +467,13 @@ pub struct Body {
     /// Initial angular velocity [rad/s] about x, y, z; non-zero only along free ones.
     #[serde(default)]
     pub angular_velocity: [f64; 3],
+    /// A constant external force on the CG [N] (world frame), beside weight and the fluid.
+    #[serde(default)]
+    pub force: [f64; 3],
+    /// Prescribed motion: a CSV of `time_s, x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad` (the
+    /// body series' columns), relative to the case file; the body follows it instead of the
+    /// loads (forced-oscillation tests), and `dof` must then be empty.
+    pub motion: Option<PathBuf>,
 }
 
 /// A case-file error: the file, the line when known, the field and what is wrong.
@@ -1331,6 +1338,18 @@ impl Case {
                     "a 2D case cuts the body at y = 0: position[1] must be 0",
                 ));
             }
+            if b.motion.is_some() && !b.dof.is_empty() {
+                return Err(issue(
+                    format!("{f}.motion"),
+                    format!(
+                        "a prescribed motion moves every degree of freedom: leave dof empty (it lists {:?})",
+                        b.dof
+                    ),
+                ));
+            }
+            if !b.force.iter().all(|v| v.is_finite()) {
+                return Err(issue(format!("{f}.force"), "a component is not finite"));
+            }
             // An initial motion along a held degree of freedom asks for what cannot happen.
             for (key, v, dofs) in [
                 ("velocity", b.velocity, [Dof::Surge, Dof::Sway, Dof::Heave]),
@@ -1355,6 +1374,17 @@ impl Case {
             }
         }
         Ok(())
+    }
+
+    /// Path of a body's prescribed-motion CSV, resolved against the case folder.
+    pub fn body_motion(&self, i: usize) -> Option<PathBuf> {
+        self.body[i].motion.as_ref().map(|p| {
+            if p.is_absolute() {
+                p.clone()
+            } else {
+                self.dir().join(p)
+            }
+        })
     }
 
     /// Path of a body's STL, resolved against the case folder.

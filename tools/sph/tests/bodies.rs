@@ -55,7 +55,7 @@ fn square() -> ParticleSet {
 /// Runs `steps` steps and returns the body's last row of body_box.csv and the solver.
 fn run(case: &flume_schema::Case, p: &ParticleSet, steps: usize) -> (Vec<f64>, Solver) {
     let mut s = Solver::new(case, p).unwrap();
-    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(case, &s))];
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(case, &s).unwrap())];
     for _ in 0..steps {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
     }
@@ -180,7 +180,7 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
     assert!(p.count(ParticleKind::Body) > 100);
     assert!(p.body.iter().all(|&b| b == 0 || b == NO_BODY));
     let mut s = Solver::new(&case, &p).unwrap();
-    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s))];
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
     // Troughs at about T/2 and 3T/2.
     while s.time < 1.6 {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
@@ -219,4 +219,51 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
         (draft - 0.1).abs() < 0.05 * 0.1,
         "draft {draft:.5} m against 0.1 m"
     );
+}
+
+#[test]
+fn an_external_force_accelerates_a_body_as_newton_says() {
+    // 5 N on 10 kg along x, surge free: x = 2 + 0.25 t^2 (gravity acts on the held heave).
+    let case = vacuum_case("\"surge\"", "force = [5.0, 0.0, 0.0]\n");
+    let (row, s) = run(&case, &square(), 300);
+    let x = 2.0 + 0.25 * s.time * s.time;
+    assert!(
+        (row[column("x_m")] - x).abs() < 1e-9,
+        "{} vs {x}",
+        row[column("x_m")]
+    );
+    assert_eq!(row[column("z_m")], 0.5);
+}
+
+#[test]
+fn a_prescribed_motion_is_followed() {
+    // Heave z = 0.5 + 0.01 sin(2 pi t / 0.04) and pitch 0.2 t, sampled every millisecond.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("motion.csv");
+    let mut text = String::from("time_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad\n");
+    let z = |t: f64| 0.5 + 0.01 * (2.0 * std::f64::consts::PI * t / 0.04).sin();
+    for i in 0..=200 {
+        let t = i as f64 * 1e-3;
+        text += &format!("{t},2.0,0.0,{},0.0,{},0.0\n", z(t), 0.2 * t);
+    }
+    std::fs::write(&path, text).unwrap();
+    let case = vacuum_case("", &format!("motion = \"{}\"\n", path.display()));
+    let (row, s) = run(&case, &square(), 300);
+    let t = s.time;
+    assert!(t < 0.2, "{t}");
+    // The linear interpolation of the samples at t.
+    let (i, f) = ((t / 1e-3).floor(), (t / 1e-3).fract());
+    let want = z(i * 1e-3) + f * (z((i + 1.0) * 1e-3) - z(i * 1e-3));
+    assert!(
+        (row[column("z_m")] - want).abs() < 1e-12,
+        "{} vs {want}",
+        row[column("z_m")]
+    );
+    assert!((row[column("pitch_rad")] - 0.2 * t).abs() < 1e-12);
+    assert!((row[column("wy_rad_s")] - 0.2).abs() < 1e-9);
+    // A prescribed body may not also list free degrees of freedom.
+    let e = std::panic::catch_unwind(|| {
+        vacuum_case("\"heave\"", &format!("motion = \"{}\"\n", path.display()))
+    });
+    assert!(e.is_err(), "refused by the case check");
 }

@@ -88,7 +88,7 @@ pub fn assemble(case: &Case, solver: &Solver) -> Result<Vec<Box<dyn Effect>>> {
     refuse_missing(case)?;
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
     if !case.body.is_empty() {
-        effects.push(Box::new(rigid_body::RigidBodies::new(case, solver)));
+        effects.push(Box::new(rigid_body::RigidBodies::new(case, solver)?));
     }
     if !case.sponge.is_empty() {
         effects.push(Box::new(sponge::Sponges::new(case)));

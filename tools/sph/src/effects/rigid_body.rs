@@ -16,14 +16,21 @@
 //! fluid's loads are. With `symmetry_y0` only the y >= 0 half's particles exist: the loads are
 //! doubled (docs/cases.md); the symmetry forbids sway, roll and yaw, whose loads cancel.
 //!
+//! A body may also carry a constant external force (`force`), and a body with a prescribed
+//! motion (`motion`, a CSV of CG position and Euler angles against time) follows it instead of
+//! its loads: at t + dt/2 in the predictor, at t + dt in the corrector, with the velocity and
+//! the Euler-angle rates (the angular velocity, exact for a rotation about one axis) of the
+//! interpolated series; its loads are still summed and written (forced-oscillation tests).
+//!
 //! The body's normals and surface points do not turn with it yet: DBC does not use them (mDBC,
 //! when it comes, will).
 
 use super::{Effect, EffectState, Table};
 use crate::hooks::{BodyLoad, Changes, StepView};
 use crate::solver::Solver;
+use anyhow::{Context, Result};
 use flume_schema::Case;
-use flume_schema::body::{BodySample, COLUMNS};
+use flume_schema::body::{BodySample, COLUMNS, PrescribedMotion};
 use flume_schema::case::Dof;
 use flume_schema::particles::NO_BODY;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -45,6 +52,9 @@ struct Body {
     /// 1 for a free component, 0 for a held one (x, y, z).
     free_lin: Vector3<f64>,
     free_ang: Vector3<f64>,
+    /// Constant external force [N].
+    force: Vector3<f64>,
+    prescribed: Option<PrescribedMotion>,
     now: Motion,
     /// At the start of the step.
     start: Motion,
@@ -78,15 +88,25 @@ fn attitude(rot: [f64; 3]) -> UnitQuaternion<f64> {
 }
 
 impl RigidBodies {
-    /// The case's bodies, their particles found in `solver`'s state (role body, body index).
-    pub fn new(case: &Case, solver: &Solver) -> RigidBodies {
+    /// The case's bodies, their particles found in `solver`'s state (role body, body index);
+    /// reads the prescribed motions.
+    pub fn new(case: &Case, solver: &Solver) -> Result<RigidBodies> {
         let s = &solver.state;
         let mut slot = vec![u32::MAX; s.next_id as usize];
         let mut local = Vec::new();
         let bodies: Vec<Body> = case
             .body
             .iter()
-            .map(|b| {
+            .enumerate()
+            .map(|(k, b)| -> Result<Body> {
+                let prescribed = case
+                    .body_motion(k)
+                    .map(|p| {
+                        PrescribedMotion::read(&p).with_context(|| {
+                            format!("reading body {:?}'s prescribed motion", b.name)
+                        })
+                    })
+                    .transpose()?;
                 let free = |d: Dof| if b.dof.contains(&d) { 1.0 } else { 0.0 };
                 let free_lin = Vector3::new(free(Dof::Surge), free(Dof::Sway), free(Dof::Heave));
                 let free_ang = Vector3::new(free(Dof::Roll), free(Dof::Pitch), free(Dof::Yaw));
@@ -96,20 +116,22 @@ impl RigidBodies {
                     q: attitude(b.rotation),
                     w: Vector3::from(b.angular_velocity).component_mul(&free_ang),
                 };
-                Body {
+                Ok(Body {
                     name: b.name.clone(),
                     mass: b.mass,
                     inertia: Matrix3::from_diagonal(&Vector3::from(b.inertia)),
                     free_lin,
                     free_ang,
+                    force: Vector3::from(b.force),
+                    prescribed,
                     now,
                     start: now,
                     load: BodyLoad::default(),
                     header: COLUMNS.iter().map(|c| c.to_string()).collect(),
                     rows: Vec::new(),
-                }
+                })
             })
-            .collect();
+            .collect::<Result<_>>()?;
         for i in 0..s.len() {
             let k = s.body[i] as usize;
             if s.body[i] == NO_BODY || k >= bodies.len() || !s.role[i].is_solid() {
@@ -121,7 +143,7 @@ impl RigidBodies {
             local.push(m.q.inverse_transform_vector(&r));
         }
         let n = bodies.len();
-        RigidBodies {
+        Ok(RigidBodies {
             bodies,
             slot,
             local,
@@ -132,7 +154,7 @@ impl RigidBodies {
             loads: Vec::with_capacity(n),
             centres: Vec::with_capacity(n),
             acc: Vec::with_capacity(n),
-        }
+        })
     }
 
     /// Linear and angular accelerations of each body under the fluid's loads now, about the
@@ -149,7 +171,7 @@ impl RigidBodies {
                 force: l.force.map(|c| f * c),
                 moment: l.moment.map(|c| f * c),
             };
-            let force = Vector3::from(b.load.force) + b.mass * g;
+            let force = Vector3::from(b.load.force) + b.mass * g + b.force;
             let a = (force / b.mass).component_mul(&b.free_lin);
             let r = b.now.q.to_rotation_matrix();
             let inertia = r.matrix() * b.inertia * r.matrix().transpose();
@@ -203,6 +225,17 @@ impl RigidBodies {
             force: b.load.force,
             moment: b.load.moment,
         }
+    }
+}
+
+/// The state a prescribed motion gives at time t.
+fn follow(m: &PrescribedMotion, t: f64) -> Motion {
+    let (p, r, v, rate) = m.at(t);
+    Motion {
+        c: Vector3::from(p),
+        v: Vector3::from(v),
+        q: attitude(r),
+        w: Vector3::from(rate),
     }
 }
 
@@ -275,6 +308,10 @@ impl Effect for RigidBodies {
         let half = 0.5 * v.dt;
         for (b, &(a, alpha)) in self.bodies.iter_mut().zip(&self.acc) {
             b.start = b.now;
+            if let Some(m) = &b.prescribed {
+                b.now = follow(m, v.time + half);
+                continue;
+            }
             let s = b.start;
             b.now = Motion {
                 c: s.c + half * s.v,
@@ -290,6 +327,10 @@ impl Effect for RigidBodies {
         self.accelerations(v);
         let dt = v.dt;
         for (b, &(a, alpha)) in self.bodies.iter_mut().zip(&self.acc) {
+            if let Some(m) = &b.prescribed {
+                b.now = follow(m, v.time + dt);
+                continue;
+            }
             let s = b.start;
             let (vel, w) = (s.v + dt * a, s.w + dt * alpha);
             b.now = Motion {
