@@ -351,8 +351,8 @@ impl ParticleSet {
 mod tests {
     use super::*;
 
-    #[test]
-    fn bin_and_csv_twins_round_trip() {
+    /// A fluid, a wall and a body particle.
+    fn sample() -> ParticleSet {
         let mut s = ParticleSet {
             dimension: 3,
             dp: 0.01,
@@ -389,6 +389,12 @@ mod tests {
             [0.0, 0.0, -1.0],
             [1.0, 0.0, -0.005],
         );
+        s
+    }
+
+    #[test]
+    fn bin_and_csv_twins_round_trip() {
+        let s = sample();
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("particles.bin");
         s.write_bin(&p).unwrap();
@@ -402,32 +408,8 @@ mod tests {
 
     #[test]
     fn check_refuses_bad_normals_shared_positions_and_non_finite_values() {
-        let mut s = ParticleSet {
-            dimension: 3,
-            dp: 0.01,
-            h: 0.026,
-            ..Default::default()
-        };
-        s.push(
-            [0.0, 0.0, -0.005],
-            [0.0; 3],
-            1000.0,
-            0.001,
-            ParticleKind::Fluid,
-            NO_BODY,
-            [0.0; 3],
-            [0.0, 0.0, -0.005],
-        );
-        s.push(
-            [0.0, 0.0, -0.015],
-            [0.0; 3],
-            1000.0,
-            0.001,
-            ParticleKind::Wall,
-            NO_BODY,
-            [0.0, 0.0, 1.0],
-            [0.0, 0.0, -0.01],
-        );
+        // Particle 1 is the wall particle.
+        let s = sample();
         assert!(s.check().is_ok());
         let refused = |t: &ParticleSet, needle: &str| {
             let e = t.check().unwrap_err();

@@ -193,11 +193,12 @@ fn surface_above(case: &Case, p: V3) -> Option<f64> {
 }
 
 fn density_at(case: &Case, p: V3) -> f64 {
-    surface_above(case, p).map_or(case.fluid.rho0, |zs| hydrostatic_density(case, p[2], zs))
+    wall_density(case, p, p)
 }
 
 /// A wall particle's density: hydrostatic at its depth under the water that stands at its
 /// surface point (beside a column, the column's height; its own (x, y) may lie outside it).
+/// At its own position, the density of any particle (`density_at`).
 fn wall_density(case: &Case, p: V3, s: V3) -> f64 {
     surface_above(case, s).map_or(case.fluid.rho0, |zs| hydrostatic_density(case, p[2], zs))
 }
@@ -208,6 +209,7 @@ fn body_particles(
     bi: usize,
     surface: &Surface,
     lat: &Lattice,
+    cells: &DomainCells,
     set: &mut ParticleSet,
 ) -> Result<BodyStats> {
     let b = &case.body[bi];
@@ -220,7 +222,6 @@ fn body_particles(
     // Clip to the domain (with symmetry_y0 the y < 0 half is not made).
     let lo = [lo[0].max(d.x[0]), lo[1].max(yr[0]), lo[2].max(d.z[0])];
     let hi = [hi[0].min(d.x[1]), hi[1].min(yr[1]), hi[2].min(d.z[1])];
-    let cells = DomainCells::new(case);
     let r: Vec<(i64, i64)> = (0..3)
         .map(|k| cells.clip(k, lat.range(k, lo[k], hi[k])))
         .collect();
@@ -389,9 +390,10 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
         h: case.h(),
         ..Default::default()
     };
+    let cells = DomainCells::new(case);
     let mut bodies = Vec::new();
     for (i, s) in surfaces.iter().enumerate() {
-        bodies.push(body_particles(case, i, s, &lat, &mut set)?);
+        bodies.push(body_particles(case, i, s, &lat, &cells, &mut set)?);
     }
     let mass = case.fluid.rho0 * dp.powi(dim as i32);
     let u0 = [case.current_u0(), 0.0, 0.0];
@@ -399,7 +401,6 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
     let inlet_end = case.inlet.as_ref().map(|i| d.x[0] + i.length);
     let outlet_start = case.outlet.as_ref().map(|o| d.x[1] - o.length);
     let in_body = |idx: [i64; 3]| bodies.iter().any(|b| b.inside.get(idx));
-    let cells = DomainCells::new(case);
     let inner_lo = lat.origin;
     let inner_hi = cells.hi(&lat);
 

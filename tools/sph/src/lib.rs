@@ -22,7 +22,7 @@ use solver::Solver;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// sph: run the weakly compressible SPH solver on a prepared case.
 ///
@@ -156,6 +156,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let mut solver = Solver::new(&case, &initial).with_context(|| pfile.display().to_string())?;
     let fingerprint = Fingerprint::of(&case, &initial);
     let mut effects = effects::assemble(&case, &solver)?;
+    solver.name_effects(&effects);
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
     let (mut next_snap, mut snaps) = (0.0f64, 0u64);
@@ -203,7 +204,6 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
             case.name, solver.time, solver.step
         );
     }
-    solver.timers.effects = effects.iter().map(|e| (e.name(), Duration::ZERO)).collect();
     // The case lists every effect it has, those the core runs and those in `effects`.
     let names = case.effects();
     eprintln!(

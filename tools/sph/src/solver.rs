@@ -333,10 +333,7 @@ impl Solver {
     /// parallel loops hands its work over to the pool and sleeps until it is done.
     pub fn advance(&mut self, effects: &mut [Box<dyn Effect>]) -> Result<f64, BlowUp> {
         if self.timers.effects.len() != effects.len() {
-            self.timers.effects = effects
-                .iter()
-                .map(|e| (e.name(), std::time::Duration::ZERO))
-                .collect();
+            self.name_effects(effects);
         }
         if self.step.is_multiple_of(REORDER_INTERVAL) && !self.state.is_empty() {
             let t = self.timers.start();
@@ -391,6 +388,14 @@ impl Solver {
         Ok(dt)
     }
 
+    /// Starts the time share of each effect (the run log lists them, run or not).
+    pub fn name_effects(&mut self, effects: &[Box<dyn Effect>]) {
+        self.timers.effects = effects
+            .iter()
+            .map(|e| (e.name(), std::time::Duration::ZERO))
+            .collect();
+    }
+
     /// Runs every effect's hook for `stage` on a view of the arrays.
     fn hook(&mut self, effects: &mut [Box<dyn Effect>], stage: Stage, dt: f64) {
         if effects.is_empty() {
@@ -431,13 +436,21 @@ impl Solver {
 
     /// Replaces the state (from a checkpoint): the sort gets a class for every role in it.
     pub fn restore_state(&mut self, state: State) {
-        let had = self.grid.classes;
-        let now = Classes::of(&state.role);
-        self.grid
-            .set_classes(Classes::new(Role::ALL.map(|r| now.has(r) || had.has(r))));
         self.state = state;
+        self.cover_roles();
         self.sorted = false;
         self.escaped = 0;
+    }
+
+    /// Gives every role in the state a class in the sort: a role that appeared gets one, one
+    /// that vanished keeps its own.
+    fn cover_roles(&mut self) {
+        let now = Classes::of(&self.state.role);
+        let had = self.grid.classes;
+        if Role::ALL.iter().any(|&r| now.has(r) && !had.has(r)) {
+            self.grid
+                .set_classes(Classes::new(Role::ALL.map(|r| now.has(r) || had.has(r))));
+        }
     }
 
     /// The one place where particles are created, removed or change role: between steps.
@@ -471,13 +484,7 @@ impl Solver {
             s.push(p);
         }
         self.escaped = 0;
-        // A role that appeared needs its class in the sort; one that vanished keeps its own.
-        let now = Classes::of(&s.role);
-        let had = self.grid.classes;
-        if Role::ALL.iter().any(|&r| now.has(r) && !had.has(r)) {
-            self.grid
-                .set_classes(Classes::new(Role::ALL.map(|r| now.has(r) || had.has(r))));
-        }
+        self.cover_roles();
         self.sorted = false;
         changes.clear();
     }

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use flume_schema::particles::{NO_BODY, ParticleKind};
+use flume_schema::particles::{NO_BODY, ParticleKind, ParticleSet};
 use sph::effects::Effect;
 use sph::hooks::{Changes, StepView};
 use sph::roles::Role;
@@ -23,7 +23,7 @@ fn tank() -> flume_schema::Case {
     )
 }
 
-fn lowest_fluid_mid_tank(p: &flume_schema::particles::ParticleSet) -> usize {
+fn lowest_fluid_mid_tank(p: &ParticleSet) -> usize {
     (0..p.len())
         .filter(|&i| p.kind[i] == ParticleKind::Fluid)
         .min_by(|&a, &b| {
@@ -43,24 +43,24 @@ fn a_particle_leaving_mid_step_changes_no_other_particle() {
     let case = tank();
     let mut pa = particles(&case);
     let leaving = lowest_fluid_mid_tank(&pa);
-    let mut pb = pa.clone();
-    let keep: Vec<bool> = (0..pb.len()).map(|i| i != leaving).collect();
-    let filter = |v: &mut Vec<_>| {
-        let mut k = keep.iter();
-        v.retain(|_| *k.next().unwrap());
+    let mut pb = ParticleSet {
+        dimension: pa.dimension,
+        dp: pa.dp,
+        h: pa.h,
+        ..Default::default()
     };
-    filter(&mut pb.position);
-    filter(&mut pb.velocity);
-    filter(&mut pb.normal);
-    filter(&mut pb.surface);
-    let mut k = keep.iter();
-    pb.density.retain(|_| *k.next().unwrap());
-    let mut k = keep.iter();
-    pb.mass.retain(|_| *k.next().unwrap());
-    let mut k = keep.iter();
-    pb.kind.retain(|_| *k.next().unwrap());
-    let mut k = keep.iter();
-    pb.body.retain(|_| *k.next().unwrap());
+    for i in (0..pa.len()).filter(|&i| i != leaving) {
+        pb.push(
+            pa.position[i],
+            pa.velocity[i],
+            pa.density[i],
+            pa.mass[i],
+            pa.kind[i],
+            pa.body[i],
+            pa.normal[i],
+            pa.surface[i],
+        );
+    }
     pa.velocity[leaving] = [0.0, 0.0, -0.5];
     let mut a = Solver::new(&case, &pa).unwrap();
     let mut b = Solver::new(&case, &pb).unwrap();
@@ -182,13 +182,8 @@ fn a_slow_compression_is_integrated_without_loss() {
 }
 
 /// A 2D particle set of one particle (the scenes of the tests that watch one particle alone).
-fn lone(
-    case: &flume_schema::Case,
-    kind: ParticleKind,
-    at: [f64; 3],
-    v: [f64; 3],
-) -> flume_schema::particles::ParticleSet {
-    let mut p = flume_schema::particles::ParticleSet {
+fn lone(case: &flume_schema::Case, kind: ParticleKind, at: [f64; 3], v: [f64; 3]) -> ParticleSet {
+    let mut p = ParticleSet {
         dimension: 2,
         dp: case.resolution.dp,
         h: case.h(),

@@ -84,8 +84,9 @@ pub fn refuse_missing(case: &Case) -> Result<()> {
 
 /// The effects of a scene, in the order their hooks run: bodies first (they move their
 /// particles), then sponges (they change accelerations), then the gauges (they sample).
+/// The caller has refused the missing effects first (`refuse_missing`, before reading the
+/// particles).
 pub fn assemble(case: &Case, solver: &Solver) -> Result<Vec<Box<dyn Effect>>> {
-    refuse_missing(case)?;
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
     if !case.body.is_empty() {
         effects.push(Box::new(rigid_body::RigidBodies::new(case, solver)?));

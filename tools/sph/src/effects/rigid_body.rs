@@ -60,12 +60,13 @@ struct Body {
     start: Motion,
     /// The fluid's load at the last force evaluation (about the CG), for the output.
     load: BodyLoad,
-    header: Vec<String>,
     rows: Vec<Vec<f64>>,
 }
 
 pub struct RigidBodies {
     bodies: Vec<Body>,
+    /// The columns of every body_<name>.csv.
+    header: Vec<String>,
     /// Body-frame position of each body particle, by particle id (slot into `local`).
     slot: Vec<u32>,
     local: Vec<Vector3<f64>>,
@@ -127,7 +128,6 @@ impl RigidBodies {
                     now,
                     start: now,
                     load: BodyLoad::default(),
-                    header: COLUMNS.iter().map(|c| c.to_string()).collect(),
                     rows: Vec::new(),
                 })
             })
@@ -145,6 +145,7 @@ impl RigidBodies {
         let n = bodies.len();
         Ok(RigidBodies {
             bodies,
+            header: COLUMNS.iter().map(|c| c.to_string()).collect(),
             slot,
             local,
             gravity: Vector3::new(0.0, 0.0, -case.fluid.gravity),
@@ -249,7 +250,7 @@ impl Effect for RigidBodies {
             .iter()
             .map(|b| Table {
                 file: format!("body_{}.csv", b.name),
-                header: &b.header,
+                header: &self.header,
                 rows: &b.rows,
             })
             .collect()
