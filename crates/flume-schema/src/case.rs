@@ -234,6 +234,22 @@ pub struct Walls {
     pub sides: Vec<Side>,
     #[serde(default = "d_method")]
     pub method: BoundaryMethod,
+    /// mDBC: the sides whose wall lets the fluid slide along it (free-slip); the others are
+    /// no-slip. A corner particle is free-slip only if every side it belongs to is.
+    #[serde(default)]
+    pub free_slip: Vec<Side>,
+}
+
+/// How an mDBC boundary particle's velocity follows the fluid's at its ghost node.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Slip {
+    /// The ghost velocity mirrored about the wall's own: the fluid sticks to the wall.
+    #[default]
+    NoSlip,
+    /// The tangential part of the ghost velocity kept, the normal part mirrored: the fluid
+    /// slides along the wall but does not cross it.
+    FreeSlip,
 }
 fn d_method() -> BoundaryMethod {
     BoundaryMethod::Dbc
@@ -474,6 +490,11 @@ pub struct Body {
     /// body series' columns), relative to the case file; the body follows it instead of the
     /// loads (forced-oscillation tests), and `dof` must then be empty.
     pub motion: Option<PathBuf>,
+    /// The body's boundary condition; default: the walls' method (DBC without walls).
+    pub boundary: Option<BoundaryMethod>,
+    /// mDBC: whether the fluid sticks to the body or slides along it.
+    #[serde(default)]
+    pub slip: Slip,
 }
 
 /// A case-file error: the file, the line when known, the field and what is wrong.
@@ -1077,6 +1098,21 @@ impl Case {
                 return Err(issue(f, "x_max: the outlet is there"));
             }
         }
+        for (i, s) in w.free_slip.iter().enumerate() {
+            let f = "walls.free_slip";
+            if !w.sides.contains(s) {
+                return Err(issue(f, format!("{s:?} is not one of walls.sides")));
+            }
+            if w.free_slip[..i].contains(s) {
+                return Err(issue(f, format!("{s:?} listed twice")));
+            }
+            if w.method == BoundaryMethod::Dbc {
+                return Err(issue(
+                    f,
+                    "free-slip walls need method = \"mdbc\" (a DBC wall has no ghost velocity to keep)",
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -1350,6 +1386,12 @@ impl Case {
             if !b.force.iter().all(|v| v.is_finite()) {
                 return Err(issue(format!("{f}.force"), "a component is not finite"));
             }
+            if b.slip == Slip::FreeSlip && self.body_boundary(i) == BoundaryMethod::Dbc {
+                return Err(issue(
+                    format!("{f}.slip"),
+                    "free_slip needs the mDBC boundary (boundary = \"mdbc\", or walls.method = \"mdbc\")",
+                ));
+            }
             // An initial motion along a held degree of freedom asks for what cannot happen.
             for (key, v, dofs) in [
                 ("velocity", b.velocity, [Dof::Surge, Dof::Sway, Dof::Heave]),
@@ -1374,6 +1416,22 @@ impl Case {
             }
         }
         Ok(())
+    }
+
+    /// Body i's boundary method: its own, else the walls', else DBC.
+    pub fn body_boundary(&self, i: usize) -> BoundaryMethod {
+        self.body[i]
+            .boundary
+            .or(self.walls.as_ref().map(|w| w.method))
+            .unwrap_or(BoundaryMethod::Dbc)
+    }
+
+    /// Whether any wall or body uses mDBC.
+    pub fn uses_mdbc(&self) -> bool {
+        self.walls
+            .as_ref()
+            .is_some_and(|w| w.method == BoundaryMethod::Mdbc)
+            || (0..self.body.len()).any(|i| self.body_boundary(i) == BoundaryMethod::Mdbc)
     }
 
     /// Path of a body's prescribed-motion CSV, resolved against the case folder.

@@ -323,3 +323,26 @@ fn c0_covers_a_collapsing_columns_front() {
     let t = try_text(tank).unwrap();
     assert!((t.c0_min() - 10.0 * (9.81f64 * 0.5).sqrt()).abs() < 1e-9);
 }
+
+#[test]
+fn free_slip_walls_must_be_mdbc_walls_the_case_has() {
+    let t = replaced(
+        "method = \"mdbc\"",
+        "method = \"mdbc\"\nfree_slip = [\"x_max\"]",
+    );
+    expect_err(&t, "walls.free_slip", "not one of walls.sides", "free_slip");
+    let t = replaced(
+        "method = \"mdbc\"",
+        "method = \"dbc\"\nfree_slip = [\"bottom\"]",
+    );
+    expect_err(&t, "walls.free_slip", "need method = \"mdbc\"", "free_slip");
+    let t = replaced(
+        "method = \"mdbc\"",
+        "method = \"mdbc\"\nfree_slip = [\"bottom\"]",
+    );
+    let c = try_text(&t).unwrap();
+    assert_eq!(
+        c.walls.unwrap().free_slip,
+        vec![flume_schema::case::Side::Bottom]
+    );
+}

@@ -1,5 +1,5 @@
-//! The solver benchmark: a 3D dam break (a water column in a closed box, DBC walls with the
-//! layers a kernel support needs) run for a fixed number of steps at several coefh, printing
+//! The solver benchmark: a 3D dam break (a water column in a closed box, DBC or mDBC walls with
+//! the layers a kernel support needs) run for a fixed number of steps at several coefh, printing
 //! particles, neighbours per fluid particle, steps, wall time, particle-steps per second and the
 //! breakdown of the step. Run it alone on the machine (`make bench`).
 
@@ -20,27 +20,31 @@ pub struct BenchArgs {
     /// The coefh values to run.
     #[arg(long, value_delimiter = ',', default_value = "1.0,1.2,1.5")]
     pub coefh: Vec<f64>,
+    /// The walls' boundary condition: dbc, or mdbc (ghost nodes, mdbc.rs).
+    #[arg(long, default_value = "dbc", value_parser = ["dbc", "mdbc"])]
+    pub walls: String,
 }
 
 /// The benchmark scene: a 1.0 x 0.5 x 0.5 m box with a 0.5 x 0.5 x 0.4 m column at x = 0.
-pub fn case(dp: f64, coefh: f64) -> Result<Case> {
+pub fn case(dp: f64, coefh: f64, walls: &str) -> Result<Case> {
     let text = format!(
         "version = 1\nname = \"bench_dambreak3d\"\ndimension = 3\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
          [fluid]\nc0 = 40.0\nalpha = 0.01\n[domain]\nx = [0.0, 1.0]\ny = [0.0, 0.5]\nz = [0.0, 0.5]\nstill_water = false\n\
          [[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.5, 0.5, 0.4]\n[time]\nend = 1.0\n\
-         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\n"
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\nmethod = \"{walls}\"\n"
     );
     Ok(Case::from_str_at(&text, Path::new("bench.toml"))?)
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
     println!(
-        "sph bench: 3D dam break, Symplectic + Wendland, DBC, Fourtakas diffusion, {} threads, {} steps each",
+        "sph bench: 3D dam break, Symplectic + Wendland, {} walls, Fourtakas diffusion, {} threads, {} steps each",
+        args.walls.to_uppercase().replace("MDBC", "mDBC"),
         rayon::current_num_threads(),
         args.steps
     );
     println!(
-        "{:>6} {:>10} {:>11} {:>6} {:>9} {:>16} {:>9} {:>9} {:>9} {:>9}",
+        "{:>6} {:>10} {:>11} {:>6} {:>9} {:>16} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "coefh",
         "particles",
         "nb_fluid",
@@ -49,11 +53,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "particle_steps/s",
         "nlist_%",
         "forces_%",
+        "mdbc_%",
         "integr_%",
         "checks_%"
     );
     for &coefh in &args.coefh {
-        let case = case(args.dp, coefh)?;
+        let case = case(args.dp, coefh, &args.walls)?;
         let scene = gencase::scene::build(&case, &[])?;
         let mut solver = Solver::new(&case, &scene.particles)?;
         for _ in 0..2 {
@@ -79,7 +84,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 .map_or(0.0, |b| 100.0 * b.2)
         };
         println!(
-            "{:>6.2} {:>10} {:>11.1} {:>6} {:>9.3} {:>16.4e} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            "{:>6.2} {:>10} {:>11.1} {:>6} {:>9.3} {:>16.4e} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
             coefh,
             n,
             solver.mean_neighbours(),
@@ -88,6 +93,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             n as f64 * args.steps as f64 / wall,
             share("neighbour_list"),
             share("interactions"),
+            share("boundary_mdbc"),
             share("integration"),
             share("checks")
         );

@@ -35,6 +35,8 @@ pub struct Scheme {
     pub support2: f32,
     /// F(q) = fac (1 - q/2)^3.
     pub fac: f32,
+    /// W(q) = wfac (1 - q/2)^4 (2q + 1) (mDBC's interpolation needs the kernel itself).
+    pub wfac: f32,
     pub inv_h: f32,
     pub eta2: f32,
     pub c0: f32,
@@ -45,6 +47,9 @@ pub struct Scheme {
     pub rho_h: f32,
     pub gravity: [f32; 3],
     pub diffusion: DiffusionKind,
+    /// What each role's blocks compute (`Role::block_work`, except mDBC walls: nothing, their
+    /// density comes from their ghost node).
+    pub work: [BlockWork; Role::COUNT],
 }
 
 /// Working copy of the state in cell order.
@@ -84,7 +89,7 @@ pub const CELLS_PER_SUPPORT: usize = 2;
 
 /// Particles per block: the lanes of the vectorised pair loop (8 f32 = one 256-bit vector;
 /// 16 lanes in 512-bit vectors measured the same).
-const LANES: usize = 8;
+pub(crate) const LANES: usize = 8;
 
 const DIFF_NONE: u8 = 0;
 const DIFF_MOLTENI: u8 = 1;
@@ -119,7 +124,7 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     let mut nb = std::mem::take(&mut work.neighbours);
     out.resize(n, [0.0; 5]);
     nb.resize(n, 0);
-    build_blocks(&mut work.blocks, grid);
+    build_blocks(&mut work.blocks, grid, &sc.work);
     // Particles outside the grid (sorted last) take part in nothing until they are removed
     // between steps.
     out[grid.inside()..].fill([0.0; 5]);
@@ -161,7 +166,7 @@ pub struct Block {
 /// Cuts every row's range of each class into blocks of at most LANES particles (along x, so a
 /// block spans about 1.5 h x h x h), and checks that they tile the particles inside the grid:
 /// the pair loop's unsafe writes rely on it.
-fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
+fn build_blocks(blocks: &mut Vec<Block>, g: &Grid, work_of: &[BlockWork; Role::COUNT]) {
     blocks.clear();
     // At most one partly filled block per range: reserving that bound once keeps the vector
     // from growing when the particles spread over more rows.
@@ -174,7 +179,7 @@ fn build_blocks(blocks: &mut Vec<Block>, g: &Grid) {
         for c in 0..classes.count {
             let (lo, hi) = g.span(row, c, 0, last);
             assert_eq!(lo, end, "blocks tile the sorted particles");
-            let work = classes.role[c].block_work();
+            let work = work_of[classes.role[c] as usize];
             let mut s = lo;
             while s < hi {
                 let len = LANES.min(hi - s);
@@ -234,18 +239,6 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
             hi[k] = hi[k].max(v);
         }
     }
-    let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
-    let cell = g.cell as f32;
-    let inv_cell = 1.0 / cell;
-    let support = sc.support2.sqrt();
-    // The cells within the support of the box along one axis, clamped to the grid.
-    let reach = |k: usize, n: usize| -> (usize, usize) {
-        let a = ((lo[k] - support) * inv_cell).floor().max(0.0) as usize;
-        let b = ((hi[k] + support) * inv_cell).floor().max(0.0) as usize;
-        (a.min(n - 1), b.min(n - 1))
-    };
-    let (y0, y1) = if D3 { reach(1, ny) } else { (0, 0) };
-    let (z0, z1) = reach(2, nz);
     // Solid particles only need fluid-phase candidates, the first classes of each row.
     let searched = if MODE == MODE_FULL {
         g.classes.count
@@ -253,39 +246,18 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
         g.classes.fluid_phase
     };
     let mut acc = [[0.0f32; LANES]; 6];
-    for cz2 in z0..=z1 {
-        let dzc = gap(lo[2], hi[2], cz2 as f32 * cell, cell);
-        for cy2 in y0..=y1 {
-            let dyc = if D3 {
-                gap(lo[1], hi[1], cy2 as f32 * cell, cell)
-            } else {
-                0.0
-            };
-            // Rows whose (y, z) distance alone exceeds the support are skipped, and each row is
-            // cut to the cells that the support's chord reaches.
-            let rest = sc.support2 - dzc * dzc - dyc * dyc;
-            if rest <= 0.0 {
-                continue;
-            }
-            let rx = rest.sqrt();
-            let x0 = (((lo[0] - rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
-            let x1 = (((hi[0] + rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
-            let row = cz2 * ny + cy2;
-            for c in 0..searched {
-                let (a, e) = g.span(row, c, x0, x1);
-                candidates::<D3, DIFF, MODE>(
-                    sc,
-                    w,
-                    a,
-                    e,
-                    (xi, yi, zi),
-                    (vxi, vyi, vzi),
-                    (rhoi, pi, iri),
-                    &mut acc,
-                );
-            }
-        }
-    }
+    candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e| {
+        candidates::<D3, DIFF, MODE>(
+            sc,
+            w,
+            a,
+            e,
+            (xi, yi, zi),
+            (vxi, vyi, vzi),
+            (rhoi, pi, iri),
+            &mut acc,
+        )
+    });
     let gravity = if MODE == MODE_FULL {
         sc.gravity
     } else {
@@ -305,6 +277,55 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
     let count =
         std::array::from_fn(|l| (acc[5][l] as u32).saturating_sub(own).min(u16::MAX as u32) as u16);
     (res, count)
+}
+
+/// Calls `f(a, e)` for each sorted range a..e of the candidates of classes 0..classes that may
+/// lie within the support (squared: `support2`) of the box [lo, hi] (positions relative to the
+/// grid corner): the cells within the support along y and z, rows whose (y, z) distance alone
+/// exceeds it skipped, and each row cut to the cells the support's chord reaches.
+#[inline(always)]
+pub(crate) fn candidate_ranges<const D3: bool>(
+    g: &Grid,
+    support2: f32,
+    lo: [f32; 3],
+    hi: [f32; 3],
+    classes: usize,
+    mut f: impl FnMut(usize, usize),
+) {
+    let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
+    let cell = g.cell as f32;
+    let inv_cell = 1.0 / cell;
+    let support = support2.sqrt();
+    // The cells within the support of the box along one axis, clamped to the grid.
+    let reach = |k: usize, n: usize| -> (usize, usize) {
+        let a = ((lo[k] - support) * inv_cell).floor().max(0.0) as usize;
+        let b = ((hi[k] + support) * inv_cell).floor().max(0.0) as usize;
+        (a.min(n - 1), b.min(n - 1))
+    };
+    let (y0, y1) = if D3 { reach(1, ny) } else { (0, 0) };
+    let (z0, z1) = reach(2, nz);
+    for cz2 in z0..=z1 {
+        let dzc = gap(lo[2], hi[2], cz2 as f32 * cell, cell);
+        for cy2 in y0..=y1 {
+            let dyc = if D3 {
+                gap(lo[1], hi[1], cy2 as f32 * cell, cell)
+            } else {
+                0.0
+            };
+            let rest = support2 - dzc * dzc - dyc * dyc;
+            if rest <= 0.0 {
+                continue;
+            }
+            let rx = rest.sqrt();
+            let x0 = (((lo[0] - rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
+            let x1 = (((hi[0] + rx) * inv_cell).floor().max(0.0) as usize).min(nx - 1);
+            let row = cz2 * ny + cy2;
+            for c in 0..classes {
+                let (a, e) = g.span(row, c, x0, x1);
+                f(a, e);
+            }
+        }
+    }
 }
 
 /// Adds the candidates a..e (sorted indices) to the lanes' sums: ax, ay, az, drho/dt, max |mu|,

@@ -40,8 +40,9 @@ pub struct StepView<'a> {
     pub role: &'a [Role],
     pub id: &'a [u32],
     pub body: &'a [u16],
-    pub normal: &'a [[f32; 3]],
-    pub surface: &'a [[f64; 3]],
+    /// A body's effect turns its particles' normals and surface points with it (mDBC uses them).
+    pub normal: &'a mut [[f32; 3]],
+    pub surface: &'a mut [[f64; 3]],
     /// The pair loop's results in cell order, reached through `rank`.
     pub(crate) out: &'a mut [[f32; 5]],
     pub(crate) rank: &'a [u32],

@@ -7,6 +7,7 @@ pub mod forces;
 pub mod grid;
 pub mod hooks;
 pub mod kernel;
+pub mod mdbc;
 pub mod output;
 pub mod roles;
 pub mod solver;

@@ -19,7 +19,8 @@ use crate::forces::{self, Scheme, Work};
 use crate::grid::Grid;
 use crate::hooks::{Changes, Stage, StepView};
 use crate::kernel::Wendland;
-use crate::roles::{Classes, Role};
+use crate::mdbc::Mdbc;
+use crate::roles::{BlockWork, Classes, Role};
 use crate::state::{Scratch, State};
 use crate::timing::Timers;
 use flume_schema::Case;
@@ -113,6 +114,8 @@ pub struct Solver {
     pub gamma: f32,
     pub grid: Grid,
     pub work: Work,
+    /// mDBC walls and bodies (None where every boundary is DBC).
+    pub mdbc: Option<Mdbc>,
     pub timers: Timers,
     scratch: Scratch,
     // Saved start-of-step values.
@@ -140,10 +143,16 @@ impl Solver {
         let kernel = Wendland::new(h, case.dimension as usize);
         let c0 = case.c0();
         let f = &case.fluid;
+        let mdbc = Mdbc::new(case, particles.dp);
+        let mut work_of = Role::ALL.map(Role::block_work);
+        if mdbc.as_ref().is_some_and(Mdbc::walls) {
+            work_of[Role::Wall as usize] = BlockWork::Nothing;
+        }
         let scheme = Scheme {
             h: h as f32,
             support2: (4.0 * h * h) as f32,
             fac: kernel.f_factor() as f32,
+            wfac: kernel.w(0.0) as f32,
             inv_h: (1.0 / h) as f32,
             eta2: (0.01 * h * h) as f32,
             c0: c0 as f32,
@@ -152,6 +161,7 @@ impl Solver {
             rho_h: (f.rho0 * f.gravity / (c0 * c0)) as f32,
             gravity: [0.0, 0.0, -f.gravity as f32],
             diffusion: f.density_diffusion,
+            work: work_of,
         };
         let state = State::from_particles(particles);
         // The particles must lie in the domain grown by the wall layers (gencase: as many
@@ -205,6 +215,7 @@ impl Solver {
             gamma: f.gamma as f32,
             grid,
             work: Work::default(),
+            mdbc,
             timers: Timers::default(),
             scratch: Scratch::default(),
             x0: Vec::with_capacity(n),
@@ -232,9 +243,15 @@ impl Solver {
         self.grid.sort(&s.x, &s.y, &s.z, &s.role);
     }
 
-    /// Sorts by cell (unless the state was just put in cell order), gathers the f32 working copy
-    /// and runs the pair loop.
+    /// Sorts by cell (unless the state was just put in cell order), gathers the f32 working copy,
+    /// sets the mDBC particles' ghost values and runs the pair loop.
     pub fn evaluate(&mut self) {
+        self.evaluate_with(true);
+    }
+
+    /// As `evaluate`; with `fresh_ghosts` false the mDBC particles keep the ghost values of the
+    /// last evaluation (the corrector's, `Mdbc::reuse`).
+    fn evaluate_with(&mut self, fresh_ghosts: bool) {
         let t = self.timers.start();
         if !std::mem::take(&mut self.sorted) {
             self.sort_by_cell();
@@ -270,6 +287,16 @@ impl Solver {
                 *ir = 1.0 / rho[k];
             });
         self.timers.neighbour_list += t.elapsed();
+        if let Some(m) = &mut self.mdbc {
+            let t = self.timers.start();
+            if fresh_ghosts {
+                let eos = (self.rho0, self.b, self.gamma);
+                m.apply(w, &self.grid, &mut self.state, &self.scheme, self.dim3, eos);
+            } else {
+                m.reuse(w, &self.grid);
+            }
+            self.timers.boundary += t.elapsed();
+        }
         let t = self.timers.start();
         forces::evaluate(&mut self.work, &self.grid, &self.scheme, self.dim3);
         self.timers.interactions += t.elapsed();
@@ -359,7 +386,7 @@ impl Solver {
         let t = self.timers.start();
         self.predictor(dt);
         self.timers.integration += t.elapsed();
-        self.evaluate();
+        self.evaluate_with(false);
         self.hook(effects, Stage::Corrector, dt);
         let t = self.timers.start();
         self.corrector(dt);
@@ -419,8 +446,8 @@ impl Solver {
             role: &s.role,
             id: &s.id,
             body: &s.body,
-            normal: &s.normal,
-            surface: &s.surface,
+            normal: &mut s.normal,
+            surface: &mut s.surface,
             out: &mut self.work.out,
             rank: &self.grid.rank,
         };
@@ -508,9 +535,14 @@ impl Solver {
         let rho0 = self.rho0 as f64;
         let hf = half as f32;
         let dim3 = self.dim3;
+        let mdbc = self.mdbc.as_ref();
         s.par_update(|i, p| {
             let o = out[rank[i] as usize];
             match p.role {
+                // mDBC sets their density at every evaluation.
+                Role::Wall | Role::Body if mdbc.is_some_and(|m| m.covers(p.role, p.body)) => {
+                    return;
+                }
                 Role::Wall | Role::Body => {
                     *p.rho = (*p.rho + half * o[3] as f64).max(rho0);
                     return;
@@ -541,10 +573,14 @@ impl Solver {
         let (x0, y0, z0, v0, rs) = (&self.x0, &self.y0, &self.z0, &self.v0, &self.rho_start);
         let grid = &self.grid;
         let escaped = AtomicUsize::new(0);
+        let mdbc = self.mdbc.as_ref();
         s.par_update(|i, p| {
             let o = out[rank[i] as usize];
             let v = v0[i];
             let new_v = match p.role {
+                Role::Wall | Role::Body if mdbc.is_some_and(|m| m.covers(p.role, p.body)) => {
+                    return;
+                }
                 Role::Wall | Role::Body => {
                     *p.rho = symplectic_density(rs[i], *p.rho, o[3], dt).max(rho0);
                     return;

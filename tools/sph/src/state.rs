@@ -152,10 +152,10 @@ impl State {
             &mut self.rho,
         )
             .into_par_iter()
-            .zip(self.role.par_iter())
+            .zip(self.role.par_iter().zip(self.body.par_iter()))
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), &role))| {
+            .for_each(|(i, ((x, y, z, vx, vy, vz, rho), (&role, &body)))| {
                 f(
                     i,
                     ParticleMut {
@@ -167,6 +167,7 @@ impl State {
                         vz,
                         rho,
                         role,
+                        body,
                     },
                 )
             });
@@ -279,6 +280,7 @@ pub struct ParticleMut<'a> {
     pub vz: &'a mut f32,
     pub rho: &'a mut f64,
     pub role: Role,
+    pub body: u16,
 }
 
 /// Reusable buffers for reordering (sized once, reused every time).

@@ -6,6 +6,8 @@ use std::time::{Duration, Instant};
 pub struct Timers {
     pub neighbour_list: Duration,
     pub interactions: Duration,
+    /// mDBC's ghost nodes (zero without mDBC).
+    pub boundary: Duration,
     pub integration: Duration,
     pub checks: Duration,
     /// Per effect, in the order of the effects list.
@@ -22,6 +24,7 @@ impl Timers {
     pub fn total(&self) -> Duration {
         self.neighbour_list
             + self.interactions
+            + self.boundary
             + self.integration
             + self.checks
             + self.output
@@ -34,6 +37,7 @@ impl Timers {
         let mut v = vec![
             ("neighbour_list".to_string(), self.neighbour_list),
             ("interactions".to_string(), self.interactions),
+            ("boundary_mdbc".to_string(), self.boundary),
             ("integration".to_string(), self.integration),
             ("checks".to_string(), self.checks),
             ("output".to_string(), self.output),

@@ -150,11 +150,11 @@ fn a_held_body_does_not_move_and_cannot_be_given_a_motion() {
     assert!(e.to_string().contains("Surge is held"), "{e}");
 }
 
-#[test]
-fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
+/// A floating box released above its draft: (its heave period, its mean draft).
+fn floating_box(method: &str) -> (f64, f64) {
     // A 0.3 m x 0.2 m box of relative density 0.5 (30 kg per metre of width) in a 2D tank
-    // 1.2 m wide and 0.4 m deep: its Archimedes draft is 0.1 m. Released 0.02 m above that, it
-    // heaves about its equilibrium at the natural period
+    // 1.2 m wide and 0.4 m deep: its Archimedes draft is 0.1 m. Released 0.019 m above that (its
+    // faces on the lattice's cell faces), it heaves about its equilibrium at the natural period
     //   T = 2 pi sqrt((m + a33) / (rho g B)),
     // with the hydrostatic stiffness rho g B and, for the added mass, that of the semicircle of
     // diameter B at high frequency, a33 = rho pi B^2 / 8 (35.3 kg/m): T = 0.935 s.
@@ -169,10 +169,10 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
         "version = 1\nname = \"float\"\ndimension = 2\n[resolution]\ndp = 0.0125\ncoefh = 1.2\n\
          [fluid]\nc0 = 20.0\nalpha = 0.05\n[domain]\nx = [-0.6, 0.6]\nz = [-0.4, 0.3]\n\
          [time]\nend = 3.0\n[output]\ngauge_interval = 0.005\n\
-         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\nmethod = \"{method}\"\n\
          [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 30.0\ncog = [0.0, 0.0, 0.0]\n\
-         inertia = [1.0, 1.0, 1.0]\ndof = [\"heave\"]\nposition = [0.0, 0.0, 0.02]\n",
-        stl.display()
+         inertia = [1.0, 1.0, 1.0]\ndof = [\"heave\"]\nposition = [0.0, 0.0, 0.025]\n",
+        stl.display(),
     );
     let case = case(&text);
     let surface = gencase::load_surface(&stl, false).unwrap();
@@ -182,7 +182,7 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
     let mut s = Solver::new(&case, &p).unwrap();
     let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
     // Troughs at about T/2 and 3T/2.
-    while s.time < 1.6 {
+    while s.time < 2.5 {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
     }
     let rows = &effects[0].tables()[0].rows;
@@ -199,24 +199,45 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
         .collect();
     assert!(troughs.len() >= 2, "troughs {troughs:?}");
     let period = troughs[1] - troughs[0];
+    // The draft below the water level beside the box: the box displaces more water as it
+    // sinks, which lifts the level (by 6 mm here), so the level is measured, not taken as 0.
+    // It is the mean height of the top layer of the water 0.15 m or more from the box, plus
+    // dp/2; the box's height is its mean over the last second, when the heave has died down.
+    let dp = s.dp;
+    let far: Vec<usize> = fluid(&s).filter(|&i| s.state.x[i].abs() > 0.3).collect();
+    let top = far.iter().map(|&i| s.state.z[i]).fold(f64::MIN, f64::max);
+    let layer: Vec<f64> = far
+        .iter()
+        .map(|&i| s.state.z[i])
+        .filter(|&z| z > top - 0.5 * dp)
+        .collect();
+    let level = layer.iter().sum::<f64>() / layer.len() as f64 + 0.5 * dp;
     let window: Vec<f64> = (0..t.len())
-        .filter(|&i| t[i] >= troughs[0] && t[i] < troughs[1])
-        .map(|i| 0.1 - z[i])
+        .filter(|&i| t[i] >= 1.5)
+        .map(|i| level - (z[i] - 0.1))
         .collect();
     let draft = window.iter().sum::<f64>() / window.len() as f64;
+    eprintln!("{method}: period {period:.4} s, draft {draft:.5} m below the level {level:.5} m");
+    (period, draft)
+}
+
+#[test]
+fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
+    let (period, draft) = floating_box("mdbc");
     let estimate = 2.0
         * std::f64::consts::PI
         * ((30.0 + 1000.0 * std::f64::consts::PI * 0.09 / 8.0) / (1000.0 * G * 0.3)).sqrt();
-    // Measured (dp = 0.0125 m, 2026-12-16): 0.970 s, 3.6 % above the estimate; bound 10 %.
+    // Measured (dp = 0.0125 m, 2026-12-16): mDBC 1.020 s, DBC 0.970 s; bound 10 %. The
+    // estimate's added mass is the semicircle's, at infinite frequency: a box of beam-draft
+    // ratio 3 has a larger one at this frequency, so both lie above it.
     assert!(
         (period - estimate).abs() < 0.1 * estimate,
         "heave period {period:.4} s against {estimate:.4} s"
     );
-    // Measured: 0.0973 m at dp = 0.0125 m (2026-12-16). DBC holds
-    // the water a fraction of dp off the body's particles, which floats the box 3 % high here;
-    // mDBC (the paper's boundary, to come) is meant to bring it within 2 %. Bound: 5 %.
+    // Measured below the measured level: mDBC 0.1014 m, DBC 0.1003 m. Bound: 2 % (the
+    // issue's).
     assert!(
-        (draft - 0.1).abs() < 0.05 * 0.1,
+        (draft - 0.1).abs() < 0.02 * 0.1,
         "draft {draft:.5} m against 0.1 m"
     );
 }

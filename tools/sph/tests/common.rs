@@ -12,6 +12,33 @@ pub fn case(text: &str) -> Case {
     Case::from_str_at(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A still tank of water `depth` deep in a box `width` wide (0.1 m in y in 3D) with walls of
+/// `method` ("dbc" or "mdbc"); alpha = 0.1 damps the start-up noise of the walls (a still tank
+/// has no flow for the viscosity to spoil).
+pub fn tank_text(
+    dim: u8,
+    width: f64,
+    depth: f64,
+    dp: f64,
+    coefh: f64,
+    c0: f64,
+    method: &str,
+) -> String {
+    let (y, sides) = if dim == 3 {
+        (
+            "y = [0.0, 0.1]\n",
+            "\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"",
+        )
+    } else {
+        ("", "\"bottom\", \"x_min\", \"x_max\"")
+    };
+    format!(
+        "version = 1\nname = \"tank\"\ndimension = {dim}\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
+         [fluid]\nc0 = {c0}\nalpha = 0.1\n[domain]\nx = [0.0, {width}]\n{y}z = [-{depth}, 0.1]\n\
+         [time]\nend = 1.0\n[walls]\nsides = [{sides}]\nmethod = \"{method}\"\n"
+    )
+}
+
 pub fn particles(case: &Case) -> ParticleSet {
     gencase::scene::build(case, &[]).unwrap().particles
 }

@@ -10,22 +10,8 @@ use sph::solver::Solver;
 
 const G: f64 = 9.81;
 
-/// A still tank; alpha = 0.1 damps the start-up noise of the DBC walls (a still tank has no
-/// flow for the viscosity to spoil).
 fn tank_text(dim: u8, width: f64, depth: f64, dp: f64, coefh: f64, c0: f64) -> String {
-    let (y, sides) = if dim == 3 {
-        (
-            "y = [0.0, 0.1]\n",
-            "\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"",
-        )
-    } else {
-        ("", "\"bottom\", \"x_min\", \"x_max\"")
-    };
-    format!(
-        "version = 1\nname = \"tank\"\ndimension = {dim}\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
-         [fluid]\nc0 = {c0}\nalpha = 0.1\n[domain]\nx = [0.0, {width}]\n{y}z = [-{depth}, 0.1]\n\
-         [time]\nend = 1.0\n[walls]\nsides = [{sides}]\n"
-    )
+    common::tank_text(dim, width, depth, dp, coefh, c0, "dbc")
 }
 
 /// Settles a tank and checks it against hydrostatics.

@@ -17,7 +17,6 @@ use crate::hooks::{Changes, StepView};
 use crate::solver::Solver;
 use anyhow::{Result, bail};
 use flume_schema::Case;
-use flume_schema::case::BoundaryMethod;
 
 /// What an effect keeps across a checkpoint: its table rows and scalars (next sample time, ...).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -60,16 +59,6 @@ pub fn refuse_missing(case: &Case) -> Result<()> {
             case.path.display()
         )
     };
-    if case
-        .walls
-        .as_ref()
-        .is_some_and(|w| w.method == BoundaryMethod::Mdbc)
-    {
-        missing(
-            "mDBC walls (walls.method = \"mdbc\"; \"dbc\" runs)",
-            "mDBC issue",
-        )?;
-    }
     if case.inlet.is_some() || case.outlet.is_some() {
         missing("open boundaries (inlet, outlet)", "open-boundary issue")?;
     }

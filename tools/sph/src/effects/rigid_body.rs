@@ -22,8 +22,8 @@
 //! the Euler-angle rates (the angular velocity, exact for a rotation about one axis) of the
 //! interpolated series; its loads are still summed and written (forced-oscillation tests).
 //!
-//! The body's normals and surface points do not turn with it yet: DBC does not use them (mDBC,
-//! when it comes, will).
+//! Each body particle's normal and surface point turn and move with it (mDBC mirrors the fluid
+//! across them, mdbc.rs).
 
 use super::{Effect, EffectState, Table};
 use crate::hooks::{BodyLoad, Changes, StepView};
@@ -67,9 +67,10 @@ pub struct RigidBodies {
     bodies: Vec<Body>,
     /// The columns of every body_<name>.csv.
     header: Vec<String>,
-    /// Body-frame position of each body particle, by particle id (slot into `local`).
+    /// Body-frame position, surface point and normal of each body particle, by particle id
+    /// (slot into `local`).
     slot: Vec<u32>,
-    local: Vec<Vector3<f64>>,
+    local: Vec<Local>,
     gravity: Vector3<f64>,
     /// 2 with the y = 0 symmetry plane (half the hull's particles), else 1.
     load_factor: f64,
@@ -80,6 +81,14 @@ pub struct RigidBodies {
     /// Each body's linear and angular acceleration at the last evaluation (kept: no allocation
     /// in the step).
     acc: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+/// A body particle in its body's frame (about the CG).
+#[derive(Debug, Clone, Copy)]
+struct Local {
+    position: Vector3<f64>,
+    surface: Vector3<f64>,
+    normal: Vector3<f64>,
 }
 
 /// The attitude of Euler angles [roll, pitch, yaw], R = Rz(yaw) Ry(pitch) Rx(roll), as the case
@@ -139,8 +148,14 @@ impl RigidBodies {
             }
             let m = &bodies[k].now;
             let r = Vector3::new(s.x[i], s.y[i], s.z[i]) - m.c;
+            let sp = Vector3::from(s.surface[i]) - m.c;
+            let n = Vector3::from(s.normal[i].map(|c| c as f64));
             slot[s.id[i] as usize] = local.len() as u32;
-            local.push(m.q.inverse_transform_vector(&r));
+            local.push(Local {
+                position: m.q.inverse_transform_vector(&r),
+                surface: m.q.inverse_transform_vector(&sp),
+                normal: m.q.inverse_transform_vector(&n),
+            });
         }
         let n = bodies.len();
         Ok(RigidBodies {
@@ -201,7 +216,8 @@ impl RigidBodies {
                 v.id[i]
             );
             let m = &self.bodies[k].now;
-            let arm = m.q.transform_vector(&self.local[j as usize]);
+            let loc = &self.local[j as usize];
+            let arm = m.q.transform_vector(&loc.position);
             let p = m.c + arm;
             let u = m.v + m.w.cross(&arm);
             v.x[i] = p.x;
@@ -212,6 +228,8 @@ impl RigidBodies {
                 v.y[i] = p.y;
                 v.vy[i] = u.y as f32;
             }
+            v.surface[i] = (m.c + m.q.transform_vector(&loc.surface)).into();
+            v.normal[i] = m.q.transform_vector(&loc.normal).map(|c| c as f32).into();
         }
     }
 
