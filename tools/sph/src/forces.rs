@@ -163,6 +163,13 @@ pub struct Block {
     pub work: BlockWork,
 }
 
+/// The blocks of at most LANES consecutive sorted particles that cut lo..hi: (begin, len).
+pub(crate) fn cut(lo: usize, hi: usize) -> impl Iterator<Item = (u32, u32)> {
+    (lo..hi)
+        .step_by(LANES)
+        .map(move |s| (s as u32, LANES.min(hi - s) as u32))
+}
+
 /// Cuts every row's range of each class into blocks of at most LANES particles (along x, so a
 /// block spans about 1.5 h x h x h), and checks that they tile the particles inside the grid:
 /// the pair loop's unsafe writes rely on it.
@@ -180,16 +187,7 @@ fn build_blocks(blocks: &mut Vec<Block>, g: &Grid, work_of: &[BlockWork; Role::C
             let (lo, hi) = g.span(row, c, 0, last);
             assert_eq!(lo, end, "blocks tile the sorted particles");
             let work = work_of[classes.role[c] as usize];
-            let mut s = lo;
-            while s < hi {
-                let len = LANES.min(hi - s);
-                blocks.push(Block {
-                    begin: s as u32,
-                    len: len as u32,
-                    work,
-                });
-                s += len;
-            }
+            blocks.extend(cut(lo, hi).map(|(begin, len)| Block { begin, len, work }));
             end = hi;
         }
     }

@@ -302,16 +302,9 @@ impl Mdbc {
                     continue;
                 }
                 let (lo, hi) = g.span(row, c, 0, last);
-                let mut s = lo;
-                while s < hi {
-                    let len = LANES.min(hi - s);
-                    debug_assert!(w.role[s].is_solid());
-                    self.blocks.push(Block {
-                        begin: s as u32,
-                        len: len as u32,
-                    });
-                    s += len;
-                }
+                debug_assert!(w.role[lo..hi].iter().all(|r| r.is_solid()));
+                self.blocks
+                    .extend(forces::cut(lo, hi).map(|(begin, len)| Block { begin, len }));
             }
         }
     }

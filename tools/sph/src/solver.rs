@@ -539,7 +539,7 @@ impl Solver {
         s.par_update(|i, p| {
             let o = out[rank[i] as usize];
             match p.role {
-                // mDBC sets their density at every evaluation.
+                // mDBC sets their density at the step's first evaluation (`Mdbc::apply`).
                 Role::Wall | Role::Body if mdbc.is_some_and(|m| m.covers(p.role, p.body)) => {
                     return;
                 }

@@ -159,12 +159,7 @@ fn floating_box(method: &str) -> (f64, f64) {
     // with the hydrostatic stiffness rho g B and, for the added mass, that of the semicircle of
     // diameter B at high frequency, a33 = rho pi B^2 / 8 (35.3 kg/m): T = 0.935 s.
     let dir = tempfile::tempdir().unwrap();
-    let stl = dir.path().join("box.stl");
-    std::fs::write(
-        &stl,
-        flume_schema::mesh::Mesh::cuboid([-0.15, -0.1, -0.1], [0.15, 0.1, 0.1]).to_ascii_stl(),
-    )
-    .unwrap();
+    let stl = box_stl(dir.path(), [-0.15, -0.1, -0.1], [0.15, 0.1, 0.1]);
     let text = format!(
         "version = 1\nname = \"float\"\ndimension = 2\n[resolution]\ndp = 0.0125\ncoefh = 1.2\n\
          [fluid]\nc0 = 20.0\nalpha = 0.05\n[domain]\nx = [-0.6, 0.6]\nz = [-0.4, 0.3]\n\
@@ -175,8 +170,7 @@ fn floating_box(method: &str) -> (f64, f64) {
         stl.display(),
     );
     let case = case(&text);
-    let surface = gencase::load_surface(&stl, false).unwrap();
-    let p = gencase::scene::build(&case, &[surface]).unwrap().particles;
+    let p = particles_with_body(&case, &stl);
     assert!(p.count(ParticleKind::Body) > 100);
     assert!(p.body.iter().all(|&b| b == 0 || b == NO_BODY));
     let mut s = Solver::new(&case, &p).unwrap();

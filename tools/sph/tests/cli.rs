@@ -1,5 +1,7 @@
 //! Drives the real sph binary: restart, blow-up, signals, refusals.
 
+mod common;
+
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use sph::output::Checkpoint;
@@ -287,12 +289,7 @@ fn a_gauge_name_with_a_comma_keeps_its_column() {
 #[test]
 fn a_floating_body_writes_its_series_and_resumes_bitwise() {
     let root = tempfile::tempdir().unwrap();
-    let stl = root.path().join("box.stl");
-    std::fs::write(
-        &stl,
-        flume_schema::mesh::Mesh::cuboid([-0.1, -0.1, -0.05], [0.1, 0.1, 0.05]).to_ascii_stl(),
-    )
-    .unwrap();
+    let stl = common::box_stl(root.path(), [-0.1, -0.1, -0.05], [0.1, 0.1, 0.05]);
     let text = "version = 1\nname = \"float\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.0\n\
                 [fluid]\nc0 = 20.0\n[domain]\nx = [-0.4, 0.4]\nz = [-0.3, 0.2]\n[time]\nend = 1.0\n\
                 [output]\ngauge_interval = 0.0005\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
@@ -302,8 +299,7 @@ fn a_floating_body_writes_its_series_and_resumes_bitwise() {
     let case_path = root.path().join("float.toml");
     std::fs::write(&case_path, text).unwrap();
     let case = Case::load(&case_path).unwrap();
-    let surface = gencase::load_surface(&stl, false).unwrap();
-    let set = gencase::scene::build(&case, &[surface]).unwrap().particles;
+    let set = common::particles_with_body(&case, &stl);
     let (a, b) = (root.path().join("a"), root.path().join("b"));
     for d in [&a, &b] {
         std::fs::create_dir_all(d).unwrap();

@@ -6,7 +6,7 @@ use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use sph::roles::Role;
 use sph::solver::Solver;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub fn case(text: &str) -> Case {
     Case::from_str_at(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
@@ -37,6 +37,23 @@ pub fn tank_text(
          [fluid]\nc0 = {c0}\nalpha = 0.1\n[domain]\nx = [0.0, {width}]\n{y}z = [-{depth}, 0.1]\n\
          [time]\nend = 1.0\n[walls]\nsides = [{sides}]\nmethod = \"{method}\"\n"
     )
+}
+
+/// Writes the cuboid [lo, hi] as an ASCII STL, box.stl in `dir`; returns its path.
+pub fn box_stl(dir: &Path, lo: [f64; 3], hi: [f64; 3]) -> PathBuf {
+    let stl = dir.join("box.stl");
+    std::fs::write(
+        &stl,
+        flume_schema::mesh::Mesh::cuboid(lo, hi).to_ascii_stl(),
+    )
+    .unwrap();
+    stl
+}
+
+/// The particles of a case whose one body is the surface in `stl`.
+pub fn particles_with_body(case: &Case, stl: &Path) -> ParticleSet {
+    let surface = gencase::load_surface(stl, false).unwrap();
+    gencase::scene::build(case, &[surface]).unwrap().particles
 }
 
 pub fn particles(case: &Case) -> ParticleSet {

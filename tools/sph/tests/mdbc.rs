@@ -1,6 +1,6 @@
 //! mDBC walls (mdbc.rs) against hydrostatics: the ghost nodes' first-order interpolation
 //! reproduces a linear field exactly, and a settled tank presses on its walls as rho g depth,
-//! with the fluid against the wall where DBC keeps it off.
+//! closer to hydrostatics than DBC above the bottom corner, with the fluid against the wall.
 
 mod common;
 
@@ -13,12 +13,6 @@ use sph::solver::Solver;
 
 const G: f64 = 9.81;
 
-/// The Tait density of still water at depth d below the surface.
-fn tait_density(s: &Solver, d: f64) -> f64 {
-    let b = s.b as f64;
-    1000.0 * (1.0 + 1000.0 * G * d / b).powf(1.0 / s.gamma as f64)
-}
-
 #[test]
 fn ghost_nodes_reproduce_the_hydrostatic_density_at_the_walls() {
     // gencase fills the tank with the hydrostatic density (linear in depth to 1e-6 of its
@@ -30,7 +24,8 @@ fn ghost_nodes_reproduce_the_hydrostatic_density_at_the_walls() {
     let mut s = Solver::new(&case, &p).unwrap();
     s.evaluate();
     let counts = s.mdbc.as_ref().unwrap().counts;
-    let range = tait_density(&s, depth + 3.0 * dp) - 1000.0;
+    let tait = |z: f64| gencase::scene::hydrostatic_density(&case, z, 0.0);
+    let range = tait(-depth - 3.0 * dp) - 1000.0;
     let mut worst: f64 = 0.0;
     let mut checked = 0;
     for i in 0..s.state.len() {
@@ -40,7 +35,7 @@ fn ghost_nodes_reproduce_the_hydrostatic_density_at_the_walls() {
         if s.state.role[i] != Role::Wall || x > 0.0 || z > -0.05 || z < -depth + 0.05 {
             continue;
         }
-        let err = (s.state.rho[i] - tait_density(&s, -z)).abs() / range;
+        let err = (s.state.rho[i] - tait(z)).abs() / range;
         worst = worst.max(err);
         checked += 1;
     }
@@ -142,12 +137,7 @@ fn an_mdbc_tank_presses_on_its_walls_as_hydrostatics_says() {
 /// deep: the largest excursion of its CG over `end` seconds.
 fn neutral_body_drift(method: &str, end: f64) -> f64 {
     let dir = tempfile::tempdir().unwrap();
-    let stl = dir.path().join("box.stl");
-    std::fs::write(
-        &stl,
-        flume_schema::mesh::Mesh::cuboid([-0.05, -0.05, -0.05], [0.05, 0.05, 0.05]).to_ascii_stl(),
-    )
-    .unwrap();
+    let stl = box_stl(dir.path(), [-0.05; 3], [0.05; 3]);
     let text = format!(
         "version = 1\nname = \"neutral\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.2\n\
          [fluid]\nc0 = 25.0\nalpha = 0.05\n[domain]\nx = [-0.4, 0.4]\nz = [-0.5, 0.1]\n\
@@ -158,8 +148,7 @@ fn neutral_body_drift(method: &str, end: f64) -> f64 {
         stl.display()
     );
     let case = case(&text);
-    let surface = gencase::load_surface(&stl, false).unwrap();
-    let p = gencase::scene::build(&case, &[surface]).unwrap().particles;
+    let p = particles_with_body(&case, &stl);
     let mut s = Solver::new(&case, &p).unwrap();
     let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
     let mut worst: f64 = 0.0;
