@@ -3,6 +3,7 @@
 #   make runs/case4/rao.csv        build just what is missing for case 4 (sph: not yet for the hull)
 #   make run                       the main job: the 2D dam break, end to end, against the experiment
 #   make test                      the test suite (release mode)
+#   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
@@ -21,7 +22,7 @@ SEAKEEPING := case1 case2 case3 case4 case5
 BIN := target/release
 RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all hull
+.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -60,6 +61,19 @@ $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 rao-all: $(RUNS)/rao.csv
 $(RUNS)/rao.csv: $(SEAKEEPING:%=$(RUNS)/%/motion.csv) | build
 	$(BIN)/rao $(SEAKEEPING:%=$(RUNS)/%) -o $@ --md $(RUNS)/rao.md --plot $(RUNS)/rao.png --cost
+
+# Free decay of a body's roll (or another DOF): damping ratio and period, against the experiment.
+$(RUNS)/%/decay_roll.csv $(RUNS)/%/decay_roll.png: $(RUNS)/%/run.csv | build
+	$(BIN)/rao decay $(@D) --dof roll
+
+# Roll decay, paper Section 5.1 (docs/validation.md): the small tank at two resolutions and the
+# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; about 30, 80 and 45 min on 2 cores.
+ROLL_DP ?= 0.04 0.03
+roll-decay: build
+	for dp in $(ROLL_DP); do $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/roll_decay/decay_roll.csv || exit 1; done
+	$(MAKE) --no-print-directory DP=$(firstword $(ROLL_DP)) RUNS=$(RUNS)/dp$(firstword $(ROLL_DP)) $(RUNS)/dp$(firstword $(ROLL_DP))/roll_decay_wide/decay_roll.csv
+	@for f in $(ROLL_DP:%=$(RUNS)/dp%/roll_decay/decay_roll.csv) $(RUNS)/dp$(firstword $(ROLL_DP))/roll_decay_wide/decay_roll.csv; do \
+	  printf '%s: zeta %s, T_d %s s (experiment 0.064)\n' $$f "$$(grep '^damping_ratio,' $$f | cut -d, -f2)" "$$(grep '^period_damped_s,' $$f | cut -d, -f2)"; done
 
 # Until the hull runs (open boundaries, bodies), the main job is the solver's validation.
 run: $(RUNS)/dambreak2d/front.png

@@ -458,6 +458,37 @@ pub enum Dof {
     Yaw,
 }
 
+impl Dof {
+    pub const ALL: [Dof; 6] = [
+        Dof::Surge,
+        Dof::Sway,
+        Dof::Heave,
+        Dof::Roll,
+        Dof::Pitch,
+        Dof::Yaw,
+    ];
+
+    /// The name in case files.
+    pub fn name(self) -> &'static str {
+        ["surge", "sway", "heave", "roll", "pitch", "yaw"][self as usize]
+    }
+
+    /// The DOF by its case-file name.
+    pub fn parse(name: &str) -> Option<Dof> {
+        Dof::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// Its column of a body series (docs/formats.md, `body_<name>.csv`).
+    pub fn column(self) -> &'static str {
+        ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"][self as usize]
+    }
+
+    /// A rotation (rad), not a translation (m).
+    pub fn is_angle(self) -> bool {
+        matches!(self, Dof::Roll | Dof::Pitch | Dof::Yaw)
+    }
+}
+
 /// A rigid body from a closed STL surface.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -6,6 +6,7 @@ use crate::csvio::{CsvError, Table};
 pub const HULL_CSV: &str = include_str!("../../../cases/reference/c2s_hull.csv");
 pub const WAVE_CASES_CSV: &str = include_str!("../../../cases/reference/wave_cases.csv");
 pub const RAO_TABLE4_CSV: &str = include_str!("../../../cases/reference/rao_table4.csv");
+pub const ROLL_DECAY_CSV: &str = include_str!("../../../cases/reference/roll_decay.csv");
 pub const DAMBREAK_CSV: &str =
     include_str!("../../../cases/reference/dambreak_martin_moyce_1952.csv");
 
@@ -137,6 +138,32 @@ pub fn rao_table4() -> Result<Vec<RaoRow>, CsvError> {
         .collect())
 }
 
+/// One damping ratio of the C2s roll decay (Section 5.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RollDecay {
+    /// "experiment" or the code ("DualSPHysics").
+    pub source: String,
+    /// The SPH resolution; None for the experiment.
+    pub dp: Option<f64>,
+    pub damping_ratio: f64,
+}
+
+/// Section 5.1: the roll damping ratio over the first three oscillations, the experiment's
+/// first.
+pub fn roll_decay() -> Result<Vec<RollDecay>, CsvError> {
+    let t = Table::parse(ROLL_DECAY_CSV, "roll_decay.csv")?;
+    let s = t.str_column("source")?;
+    let dp = t.f64_column_opt("dp_m")?;
+    let z = t.f64_column("damping_ratio")?;
+    Ok((0..s.len())
+        .map(|i| RollDecay {
+            source: s[i].clone(),
+            dp: dp[i],
+            damping_ratio: z[i],
+        })
+        .collect())
+}
+
 /// Martin and Moyce (1952) surge front: (series, t_star, z_star) rows.
 pub fn dambreak() -> Result<Vec<(String, f64, f64)>, CsvError> {
     let t = Table::parse(DAMBREAK_CSV, "dambreak_martin_moyce_1952.csv")?;
@@ -184,6 +211,9 @@ mod tests {
         assert_eq!(r[0].star_heave_err, ErrPct::Below(1.0));
         assert_eq!(r[3].sph_pitch_err, ErrPct::Value(6.1));
         assert!(dambreak().unwrap().len() > 20);
+        let r = roll_decay().unwrap();
+        assert_eq!((r[0].source.as_str(), r[0].dp), ("experiment", None));
+        assert_eq!((r[2].dp, r[2].damping_ratio), (Some(0.0075), 0.074));
         assert_eq!(martin_moyce_z_star("a2.25in", 0.0), Some(1.0));
         assert!((martin_moyce_z_star("a2.25in", 1.219).unwrap() - 1.474).abs() < 1e-12);
         assert_eq!(martin_moyce_z_star("a2.25in", 20.0), None);

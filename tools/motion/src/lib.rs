@@ -1,6 +1,7 @@
 //! motion: heave and pitch of a body from its time series (docs/formats.md, "motion.csv").
 
 pub mod analysis;
+pub mod decay;
 
 use analysis::{Analysis, Stats, Transient};
 use anyhow::{Context, Result, bail};

@@ -166,14 +166,7 @@ fn draw(path: &Path, rows: &[FrontRow], name: &str) -> Result<(), String> {
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..tmax * 1.02, 0.0..zmax)
         .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("t* = t sqrt(2g/a)")
-        .y_desc("z* = front / a")
-        .label_style((family, 14))
-        .axis_desc_style((family, 15))
-        .draw()
-        .map_err(e)?;
+    crate::plot::axes(&mut chart, "t* = t sqrt(2g/a)", "z* = front / a").map_err(e)?;
     chart
         .draw_series(LineSeries::new(
             rows.iter().map(|r| (r.t_star, r.z_star)),
@@ -200,14 +193,7 @@ fn draw(path: &Path, rows: &[FrontRow], name: &str) -> Result<(), String> {
             .label(label)
             .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .label_font((family, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(e)?;
+    crate::plot::legend(&mut chart, SeriesLabelPosition::UpperLeft, 14).map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }

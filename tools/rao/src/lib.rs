@@ -1,5 +1,6 @@
 //! rao: heave and pitch RAO of one or many runs against the experiment (Table 4 of the paper).
 
+pub mod decay;
 pub mod front;
 pub mod plot;
 pub mod table;
@@ -23,6 +24,7 @@ use table::Amplitude;
 /// Example:
 ///   rao runs/case1 runs/case2 runs/case3 runs/case4 runs/case5 -o runs/rao.csv --md runs/rao.md --plot runs/rao.png --cost
 ///   rao front runs/dambreak2d --case cases/dambreak2d.toml     # dam-break front against Martin and Moyce
+///   rao decay runs/roll_decay --dof roll                         # roll damping against the experiment
 #[derive(Debug, clap::Parser)]
 #[command(
     version,
@@ -59,11 +61,16 @@ pub struct Args {
 pub enum Command {
     /// The dam-break surge front of a run against Martin and Moyce (1952): front.csv, front.png.
     Front(front::FrontArgs),
+    /// The free decay of a body's degree of freedom: damping ratio and period, against the
+    /// experiment for roll: decay_<dof>.csv, decay_<dof>_extrema.csv, decay_<dof>.png.
+    Decay(decay::DecayArgs),
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(Command::Front(f)) = &args.command {
-        return front::run(f);
+    match &args.command {
+        Some(Command::Front(f)) => return front::run(f),
+        Some(Command::Decay(d)) => return decay::run(d),
+        None => {}
     }
     let mut runs = Vec::new();
     for dir in &args.runs {

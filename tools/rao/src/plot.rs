@@ -137,15 +137,42 @@ where
         .map_err(e)?
         .label("flume (this project)")
         .legend(|(x, y)| Circle::new((x, y), 5, RED.filled()));
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 13).map_err(e)?;
+    Ok(())
+}
+
+/// The grid and the axes' labels of a time-series chart, in the bundled font.
+pub fn axes<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    x: &str,
+    y: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(y)
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 15))
+        .draw()
+}
+
+/// The series' legend, boxed on a white ground at `pos`, in the bundled font.
+pub fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    pos: SeriesLabelPosition,
+    size: u32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     chart
         .configure_series_labels()
-        .label_font((FAMILY, 13))
+        .label_font((FAMILY, size))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(pos)
         .draw()
-        .map_err(e)?;
-    Ok(())
 }
 
 /// Draws both panels into a PNG; cases without a result are listed under the plot.

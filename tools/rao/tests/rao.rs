@@ -139,3 +139,64 @@ fn peak_to_trough_amplitude_option_and_bad_folder() {
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("not a run folder"));
 }
+
+/// A heave decay about an equilibrium the tool must find (z 0.1 m, released 0.02 m below it) and
+/// a roll decay about zero, both the exact response of a damped oscillator: rao decay gives
+/// their damping ratios and periods, and for roll the experiment beside them.
+#[test]
+fn decay_of_damped_oscillators_and_a_missing_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let (zeta_roll, tn_roll, zeta_heave, tn_heave) = (0.064, 0.93, 0.12, 0.55);
+    let x = |zeta: f64, tn: f64, x0: f64, t: f64| {
+        let wn = 2.0 * std::f64::consts::PI / tn;
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        x0 * (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin())
+    };
+    let mut csv = String::from("time_s,z_m,roll_rad,pitch_rad\n");
+    for i in 0..=800 {
+        let t = i as f64 * 0.005;
+        let z = 0.1 + x(zeta_heave, tn_heave, -0.02, t);
+        let roll = x(zeta_roll, tn_roll, 0.2379, t);
+        csv += &format!("{t},{z},{roll},0.0056\n");
+    }
+    std::fs::write(dir.path().join("body_hull.csv"), csv).unwrap();
+    for (dof, zeta, tn) in [
+        ("roll", zeta_roll, tn_roll),
+        ("heave", zeta_heave, tn_heave),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_rao"))
+            .args(["decay", dir.path().to_str().unwrap(), "--dof", dof])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let q = Quantities::read(&dir.path().join(format!("decay_{dof}.csv"))).unwrap();
+        let get = |k: &str| q.f64(k).unwrap().unwrap_or_else(|| panic!("{k} missing"));
+        // The exact series: the vertex fits are within 1e-3 of the ratio (motion::decay's tests).
+        assert!((get("damping_ratio") - zeta).abs() < 1e-3 * zeta, "{dof}");
+        assert!((get("period_natural_s") - tn).abs() < 1e-3 * tn, "{dof}");
+        assert!(dir.path().join(format!("decay_{dof}.png")).is_file());
+        let ext = Table::read(&dir.path().join(format!("decay_{dof}_extrema.csv"))).unwrap();
+        assert_eq!(
+            ext.f64_column("used").unwrap()[..8],
+            [1., 1., 1., 1., 1., 1., 1., 0.]
+        );
+        if dof == "roll" {
+            assert_eq!(get("experiment_damping_ratio"), 0.064);
+            assert!(get("difference_from_experiment_points").abs() < 0.01);
+        } else {
+            // The rest value found from the series: the midpoint of its last extrema.
+            assert!((get("rest") - 0.1).abs() < 1e-4, "{}", get("rest"));
+            assert!(q.get("experiment_damping_ratio").is_none());
+        }
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_rao"))
+        .args(["decay", dir.path().to_str().unwrap(), "--body", "keel"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("body_keel.csv"));
+}

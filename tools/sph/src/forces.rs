@@ -61,6 +61,14 @@ pub struct Work {
     pub vx: Vec<f32>,
     pub vy: Vec<f32>,
     pub vz: Vec<f32>,
+    /// mDBC particles: the velocity the viscous term sees (the no-slip or free-slip mirror of
+    /// the ghost node's) minus their own; 0 for the others; empty without mDBC. Continuity uses
+    /// the own velocity, as DualSPHysics's mDBC with no-slip does: with the mirror there too,
+    /// the fluid's compression against a wall counted twice its approach and, in 3D, the
+    /// fluid at a vertical corner sank and left through the corner (docs/solver.md, "mDBC").
+    pub ox: Vec<f32>,
+    pub oy: Vec<f32>,
+    pub oz: Vec<f32>,
     pub rho: Vec<f32>,
     pub p: Vec<f32>,
     /// 1 / rho.
@@ -107,18 +115,26 @@ pub fn evaluate(work: &mut Work, grid: &Grid, sc: &Scheme, dim3: bool) {
         DiffusionKind::MolteniColagrossi => DIFF_MOLTENI,
         DiffusionKind::Fourtakas => DIFF_FOURTAKAS,
     };
-    // One monomorphised loop per dimension and diffusion: no branch on them inside.
-    match (dim3, d) {
-        (false, DIFF_NONE) => run::<false, DIFF_NONE>(work, grid, sc),
-        (false, DIFF_MOLTENI) => run::<false, DIFF_MOLTENI>(work, grid, sc),
-        (false, _) => run::<false, DIFF_FOURTAKAS>(work, grid, sc),
-        (true, DIFF_NONE) => run::<true, DIFF_NONE>(work, grid, sc),
-        (true, DIFF_MOLTENI) => run::<true, DIFF_MOLTENI>(work, grid, sc),
-        (true, _) => run::<true, DIFF_FOURTAKAS>(work, grid, sc),
+    // One monomorphised loop per dimension, diffusion and viscous offsets: no branch on them
+    // inside.
+    let off = !work.ox.is_empty();
+    match (dim3, d, off) {
+        (false, DIFF_NONE, false) => run::<false, DIFF_NONE, false>(work, grid, sc),
+        (false, DIFF_MOLTENI, false) => run::<false, DIFF_MOLTENI, false>(work, grid, sc),
+        (false, _, false) => run::<false, DIFF_FOURTAKAS, false>(work, grid, sc),
+        (true, DIFF_NONE, false) => run::<true, DIFF_NONE, false>(work, grid, sc),
+        (true, DIFF_MOLTENI, false) => run::<true, DIFF_MOLTENI, false>(work, grid, sc),
+        (true, _, false) => run::<true, DIFF_FOURTAKAS, false>(work, grid, sc),
+        (false, DIFF_NONE, true) => run::<false, DIFF_NONE, true>(work, grid, sc),
+        (false, DIFF_MOLTENI, true) => run::<false, DIFF_MOLTENI, true>(work, grid, sc),
+        (false, _, true) => run::<false, DIFF_FOURTAKAS, true>(work, grid, sc),
+        (true, DIFF_NONE, true) => run::<true, DIFF_NONE, true>(work, grid, sc),
+        (true, DIFF_MOLTENI, true) => run::<true, DIFF_MOLTENI, true>(work, grid, sc),
+        (true, _, true) => run::<true, DIFF_FOURTAKAS, true>(work, grid, sc),
     }
 }
 
-fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme) {
+fn run<const D3: bool, const DIFF: u8, const OFF: bool>(work: &mut Work, grid: &Grid, sc: &Scheme) {
     let n = work.x.len();
     let mut out = std::mem::take(&mut work.out);
     let mut nb = std::mem::take(&mut work.neighbours);
@@ -134,9 +150,9 @@ fn run<const D3: bool, const DIFF: u8>(work: &mut Work, grid: &Grid, sc: &Scheme
     let nb_at = Disjoint::new(&mut nb);
     w.blocks.par_iter().with_min_len(8).for_each(|b| {
         let (res, count) = match b.work {
-            BlockWork::Full => block::<D3, DIFF, MODE_FULL>(b, w, grid, sc),
-            BlockWork::ContinuityAndForce => block::<D3, DIFF, MODE_FORCE>(b, w, grid, sc),
-            BlockWork::Continuity => block::<D3, DIFF, MODE_CONTINUITY>(b, w, grid, sc),
+            BlockWork::Full => block::<D3, DIFF, MODE_FULL, OFF>(b, w, grid, sc),
+            BlockWork::ContinuityAndForce => block::<D3, DIFF, MODE_FORCE, OFF>(b, w, grid, sc),
+            BlockWork::Continuity => block::<D3, DIFF, MODE_CONTINUITY, OFF>(b, w, grid, sc),
             BlockWork::Nothing => ([[0.0; 5]; LANES], [0; LANES]),
         };
         let s = b.begin as usize;
@@ -207,8 +223,9 @@ fn build_blocks(blocks: &mut Vec<Block>, g: &Grid, work_of: &[BlockWork; Role::C
 /// MODE: MODE_FULL (fluid: momentum and diffusion against every candidate), MODE_FORCE (body:
 /// continuity and the pressure and viscous force against the fluid phase), MODE_CONTINUITY
 /// (wall: the continuity sum over the fluid phase; between two walls both velocities are zero).
+/// OFF: the viscous term adds the mDBC particles' offsets (`Work::ox`).
 #[inline(always)]
-fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
+fn block<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     b: &Block,
     w: &Work,
     g: &Grid,
@@ -228,6 +245,11 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
     };
     let (xi, yi, zi) = (lanes(&w.x), lanes(&w.y), lanes(&w.z));
     let (vxi, vyi, vzi) = (lanes(&w.vx), lanes(&w.vy), lanes(&w.vz));
+    let oi = if OFF {
+        (lanes(&w.ox), lanes(&w.oy), lanes(&w.oz))
+    } else {
+        ([0.0; LANES], [0.0; LANES], [0.0; LANES])
+    };
     let (rhoi, pi, iri) = (lanes(&w.rho), lanes(&w.p), lanes(&w.inv_rho));
     // The block's bounding box, from which the cells searched follow.
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
@@ -245,13 +267,14 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8>(
     };
     let mut acc = [[0.0f32; LANES]; 6];
     candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e| {
-        candidates::<D3, DIFF, MODE>(
+        candidates::<D3, DIFF, MODE, OFF>(
             sc,
             w,
             a,
             e,
             (xi, yi, zi),
             (vxi, vyi, vzi),
+            oi,
             (rhoi, pi, iri),
             &mut acc,
         )
@@ -330,13 +353,14 @@ pub(crate) fn candidate_ranges<const D3: bool>(
 /// neighbour count.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn candidates<const D3: bool, const DIFF: u8, const MODE: u8>(
+fn candidates<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     sc: &Scheme,
     w: &Work,
     a: usize,
     e: usize,
     pos: ([f32; LANES], [f32; LANES], [f32; LANES]),
     vel: ([f32; LANES], [f32; LANES], [f32; LANES]),
+    off: ([f32; LANES], [f32; LANES], [f32; LANES]),
     thermo: ([f32; LANES], [f32; LANES], [f32; LANES]),
     acc: &mut [[f32; LANES]; 6],
 ) {
@@ -356,21 +380,45 @@ fn candidates<const D3: bool, const DIFF: u8, const MODE: u8>(
     assert!(ms.len() == len && fl.len() == len && irs.len() == len);
     let (xi, yi, zi) = pos;
     let (vxi, vyi, vzi) = vel;
+    let (oxi, oyi, ozi) = off;
     let (rhoi, pi, iri) = thermo;
+    // Without offsets these are empty and never read.
+    let (oxs, oys, ozs) = if OFF {
+        (&w.ox[a..e], &w.oy[a..e], &w.oz[a..e])
+    } else {
+        (&[][..], &[][..], &[][..])
+    };
+    assert!(!OFF || (oxs.len() == len && oys.len() == len && ozs.len() == len));
     let [ax, ay, az, drho, mu, count] = acc;
     for j in 0..len {
         let (xj, yj, zj) = (xs[j], ys[j], zs[j]);
         let (vxj, vyj, vzj) = (vxs[j], vys[j], vzs[j]);
+        let oj = if OFF {
+            [oxs[j], oys[j], ozs[j]]
+        } else {
+            [0.0; 3]
+        };
         let bj = (rhos[j], ps[j], irs[j], ms[j], fl[j]);
         for l in 0..LANES {
+            let dv = [
+                vxi[l] - vxj,
+                if D3 { vyi[l] - vyj } else { 0.0 },
+                vzi[l] - vzj,
+            ];
+            let dvv = if OFF {
+                [
+                    dv[0] + oxi[l] - oj[0],
+                    if D3 { dv[1] + oyi[l] - oj[1] } else { 0.0 },
+                    dv[2] + ozi[l] - oj[2],
+                ]
+            } else {
+                dv
+            };
             let t = pair::<D3, DIFF, MODE>(
                 sc,
                 [xi[l] - xj, if D3 { yi[l] - yj } else { 0.0 }, zi[l] - zj],
-                [
-                    vxi[l] - vxj,
-                    if D3 { vyi[l] - vyj } else { 0.0 },
-                    vzi[l] - vzj,
-                ],
+                dv,
+                dvv,
                 (rhoi[l], pi[l], iri[l]),
                 bj,
             );
@@ -385,13 +433,15 @@ fn candidates<const D3: bool, const DIFF: u8, const MODE: u8>(
 }
 
 /// One pair's contributions to particle a: (ax, ay, az, drho/dt, -mu for the viscous time step,
-/// 1 if b is within the support). `d` = r_a - r_b, `dv` = v_a - v_b; `a` = (rho, p, 1/rho) of a,
+/// 1 if b is within the support). `d` = r_a - r_b, `dv` = v_a - v_b (continuity), `dvv` the same
+/// for the viscous term (with the mDBC particles' mirrored velocities); `a` = (rho, p, 1/rho) of a,
 /// `b` = (rho, p, 1/rho, m, fluid 0/1) of b. Zero outside the support.
 #[inline(always)]
 fn pair<const D3: bool, const DIFF: u8, const MODE: u8>(
     sc: &Scheme,
     d: [f32; 3],
     dv: [f32; 3],
+    dvv: [f32; 3],
     a: (f32, f32, f32),
     b: (f32, f32, f32, f32, f32),
 ) -> [f32; 6] {
@@ -411,7 +461,8 @@ fn pair<const D3: bool, const DIFF: u8, const MODE: u8>(
     }
     let inv_r2e = 1.0 / (r2 + sc.eta2);
     // Artificial viscosity only for approaching pairs (v_ab . r_ab < 0).
-    let mu = sc.h * (if vr < 0.0 { vr } else { 0.0 }) * inv_r2e;
+    let vrv = dvv[0] * d[0] + dvv[1] * d[1] + dvv[2] * d[2];
+    let mu = sc.h * (if vrv < 0.0 { vrv } else { 0.0 }) * inv_r2e;
     // 1 / rho_mean = 2 / (rho_a + rho_b), taken as the mean of 1/rho_a and 1/rho_b: the two differ
     // by ((rho_a - rho_b) / (rho_a + rho_b))^2, under 1e-6 in a weakly compressible flow, and it
     // saves a division per pair.

@@ -212,7 +212,8 @@ impl Mdbc {
     }
 
     /// Sets the density and the interaction velocity of every mDBC particle from its ghost node,
-    /// in the working copy (density, pressure, 1/rho, velocity) and in the state (density).
+    /// in the working copy (density, pressure, 1/rho, and the velocity's offset for the viscous
+    /// term, `Work::ox`) and in the state (density).
     /// Run after the gather (work holds the fluid's state in cell order, p and 1/rho included),
     /// before the pair loop.
     pub fn apply(
@@ -263,9 +264,9 @@ impl Mdbc {
                 work.rho[k] = rho;
                 work.p[k] = tait(rho, rho0, b, gamma);
                 work.inv_rho[k] = 1.0 / rho;
-                work.vx[k] = ghost.v[0];
-                work.vy[k] = ghost.v[1];
-                work.vz[k] = ghost.v[2];
+                work.ox[k] = ghost.v[0] - own[0];
+                work.oy[k] = ghost.v[1] - own[1];
+                work.oz[k] = ghost.v[2] - own[2];
                 state.rho[i as usize] = ghost.rho;
             }
         }
@@ -274,15 +275,15 @@ impl Mdbc {
 
     /// The corrector's evaluation reuses the predictor's ghost values (as DualSPHysics does by
     /// default): the density is already in the state (and so in the working copy), the
-    /// interaction velocity is the particle's own now plus the offset `apply` found. Half a time
+    /// interaction velocity is the particle's own now plus the offset `apply` found (`Work::ox`). Half a time
     /// step moves the fluid by under CFL h / 20, so the ghost values change by O(dt) and the
     /// pass, as costly as the wall's part of the pair loop, runs once a step, not twice.
     pub fn reuse(&self, work: &mut Work, grid: &Grid) {
         for &(i, off) in &self.offsets {
             let k = grid.rank[i as usize] as usize;
-            work.vx[k] += off[0];
-            work.vy[k] += off[1];
-            work.vz[k] += off[2];
+            work.ox[k] = off[0];
+            work.oy[k] = off[1];
+            work.oz[k] = off[2];
         }
     }
 

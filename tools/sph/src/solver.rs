@@ -268,6 +268,13 @@ impl Solver {
         gather(&mut w.vx, order, |i| s.vx[i]);
         gather(&mut w.vy, order, |i| s.vy[i]);
         gather(&mut w.vz, order, |i| s.vz[i]);
+        // mDBC writes its particles' viscous offsets over these zeros.
+        for o in [&mut w.ox, &mut w.oy, &mut w.oz] {
+            o.clear();
+            if self.mdbc.is_some() {
+                o.resize(n, 0.0);
+            }
+        }
         gather(&mut w.rho, order, |i| s.rho[i] as f32);
         gather(&mut w.m, order, |i| s.mass[i]);
         gather(&mut w.role, order, |i| s.role[i]);

@@ -175,9 +175,25 @@ fn floating_box(method: &str) -> (f64, f64) {
     assert!(p.body.iter().all(|&b| b == 0 || b == NO_BODY));
     let mut s = Solver::new(&case, &p).unwrap();
     let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
-    // Troughs at about T/2 and 3T/2.
-    while s.time < 2.5 {
+    // The water level beside the box: the box displaces more water as it sinks, which lifts
+    // the level (by 6 mm here), and the heave radiates waves, so the level is measured at every
+    // step: the mean height of the top layer of the water 0.15 m or more from the box, plus dp/2.
+    let dp = s.dp;
+    let level_now = |s: &Solver| {
+        let far: Vec<usize> = fluid(s).filter(|&i| s.state.x[i].abs() > 0.3).collect();
+        let top = far.iter().map(|&i| s.state.z[i]).fold(f64::MIN, f64::max);
+        let layer: Vec<f64> = far
+            .iter()
+            .map(|&i| s.state.z[i])
+            .filter(|&z| z > top - 0.5 * dp)
+            .collect();
+        layer.iter().sum::<f64>() / layer.len() as f64 + 0.5 * dp
+    };
+    let mut levels = Vec::new();
+    // Troughs at about T/2, 3T/2 and 5T/2.
+    while s.time < 2.6 {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+        levels.push((s.time, level_now(&s)));
     }
     let rows = &effects[0].tables()[0].rows;
     let (t, z): (Vec<f64>, Vec<f64>) = rows
@@ -193,24 +209,22 @@ fn floating_box(method: &str) -> (f64, f64) {
         .collect();
     assert!(troughs.len() >= 2, "troughs {troughs:?}");
     let period = troughs[1] - troughs[0];
-    // The draft below the water level beside the box: the box displaces more water as it
-    // sinks, which lifts the level (by 6 mm here), so the level is measured, not taken as 0.
-    // It is the mean height of the top layer of the water 0.15 m or more from the box, plus
-    // dp/2; the box's height is its mean over the last second, when the heave has died down.
-    let dp = s.dp;
-    let far: Vec<usize> = fluid(&s).filter(|&i| s.state.x[i].abs() > 0.3).collect();
-    let top = far.iter().map(|&i| s.state.z[i]).fold(f64::MIN, f64::max);
-    let layer: Vec<f64> = far
-        .iter()
-        .map(|&i| s.state.z[i])
-        .filter(|&z| z > top - 0.5 * dp)
-        .collect();
-    let level = layer.iter().sum::<f64>() / layer.len() as f64 + 0.5 * dp;
-    let window: Vec<f64> = (0..t.len())
-        .filter(|&i| t[i] >= 1.5)
-        .map(|i| level - (z[i] - 0.1))
-        .collect();
-    let draft = window.iter().sum::<f64>() / window.len() as f64;
+    // The draft below the water level: the box's height and the level are both means over the
+    // last whole period, from trough to trough (a window that is not a whole period sees the
+    // heave still going on: [1.5, 2.5] s, 1 s against a 1.01 s period, took two troughs and
+    // read the draft 2 mm deep).
+    let (from, to) = (troughs[troughs.len() - 2], troughs[troughs.len() - 1]);
+    let mean = |v: &[(f64, f64)]| {
+        let w: Vec<f64> = v
+            .iter()
+            .filter(|p| p.0 >= from && p.0 < to)
+            .map(|p| p.1)
+            .collect();
+        w.iter().sum::<f64>() / w.len() as f64
+    };
+    let level = mean(&levels);
+    let cg: Vec<(f64, f64)> = t.iter().copied().zip(z.iter().copied()).collect();
+    let draft = level - (mean(&cg) - 0.1);
     eprintln!("{method}: period {period:.4} s, draft {draft:.5} m below the level {level:.5} m");
     (period, draft)
 }
@@ -221,15 +235,15 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
     let estimate = 2.0
         * std::f64::consts::PI
         * ((30.0 + 1000.0 * std::f64::consts::PI * 0.09 / 8.0) / (1000.0 * G * 0.3)).sqrt();
-    // Measured (dp = 0.0125 m, 2026-12-16): mDBC 1.020 s, DBC 0.970 s; bound 10 %. The
+    // Measured (dp = 0.0125 m, 2026-12-16): mDBC 1.010 s, DBC 0.970 s; bound 10 %. The
     // estimate's added mass is the semicircle's, at infinite frequency: a box of beam-draft
     // ratio 3 has a larger one at this frequency, so both lie above it.
     assert!(
         (period - estimate).abs() < 0.1 * estimate,
         "heave period {period:.4} s against {estimate:.4} s"
     );
-    // Measured below the measured level: mDBC 0.1014 m, DBC 0.1003 m. Bound: 2 % (the
-    // issue's).
+    // Measured below the measured level, both means over the last period: mDBC 0.0995 m.
+    // Bound: 2 % (the issue's).
     assert!(
         (draft - 0.1).abs() < 0.02 * 0.1,
         "draft {draft:.5} m against 0.1 m"

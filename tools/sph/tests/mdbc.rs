@@ -44,6 +44,55 @@ fn ghost_nodes_reproduce_the_hydrostatic_density_at_the_walls() {
     assert!(worst < 1e-3, "worst error {worst:.2e} of the density range");
 }
 
+/// A still 3D tank with mDBC walls on five sides keeps its water: none leaves through a wall or
+/// a corner, and the start-up's motions stay small. Until the interaction velocity of the walls
+/// was kept out of the continuity equation (forces.rs, `Work::ox`), the water at the vertical
+/// corners sank and left through them (16 to 60 particles of this tank outside its walls from
+/// 0.3 s, 3.2 m/s by 0.7 s); DBC beside it moves at under 0.1 m/s.
+#[test]
+fn a_still_3d_mdbc_tank_keeps_its_water_in_its_corners() {
+    let (l, depth, dp) = (0.48, 0.4, 0.04);
+    let text = format!(
+        "version = 1\nname = \"tank3d\"\ndimension = 3\n[resolution]\ndp = {dp}\ncoefh = 1.5\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.01\ndensity_diffusion = \"fourtakas\"\ndelta = 0.1\n\
+         [domain]\nx = [0.0, {l}]\ny = [0.0, {l}]\nz = [-{depth}, 0.08]\n[time]\nend = 1.0\n\
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\nmethod = \"mdbc\"\n"
+    );
+    let case = case(&text);
+    let p = particles(&case);
+    let mut s = Solver::new(&case, &p).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> = vec![];
+    let mut fastest: f64 = 0.0;
+    let mut outside = 0;
+    while s.time < 1.0 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+        let st = &s.state;
+        outside = outside.max(
+            fluid(&s)
+                .filter(|&i| {
+                    let (x, y, z) = (st.x[i], st.y[i], st.z[i]);
+                    x < 0.0 || x > l || y < 0.0 || y > l || z < -depth
+                })
+                .count(),
+        );
+        for i in fluid(&s) {
+            let v2 = st.vx[i].powi(2) + st.vy[i].powi(2) + st.vz[i].powi(2);
+            fastest = fastest.max((v2 as f64).sqrt());
+        }
+    }
+    // Measured (2026-12-16): none outside, 0.32 m/s at most (the top of the vertical corners
+    // settles in the first 0.2 s). Bound: 0.25 sqrt(g D) = 0.5 m/s, a sixth of what the old
+    // treatment reached.
+    eprintln!(
+        "3D mDBC tank: {outside} fluid particles outside the walls at most, fastest {fastest:.3} m/s"
+    );
+    assert_eq!(outside, 0, "fluid left the tank");
+    assert!(
+        fastest < 0.25 * (G * depth).sqrt(),
+        "fastest fluid particle {fastest:.3} m/s"
+    );
+}
+
 /// What a settled tank shows at its walls.
 struct Settled {
     /// The worst error of the x_min wall's first layer's mean pressure, relative to rho g D,
@@ -112,7 +161,7 @@ fn settled_tank(method: &str) -> Settled {
 fn an_mdbc_tank_presses_on_its_walls_as_hydrostatics_says() {
     // The walls' pressure is the mean over a second: they reflect the start-up's sound waves,
     // which a snapshot would catch at any phase. Measured (2026-12-16), worst error of rho g D
-    // above / in the bottom third: mDBC 0.7 % / 4.8 %, DBC 1.9 % / 1.6 %. Near the bottom
+    // above / in the bottom third: mDBC 0.94 % / 2.0 %, DBC 1.9 % / 1.6 %. Near the bottom
     // corner both drift from hydrostatics as the particles there rearrange (docs/validation.md).
     let m = settled_tank("mdbc");
     let d = settled_tank("dbc");
@@ -133,21 +182,28 @@ fn an_mdbc_tank_presses_on_its_walls_as_hydrostatics_says() {
     );
 }
 
-/// A 0.1 m square body of the water's density, free in heave, in the middle of a 2D tank 0.5 m
-/// deep: the largest excursion of its CG over `end` seconds.
+/// A 0.1 m square body of the water's density at its depth, free in heave, in the middle of a
+/// 2D tank 0.5 m deep: the largest excursion of its CG over `end` seconds.
+///
+/// The weakly compressible water is denser at depth, by g d / c0^2 = 0.39 % at 0.25 m here
+/// (Tait): a body of density rho0 there is buoyant by that much and rises 14 mm in 2 s, so the
+/// neutral mass is the Tait density at the CG's depth times the volume.
 fn neutral_body_drift(method: &str, end: f64) -> f64 {
     let dir = tempfile::tempdir().unwrap();
     let stl = box_stl(dir.path(), [-0.05; 3], [0.05; 3]);
-    let text = format!(
-        "version = 1\nname = \"neutral\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.2\n\
+    let text = |mass: f64| {
+        format!(
+            "version = 1\nname = \"neutral\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.2\n\
          [fluid]\nc0 = 25.0\nalpha = 0.05\n[domain]\nx = [-0.4, 0.4]\nz = [-0.5, 0.1]\n\
          [time]\nend = {end}\n[output]\ngauge_interval = 0.0\n\
          [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\nmethod = \"{method}\"\n\
-         [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
+         [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = {mass}\ncog = [0.0, 0.0, 0.0]\n\
          inertia = [1.0, 1.0, 1.0]\ndof = [\"heave\"]\nposition = [0.0, 0.0, -0.25]\n",
-        stl.display()
-    );
-    let case = case(&text);
+            stl.display()
+        )
+    };
+    let rho = gencase::scene::hydrostatic_density(&case(&text(10.0)), -0.25, 0.0);
+    let case = case(&text(0.01 * rho));
     let p = particles_with_body(&case, &stl);
     let mut s = Solver::new(&case, &p).unwrap();
     let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
@@ -163,10 +219,13 @@ fn neutral_body_drift(method: &str, end: f64) -> f64 {
 
 /// The issue's criterion, dp / 10 over 2 s, asks the net vertical load to balance the weight
 /// to about 1e-4 (a residual fraction e of g moves the body e g t^2 / 4 with its added mass).
-/// Measured (2026-12-16, dp 0.01 m): mDBC 13.9 mm, DBC 10.1 mm: neither is there yet, so the
-/// test is kept out of the suite until the residual is found (`cargo test -- --ignored`).
+/// Measured (2026-12-16, dp 0.01 m), largest excursion: mDBC 7.8 mm, DBC 3.3 mm (with the mass
+/// of rho0 V, 14 and 10 mm; mDBC 2.2 mm while its mirrored velocity entered continuity). The tank's own spurious currents are the floor: without the body,
+/// the water where the body would be moves 1.7 mm in the same 2 s, and the water around the body
+/// moves with it. Kept out of the suite until the still tank is stiller
+/// (`cargo test -- --ignored`).
 #[test]
-#[ignore = "fails: the body drifts 14 mm in 2 s (mDBC), the criterion is 1 mm"]
+#[ignore = "fails: the body drifts 7.8 mm in 2 s (mDBC), the criterion is 1 mm; the water alone moves 1.7 mm"]
 fn a_neutrally_buoyant_body_stays_put() {
     let m = neutral_body_drift("mdbc", 2.0);
     let d = neutral_body_drift("dbc", 2.0);
