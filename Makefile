@@ -4,6 +4,7 @@
 #   make run                       the main job: the 2D dam break, end to end, against the experiment
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
+#   make hull-rest                 the hull settling in still water against hydrostatics (an hour)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
@@ -22,13 +23,13 @@ SEAKEEPING := case1 case2 case3 case4 case5
 BIN := target/release
 RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay
+.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
 help:
-	@sed -n '2,13p' Makefile
+	@sed -n '2,14p' Makefile
 
 build:
 	$(CARGO) build --release --workspace
@@ -44,8 +45,11 @@ $(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: cases/%.toml | build
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/wavegen $< -o $(@D) $(RES)
 
+# A run stopped part-way (make's target deleted, its checkpoint kept) goes on from its
+# checkpoint, unless the particles were made again since (a changed case or resolution).
+resume_of = $(if $(shell test $(1)/checkpoint.bin -nt $(1)/particles.bin && echo y),--resume)
 $(RUNS)/%/run.csv: cases/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
-	$(RUN) $(BIN)/sph $< -o $(@D) $(RES)
+	$(RUN) $(BIN)/sph $< -o $(@D) $(RES) $(call resume_of,$(@D))
 
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
 	$(BIN)/motion $(@D)/body_hull.csv --wave $(@D)/wave.csv -o $@
@@ -74,6 +78,12 @@ roll-decay: build
 	$(MAKE) --no-print-directory DP=$(firstword $(ROLL_DP)) RUNS=$(RUNS)/dp$(firstword $(ROLL_DP)) $(RUNS)/dp$(firstword $(ROLL_DP))/roll_decay_wide/decay_roll.csv
 	@for f in $(ROLL_DP:%=$(RUNS)/dp%/roll_decay/decay_roll.csv) $(RUNS)/dp$(firstword $(ROLL_DP))/roll_decay_wide/decay_roll.csv; do \
 	  printf '%s: zeta %s, T_d %s s (experiment 0.064)\n' $$f "$$(grep '^damping_ratio,' $$f | cut -d, -f2)" "$$(grep '^period_damped_s,' $$f | cut -d, -f2)"; done
+
+# The default hull settling in still water (docs/validation.md): draft and trim against the
+# hydrostatics of its mesh, heave and pitch natural periods; about an hour on 2 cores.
+hull-rest: $(RUNS)/hull_rest/rest.csv
+$(RUNS)/%/rest.csv: $(RUNS)/%/run.csv | build
+	$(BIN)/rao rest $(@D) --case cases/$*.toml
 
 # Until the hull runs (open boundaries, bodies), the main job is the solver's validation.
 run: $(RUNS)/dambreak2d/front.png

@@ -73,7 +73,13 @@ pub struct DecayArgs {
 /// e2^2) / (e1 + e3 - 2 e2) exactly; over every triple, r is the least-squares solution of
 /// r D = N (the large early swings weigh most, where the noise matters least). The extrema are
 /// found again about each estimate, three passes from the mean of the series' second half.
-fn estimate_rest(path: &str, time: &[f64], y: &[f64], column: &'static str, band: f64) -> f64 {
+pub(crate) fn estimate_rest(
+    path: &str,
+    time: &[f64],
+    y: &[f64],
+    column: &'static str,
+    band: f64,
+) -> f64 {
     let half = &y[y.len() / 2..];
     let mut rest = half.iter().sum::<f64>() / half.len() as f64;
     for _ in 0..3 {

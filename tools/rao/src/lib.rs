@@ -3,6 +3,7 @@
 pub mod decay;
 pub mod front;
 pub mod plot;
+pub mod rest;
 pub mod table;
 
 use anyhow::{Context, Result, bail};
@@ -25,6 +26,7 @@ use table::Amplitude;
 ///   rao runs/case1 runs/case2 runs/case3 runs/case4 runs/case5 -o runs/rao.csv --md runs/rao.md --plot runs/rao.png --cost
 ///   rao front runs/dambreak2d --case cases/dambreak2d.toml     # dam-break front against Martin and Moyce
 ///   rao decay runs/roll_decay --dof roll                         # roll damping against the experiment
+///   rao rest runs/hull_rest --case cases/hull_rest.toml          # draft and trim against hydrostatics
 #[derive(Debug, clap::Parser)]
 #[command(
     version,
@@ -64,12 +66,16 @@ pub enum Command {
     /// The free decay of a body's degree of freedom: damping ratio and period, against the
     /// experiment for roll: decay_<dof>.csv, decay_<dof>_extrema.csv, decay_<dof>.png.
     Decay(decay::DecayArgs),
+    /// Where a floating body settles in still water (draft and trim) against the hydrostatics
+    /// of its mesh, and its heave and pitch natural periods: rest.csv.
+    Rest(rest::RestArgs),
 }
 
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
         Some(Command::Front(f)) => return front::run(f),
         Some(Command::Decay(d)) => return decay::run(d),
+        Some(Command::Rest(r)) => return rest::run(r),
         None => {}
     }
     let mut runs = Vec::new();

@@ -140,6 +140,13 @@ fn peak_to_trough_amplitude_option_and_bad_folder() {
     assert!(String::from_utf8_lossy(&run.stderr).contains("not a run folder"));
 }
 
+/// x(t) of x'' + 2 zeta wn x' + wn^2 x = 0 released from rest at x0 (wn = 2 pi / tn).
+fn oscillator(zeta: f64, tn: f64, x0: f64, t: f64) -> f64 {
+    let wn = 2.0 * std::f64::consts::PI / tn;
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    x0 * (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin())
+}
+
 /// A heave decay about an equilibrium the tool must find (z 0.1 m, released 0.02 m below it) and
 /// a roll decay about zero, both the exact response of a damped oscillator: rao decay gives
 /// their damping ratios and periods, and for roll the experiment beside them.
@@ -147,11 +154,7 @@ fn peak_to_trough_amplitude_option_and_bad_folder() {
 fn decay_of_damped_oscillators_and_a_missing_series() {
     let dir = tempfile::tempdir().unwrap();
     let (zeta_roll, tn_roll, zeta_heave, tn_heave) = (0.064, 0.93, 0.12, 0.55);
-    let x = |zeta: f64, tn: f64, x0: f64, t: f64| {
-        let wn = 2.0 * std::f64::consts::PI / tn;
-        let wd = wn * (1.0 - zeta * zeta).sqrt();
-        x0 * (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin())
-    };
+    let x = oscillator;
     let mut csv = String::from("time_s,z_m,roll_rad,pitch_rad\n");
     for i in 0..=800 {
         let t = i as f64 * 0.005;
@@ -199,4 +202,46 @@ fn decay_of_damped_oscillators_and_a_missing_series() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("body_keel.csv"));
+}
+
+/// The default hull's heave and pitch decaying, as damped oscillators, to the balance that
+/// `gencase hull` reports (CG 0.12301 m above the water, trim 0.005628 rad, draft 0.0786 m,
+/// docs/default_hull.md): rao rest finds that rest state, recomputes the balance from the mesh,
+/// and gives the two natural periods.
+#[test]
+fn rest_of_a_hull_settling_at_its_hydrostatic_balance() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = oscillator;
+    let mut csv = String::from("time_s,z_m,roll_rad,pitch_rad\n");
+    for i in 0..=1000 {
+        let t = i as f64 * 0.004;
+        let z = 0.12301 + x(0.15, 0.6, 0.01, t);
+        let pitch = 0.005628 + x(0.12, 0.5, 0.017453, t);
+        csv += &format!("{t},{z},0,{pitch}\n");
+    }
+    std::fs::write(dir.path().join("body_hull.csv"), csv).unwrap();
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/hull_rest.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_rao"))
+        .args(["rest", dir.path().to_str().unwrap(), "--case"])
+        .arg(&case)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let q = Quantities::read(&dir.path().join("rest.csv")).unwrap();
+    let get = |k: &str| q.f64(k).unwrap().unwrap_or_else(|| panic!("{k} missing"));
+    // The balance is printed to 5 digits: 1e-5 m of CG height is 0.013 % of the draft.
+    assert!((get("hydrostatic_draft_m") - 0.0786).abs() < 1e-4);
+    assert!((get("cg_z_m") - 0.12301).abs() < 1e-6, "{}", get("cg_z_m"));
+    assert!(
+        get("draft_error_pct").abs() < 0.05,
+        "{}",
+        get("draft_error_pct")
+    );
+    assert!(get("trim_difference_deg").abs() < 0.001);
+    assert!((get("heave_period_natural_s") - 0.6).abs() < 1e-3 * 0.6);
+    assert!((get("pitch_period_natural_s") - 0.5).abs() < 1e-3 * 0.5);
 }
