@@ -20,6 +20,7 @@ use flume_schema::particles::ParticleSet;
 use indicatif::{ProgressBar, ProgressStyle};
 use output::{Checkpoint, Fingerprint, RunLog};
 use solver::Solver;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,6 +38,8 @@ use std::time::Instant;
 ///   snap_NNNNN.bin/.vtk  snapshots every output.snapshot_interval (and on a blow-up);
 ///   checkpoint.bin every output.checkpoint_interval and on SIGINT/SIGTERM; --resume goes on
 ///                  from it and gives the same result as a run without the stop.
+/// Progress: a bar on a terminal; without one (a log file, a batch job) a line at every 2 % of
+/// the simulated time with the speed and the time to go; --quiet prints neither.
 /// A NaN, a density outside [0.5, 1.5] rho0 or a speed above c0 stops the run with a message
 /// naming the step, time, particle and quantity, after a final snapshot (exit code 3).
 ///
@@ -229,6 +232,12 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         b
     };
     let start = Instant::now();
+    // Without a terminal (a log file, a batch job) the bar is not drawn: a line at every 2 % of
+    // the simulated time instead, so a run of hours says how far it is.
+    let plain = !args.quiet && !std::io::stderr().is_terminal();
+    let (t_begin, ps_begin) = (solver.time, particle_steps);
+    let note_every = (end - t_begin) / 50.0;
+    let mut next_note = t_begin + note_every;
     let log = |solver: &Solver, status: &str, particle_steps: f64, wall: f64| -> Result<()> {
         output::write_run_log(
             &dir.join("run.csv"),
@@ -290,6 +299,21 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         match solver.advance(&mut effects) {
             Ok(dt) => {
                 particle_steps += n;
+                if plain && note_every > 0.0 && solver.time >= next_note {
+                    let wall = start.elapsed().as_secs_f64();
+                    let done = (solver.time - t_begin) / (end - t_begin);
+                    eprintln!(
+                        "sph: t {:.4} / {end} s ({:.0} %), step {}, dt {dt:.2e} s, {:.3e} particle-steps/s, {wall:.0} s so far, about {:.0} s to go",
+                        solver.time,
+                        100.0 * solver.time / end,
+                        solver.step,
+                        (particle_steps - ps_begin) / wall.max(1e-9),
+                        wall * (1.0 - done) / done.max(1e-12),
+                    );
+                    while next_note <= solver.time {
+                        next_note += note_every;
+                    }
+                }
                 if solver.step.is_multiple_of(20) {
                     bar.set_position((solver.time * 1e4) as u64);
                     bar.set_message(format!(

@@ -67,6 +67,30 @@ fn one_thread_and_two_give_the_same_bits() {
 }
 
 #[test]
+fn a_run_without_a_terminal_logs_its_progress() {
+    // stderr is a pipe here, as in a log file: no bar, a line at every 2 % of the time.
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "a");
+    let run = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .arg(&case)
+        .arg("-o")
+        .arg(&dir)
+        .args(["--end", "0.01"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    let times: Vec<f64> = err
+        .lines()
+        .filter_map(|l| l.strip_prefix("sph: t "))
+        .map(|l| l.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(times.len() >= 40 && times.len() <= 50, "{err}");
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    assert!(err.contains("to go"), "{err}");
+}
+
+#[test]
 fn resume_is_bitwise_identical() {
     let root = tempfile::tempdir().unwrap();
     let (case, a) = folder(root.path(), "a");
