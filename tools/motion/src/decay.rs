@@ -252,6 +252,38 @@ pub fn analyse_decay(
     })
 }
 
+/// The rest value of a series that decays to an unknown equilibrium. Three successive extrema
+/// e1, e2, e3 of a linear decay about r shrink geometrically, e - r = A (-q)^k, so r = (e1 e3 -
+/// e2^2) / (e1 + e3 - 2 e2) exactly; over every triple, r is the least-squares solution of
+/// r D = N (the large early swings weigh most, where the noise matters least). The extrema are
+/// found again about each estimate, three passes from the mean of the series' second half.
+pub fn estimate_rest(path: &str, time: &[f64], y: &[f64], column: &'static str, band: f64) -> f64 {
+    let half = &y[y.len() / 2..];
+    let mut rest = half.iter().sum::<f64>() / half.len() as f64;
+    for _ in 0..3 {
+        let o = DecayOptions {
+            oscillations: 1,
+            rest,
+            band,
+        };
+        let Ok(d) = analyse_decay(path, time, y, column, o) else {
+            break;
+        };
+        let (mut nd, mut dd) = (0.0, 0.0);
+        for w in d.extrema.windows(3) {
+            // Offsets from the current estimate: the same formula, without cancellation.
+            let [e1, e2, e3] = [w[0], w[1], w[2]].map(|e| e.offset);
+            let (n, den) = (e1 * e3 - e2 * e2, e1 + e3 - 2.0 * e2);
+            nd += n * den;
+            dd += den * den;
+        }
+        if dd > 0.0 {
+            rest += nd / dd;
+        }
+    }
+    rest
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@ use anyhow::{Context, Result, bail};
 use flume_schema::case::Dof;
 use flume_schema::csvio::{Quantities, Table};
 use flume_schema::reference;
-use motion::decay::{Decay, DecayOptions, analyse_decay};
+use motion::decay::{Decay, DecayOptions, analyse_decay, estimate_rest};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -68,46 +68,13 @@ pub struct DecayArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// The rest value of a series that decays to an unknown equilibrium. Three successive extrema
-/// e1, e2, e3 of a linear decay about r shrink geometrically, e - r = A (-q)^k, so r = (e1 e3 -
-/// e2^2) / (e1 + e3 - 2 e2) exactly; over every triple, r is the least-squares solution of
-/// r D = N (the large early swings weigh most, where the noise matters least). The extrema are
-/// found again about each estimate, three passes from the mean of the series' second half.
-pub(crate) fn estimate_rest(
-    path: &str,
-    time: &[f64],
-    y: &[f64],
-    column: &'static str,
-    band: f64,
-) -> f64 {
-    let half = &y[y.len() / 2..];
-    let mut rest = half.iter().sum::<f64>() / half.len() as f64;
-    for _ in 0..3 {
-        let o = DecayOptions {
-            oscillations: 1,
-            rest,
-            band,
-        };
-        let Ok(d) = analyse_decay(path, time, y, column, o) else {
-            break;
-        };
-        let (mut nd, mut dd) = (0.0, 0.0);
-        for w in d.extrema.windows(3) {
-            // Offsets from the current estimate: the same formula, without cancellation.
-            let [e1, e2, e3] = [w[0], w[1], w[2]].map(|e| e.offset);
-            let (n, den) = (e1 * e3 - e2 * e2, e1 + e3 - 2.0 * e2);
-            nd += n * den;
-            dd += den * den;
-        }
-        if dd > 0.0 {
-            rest += nd / dd;
-        }
-    }
-    rest
-}
-
-/// The rows of decay_<dof>.csv.
-pub fn rows(body: &str, dof: Dof, d: &Decay) -> Vec<(String, String)> {
+/// The rows of decay_<dof>.csv; `refs` are the paper's figures to list beside (for roll).
+pub fn rows(
+    body: &str,
+    dof: Dof,
+    d: &Decay,
+    refs: &[reference::RollDecay],
+) -> Vec<(String, String)> {
     let f = |v: f64| format!("{v}");
     let mut r: Vec<(String, String)> = vec![
         ("body".into(), body.into()),
@@ -135,19 +102,17 @@ pub fn rows(body: &str, dof: Dof, d: &Decay) -> Vec<(String, String)> {
             ),
         );
     }
-    if dof == Dof::Roll {
-        for p in reference::roll_decay().unwrap_or_default() {
-            let key = match p.dp {
-                None => format!("{}_damping_ratio", p.source),
-                Some(dp) => format!("{}_dp{dp}_damping_ratio", p.source),
-            };
-            r.push((key, f(p.damping_ratio)));
-            if p.dp.is_none() {
-                r.push((
-                    "difference_from_experiment_points".into(),
-                    f(100.0 * (d.damping_ratio - p.damping_ratio)),
-                ));
-            }
+    for p in refs {
+        let key = match p.dp {
+            None => format!("{}_damping_ratio", p.source),
+            Some(dp) => format!("{}_dp{dp}_damping_ratio", p.source),
+        };
+        r.push((key, f(p.damping_ratio)));
+        if p.dp.is_none() {
+            r.push((
+                "difference_from_experiment_points".into(),
+                f(100.0 * (d.damping_ratio - p.damping_ratio)),
+            ));
         }
     }
     r
@@ -179,7 +144,17 @@ pub fn run(args: &DecayArgs) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| args.run.join(format!("decay_{dof}.csv")));
-    let rows = rows(&args.body, args.dof, &d);
+    // The paper's roll figures, the experiment's first.
+    let paper = if args.dof == Dof::Roll {
+        reference::roll_decay()?
+    } else {
+        Vec::new()
+    };
+    let exp = paper
+        .iter()
+        .find(|p| p.dp.is_none())
+        .map(|p| p.damping_ratio);
+    let rows = rows(&args.body, args.dof, &d, &paper);
     let refs: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     flume_schema::atomic::write_atomic(&out, |w| Quantities::write(&refs, w))
         .with_context(|| format!("writing {}", out.display()))?;
@@ -195,7 +170,7 @@ pub fn run(args: &DecayArgs) -> Result<()> {
             } else {
                 format!("{}", d.half_cycle_ratio(k))
             };
-            let used = k <= 2 * d.options.oscillations;
+            let used = k < d.used().len();
             writeln!(
                 w,
                 "{k},{},{},{},{z},{}",
@@ -208,14 +183,6 @@ pub fn run(args: &DecayArgs) -> Result<()> {
         Ok(())
     })
     .with_context(|| format!("writing {}", ext.display()))?;
-    let exp = if args.dof == Dof::Roll {
-        reference::roll_decay()?
-            .into_iter()
-            .find(|p| p.dp.is_none())
-            .map(|p| p.damping_ratio)
-    } else {
-        None
-    };
     eprintln!(
         "rao decay: {dof} of {} from {:.5} about {:.5}: zeta {:.2} % over {} oscillations (same-sign peaks {:.2} %), T_d {:.4} s, T_n {:.4} s{} -> {}",
         args.body,

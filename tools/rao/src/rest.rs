@@ -2,13 +2,12 @@
 //! decay of its heave and pitch, motion::decay) against the hydrostatic balance of its mesh
 //! (gencase's `hydrostatics::float`), and its heave and pitch natural periods.
 
-use crate::decay::estimate_rest;
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::case::Dof;
 use flume_schema::csvio::{Quantities, Table};
 use flume_schema::mesh::Mesh;
-use motion::decay::{DecayOptions, analyse_decay};
+use motion::decay::{DecayOptions, analyse_decay, estimate_rest};
 use std::path::PathBuf;
 
 /// rao rest: the draft and trim a body settles at, against hydrostatics, and its natural periods.

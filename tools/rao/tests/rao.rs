@@ -4,7 +4,7 @@
 use flume_schema::csvio::{Quantities, Table};
 use flume_schema::reference;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Output};
 
 /// A run folder for paper case `n` whose motion amplitudes are the experiment's RAO times
 /// (1 + err): heave = RAO (H/2) (1 + e_h), pitch = RAO (kappa H / 2) (1 + e_p).
@@ -60,11 +60,7 @@ fn rao_errors_missing_cases_markdown_and_plot() {
         .current_dir(root.path())
         .output()
         .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    succeeded(&status);
 
     let t = Table::read(&out).unwrap();
     let cases = t.str_column("case").unwrap();
@@ -114,30 +110,37 @@ fn peak_to_trough_amplitude_option_and_bad_folder() {
     let root = tempfile::tempdir().unwrap();
     run_folder(root.path(), 5, 0.0, 0.0, false);
     let out = root.path().join("rao.csv");
-    let run = Command::new(env!("CARGO_BIN_EXE_rao"))
-        .args([
-            root.path().join("case5").as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-            "--amplitude".as_ref(),
-            "half-peak-to-trough".as_ref(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let run = rao([
+        root.path().join("case5").as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--amplitude".as_ref(),
+        "half-peak-to-trough".as_ref(),
+    ]);
+    succeeded(&run);
     let t = Table::read(&out).unwrap();
     let e = t.f64_column_opt("heave_err_pct").unwrap();
     assert!((e[4].unwrap() - 10.0).abs() < 1e-9, "{e:?}");
-    let run = Command::new(env!("CARGO_BIN_EXE_rao"))
-        .args(["/no/such/run"])
-        .output()
-        .unwrap();
+    let run = rao(["/no/such/run"]);
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("not a run folder"));
+}
+
+/// Runs the rao binary with these arguments.
+fn rao<S: AsRef<std::ffi::OsStr>>(args: impl IntoIterator<Item = S>) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rao"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Asserts that a run succeeded, showing its stderr if not.
+fn succeeded(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// x(t) of x'' + 2 zeta wn x' + wn^2 x = 0 released from rest at x0 (wn = 2 pi / tn).
@@ -167,15 +170,8 @@ fn decay_of_damped_oscillators_and_a_missing_series() {
         ("roll", zeta_roll, tn_roll),
         ("heave", zeta_heave, tn_heave),
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_rao"))
-            .args(["decay", dir.path().to_str().unwrap(), "--dof", dof])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = rao(["decay", dir.path().to_str().unwrap(), "--dof", dof]);
+        succeeded(&out);
         let q = Quantities::read(&dir.path().join(format!("decay_{dof}.csv"))).unwrap();
         let get = |k: &str| q.f64(k).unwrap().unwrap_or_else(|| panic!("{k} missing"));
         // The exact series: the vertex fits are within 1e-3 of the ratio (motion::decay's tests).
@@ -196,10 +192,7 @@ fn decay_of_damped_oscillators_and_a_missing_series() {
             assert!(q.get("experiment_damping_ratio").is_none());
         }
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_rao"))
-        .args(["decay", dir.path().to_str().unwrap(), "--body", "keel"])
-        .output()
-        .unwrap();
+    let out = rao(["decay", dir.path().to_str().unwrap(), "--body", "keel"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("body_keel.csv"));
 }
@@ -221,16 +214,13 @@ fn rest_of_a_hull_settling_at_its_hydrostatic_balance() {
     }
     std::fs::write(dir.path().join("body_hull.csv"), csv).unwrap();
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/hull_rest.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_rao"))
-        .args(["rest", dir.path().to_str().unwrap(), "--case"])
-        .arg(&case)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = rao([
+        "rest".as_ref(),
+        dir.path().as_os_str(),
+        "--case".as_ref(),
+        case.as_os_str(),
+    ]);
+    succeeded(&out);
     let q = Quantities::read(&dir.path().join("rest.csv")).unwrap();
     let get = |k: &str| q.f64(k).unwrap().unwrap_or_else(|| panic!("{k} missing"));
     // The balance is printed to 5 digits: 1e-5 m of CG height is 0.013 % of the draft.

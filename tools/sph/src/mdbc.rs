@@ -22,12 +22,14 @@
 //! - the density extrapolated back to the particle, rho = rho_g + (r - r_g) . grad rho, clamped
 //!   at rho0 from below as DBC is (a boundary particle under rho0 would pull the fluid onto the
 //!   wall at a free surface);
-//! - the velocity seen by the fluid's momentum and continuity sums: no-slip, the ghost velocity
+//! - the velocity seen by the viscous term of the fluid's momentum: no-slip, the ghost velocity
 //!   mirrored about the wall's own, v = 2 v_w - v_g (zero relative velocity at the surface,
 //!   half-way between particle and ghost); free-slip, the tangential part of v_g kept and the
 //!   normal part mirrored, v = v_g + 2 ((v_w - v_g) . n) n. The wall's own velocity v_w is the
-//!   particle's (zero for walls, the rigid motion for a body): the state keeps it, the pair loop
-//!   gets the mirrored one (in its working copy only).
+//!   particle's (zero for walls, the rigid motion for a body): the state keeps it and continuity
+//!   uses it; the pair loop gets the mirrored one as an offset from it (`Work::ox`) for the
+//!   viscous term only (docs/solver.md, "mDBC": with the mirror in continuity a 3D tank leaked
+//!   through its corners).
 //!
 //! Density is interpolated as rho - rho0, so the f32 sums resolve a hydrostatic gradient of a few
 //! kg/m^3 on 1000. Computed before each force evaluation on the working copy (so it is part of
@@ -274,10 +276,10 @@ impl Mdbc {
     }
 
     /// The corrector's evaluation reuses the predictor's ghost values (as DualSPHysics does by
-    /// default): the density is already in the state (and so in the working copy), the
-    /// interaction velocity is the particle's own now plus the offset `apply` found (`Work::ox`). Half a time
-    /// step moves the fluid by under CFL h / 20, so the ghost values change by O(dt) and the
-    /// pass, as costly as the wall's part of the pair loop, runs once a step, not twice.
+    /// default): the density is already in the state (and so in the working copy), and the
+    /// viscous offsets (`Work::ox`) are those `apply` found. Half a time step moves the fluid by
+    /// under CFL h / 20, so the ghost values change by O(dt) and the pass, as costly as the
+    /// wall's part of the pair loop, runs once a step, not twice.
     pub fn reuse(&self, work: &mut Work, grid: &Grid) {
         for &(i, off) in &self.offsets {
             let k = grid.rank[i as usize] as usize;
