@@ -4,7 +4,7 @@
 #   make run                       the main job: the 2D dam break, end to end, against the experiment
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
-#   make hull-rest                 the hull settling in still water against hydrostatics (an hour)
+#   make hull-rest                 the hull settling in still water against hydrostatics (35 min)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
@@ -71,7 +71,8 @@ $(RUNS)/%/decay_roll.csv $(RUNS)/%/decay_roll.png: $(RUNS)/%/run.csv | build
 	$(BIN)/rao decay $(@D) --dof roll
 
 # Roll decay, paper Section 5.1 (docs/validation.md): the small tank at two resolutions and the
-# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; about 30, 80 and 45 min on 2 cores.
+# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; at coefh 1.0 about 25, 65 and 40 min on
+# 2 cores.
 ROLL_DP ?= 0.04 0.03
 roll-decay: build
 	for dp in $(ROLL_DP); do $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/roll_decay/decay_roll.csv || exit 1; done

@@ -526,6 +526,18 @@ pub struct Body {
     /// mDBC: whether the fluid sticks to the body or slides along it.
     #[serde(default)]
     pub slip: Slip,
+    /// The body is held where it starts until this time [s], then free in `dof`: the fluid
+    /// settles around it first (the lattice's start-up currents, the free surface finding its
+    /// level at the hull) and the body is released into still water, as a towing tank's model is
+    /// let go (DualSPHysics's FtPause). Its loads are written from t = 0. Default 0, and then
+    /// not serialised, so that a case without it keeps the fingerprint a checkpoint made before
+    /// the field existed holds (`sph --resume`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub release: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// A case-file error: the file, the line when known, the field and what is wrong.
@@ -1416,6 +1428,39 @@ impl Case {
             }
             if !b.force.iter().all(|v| v.is_finite()) {
                 return Err(issue(format!("{f}.force"), "a component is not finite"));
+            }
+            if !(b.release.is_finite() && b.release >= 0.0 && b.release < self.time.end) {
+                return Err(issue(
+                    format!("{f}.release"),
+                    format!(
+                        "= {}: must be >= 0 and before time.end = {}",
+                        b.release, self.time.end
+                    ),
+                ));
+            }
+            if b.release > 0.0 {
+                if b.motion.is_some() {
+                    return Err(issue(
+                        format!("{f}.release"),
+                        "a body with a prescribed motion follows it from t = 0: leave release out",
+                    ));
+                }
+                if b.dof.is_empty() {
+                    return Err(issue(
+                        format!("{f}.release"),
+                        "the body has no free degree of freedom to release (dof is empty)",
+                    ));
+                }
+                if b.velocity
+                    .iter()
+                    .chain(&b.angular_velocity)
+                    .any(|v| *v != 0.0)
+                {
+                    return Err(issue(
+                        format!("{f}.release"),
+                        "a body held until its release starts from rest: leave velocity and angular_velocity 0",
+                    ));
+                }
             }
             if b.slip == Slip::FreeSlip && self.body_boundary(i) == BoundaryMethod::Dbc {
                 return Err(issue(

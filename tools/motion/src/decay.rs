@@ -11,7 +11,9 @@
 //! zeta = delta / sqrt(4 pi^2 + delta^2),   T_n = T_d sqrt(1 - zeta^2).
 //! ```
 //!
-//! The release itself is extremum 0 (the body starts at rest, so its velocity is zero there).
+//! The release itself is extremum 0 (the body starts at rest, so its velocity is zero there). A
+//! series that starts with the body held (the case's `release`: the value repeated exactly) is
+//! analysed from its last held sample.
 //! Over the first n oscillations (extrema 0..=2n) the logarithmic decrement delta is the
 //! least-squares slope of ln |x_k| against k, which uses every extremum and tolerates a small
 //! error in the rest value (it raises the peaks and lowers the troughs alike); the same-sign
@@ -148,6 +150,14 @@ pub fn analyse_decay(
         path: path.into(),
         message,
     };
+    let held = y.iter().take_while(|v| **v == y[0]).count();
+    if held == y.len() && y[0] != o.rest {
+        return Err(short(format!(
+            "{column} never leaves its first value {}: the body was never released",
+            y[0]
+        )));
+    }
+    let (time, y) = (&time[held - 1..], &y[held - 1..]);
     if o.oscillations == 0 {
         return Err(short("asked for 0 oscillations".into()));
     }
@@ -344,6 +354,34 @@ mod tests {
                 assert!((d.half_cycle_ratio(k) - zeta).abs() < 2e-3 * zeta + 1e-4);
             }
         }
+    }
+
+    #[test]
+    fn a_held_start_is_skipped_to_the_release() {
+        // Held at x0 for 0.4 s, then released: the same decay as released at t = 0, shifted.
+        let (t, y) = series(0.064, 0.93, 0.2379, 0.0, 0.005, 4.0);
+        let free = analyse_decay("free", &t, &y, "roll_rad", opts(3, 0.0)).unwrap();
+        let hold = 80;
+        let th: Vec<f64> = (0..hold)
+            .map(|i| i as f64 * 0.005)
+            .chain(t.iter().map(|v| v + 0.4))
+            .collect();
+        let yh: Vec<f64> = std::iter::repeat_n(y[0], hold)
+            .chain(y.iter().copied())
+            .collect();
+        let d = analyse_decay("held", &th, &yh, "roll_rad", opts(3, 0.0)).unwrap();
+        assert!(
+            (d.damping_ratio - free.damping_ratio).abs() < 1e-12,
+            "{d:?}"
+        );
+        assert!((d.period_damped - free.period_damped).abs() < 1e-12);
+        assert!(
+            (d.extrema[0].time - 0.4).abs() < 1e-12
+                && (d.extrema[1].time - free.extrema[1].time - 0.4).abs() < 1e-9
+        );
+        let flat = vec![0.1; 50];
+        let e = analyse_decay("flat", &th[..50], &flat, "roll_rad", opts(1, 0.0)).unwrap_err();
+        assert!(e.to_string().contains("never released"), "{e}");
     }
 
     #[test]

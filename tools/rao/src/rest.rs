@@ -18,7 +18,11 @@ use std::path::PathBuf;
 /// draft is the depth of the mesh's deepest point so placed. Beside them, the balance of the
 /// mesh with the case's mass and CG (rho0 V = m, the centre of buoyancy under the CG), the
 /// relative draft error and the trim difference, and the damped and natural periods of heave
-/// and pitch over their first --oscillations. Writes RUN/rest.csv (quantity,value).
+/// and pitch over their first --oscillations, with each one's period from its first half cycle
+/// alone (twice the time from the release to the first extremum: a hull's heave and pitch die
+/// within a cycle or two, and the tank's slower seiche may then hold the crossings). A series
+/// that starts held (the case's `release`) is read from the release. Writes RUN/rest.csv
+/// (quantity,value).
 ///
 /// Example:
 ///   rao rest runs/hull_rest --case cases/hull_rest.toml
@@ -53,10 +57,24 @@ pub struct Rest {
     pub hydro_cg_z: f64,
     pub hydro_pitch: f64,
     pub hydro_draft: f64,
-    /// Damped and natural periods of heave and of pitch (None where the series does not hold
-    /// the oscillations asked for).
-    pub heave_periods: Option<(f64, f64)>,
-    pub pitch_periods: Option<(f64, f64)>,
+    /// Periods of heave and of pitch (None where the series does not hold the oscillations
+    /// asked for).
+    pub heave_periods: Option<Periods>,
+    pub pitch_periods: Option<Periods>,
+}
+
+/// The periods of one degree of freedom's decay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Periods {
+    /// From the rest crossings over the oscillations asked for, and the natural one from it and
+    /// the damping ratio.
+    pub damped: f64,
+    pub natural: f64,
+    /// Twice the time from the release to the first extremum: a linear oscillator released from
+    /// rest reaches it at T_d / 2 whatever its damping. A hull's heave and pitch are damped within
+    /// a cycle or two, after which a slower motion (the tank's seiche) may hold the crossings:
+    /// this one sees only the body's own first swing.
+    pub first_half: f64,
 }
 
 impl Rest {
@@ -99,7 +117,11 @@ pub fn find(args: &RestArgs) -> Result<Rest> {
         };
         periods[k] = analyse_decay(&name, &time, &y, dof.column(), o)
             .ok()
-            .map(|d| (d.period_damped, d.period_natural));
+            .map(|d| Periods {
+                damped: d.period_damped,
+                natural: d.period_natural,
+                first_half: 2.0 * (d.extrema[1].time - d.extrema[0].time),
+            });
     }
     let position = [b.position[0], b.position[1], rest[0]];
     let (lo, _) = mesh.placed_bounds(b.cog, position, [0.0, rest[1], 0.0]);
@@ -118,10 +140,8 @@ pub fn find(args: &RestArgs) -> Result<Rest> {
 pub fn run(args: &RestArgs) -> Result<()> {
     let r = find(args)?;
     let f = |v: f64| format!("{v}");
-    let o = |p: Option<(f64, f64)>, natural: bool| {
-        p.map(|p| f(if natural { p.1 } else { p.0 }))
-            .unwrap_or_default()
-    };
+    let o =
+        |p: Option<Periods>, pick: fn(Periods) -> f64| p.map(|p| f(pick(p))).unwrap_or_default();
     let rows: Vec<(&str, String)> = vec![
         ("body", args.body.clone()),
         ("cg_z_m", f(r.cg_z)),
@@ -133,10 +153,18 @@ pub fn run(args: &RestArgs) -> Result<()> {
         ("hydrostatic_draft_m", f(r.hydro_draft)),
         ("draft_error_pct", f(100.0 * r.draft_error())),
         ("trim_difference_deg", f(r.trim_difference_deg())),
-        ("heave_period_damped_s", o(r.heave_periods, false)),
-        ("heave_period_natural_s", o(r.heave_periods, true)),
-        ("pitch_period_damped_s", o(r.pitch_periods, false)),
-        ("pitch_period_natural_s", o(r.pitch_periods, true)),
+        ("heave_period_damped_s", o(r.heave_periods, |p| p.damped)),
+        ("heave_period_natural_s", o(r.heave_periods, |p| p.natural)),
+        (
+            "heave_period_first_half_s",
+            o(r.heave_periods, |p| p.first_half),
+        ),
+        ("pitch_period_damped_s", o(r.pitch_periods, |p| p.damped)),
+        ("pitch_period_natural_s", o(r.pitch_periods, |p| p.natural)),
+        (
+            "pitch_period_first_half_s",
+            o(r.pitch_periods, |p| p.first_half),
+        ),
     ];
     let out = args
         .output
@@ -144,9 +172,14 @@ pub fn run(args: &RestArgs) -> Result<()> {
         .unwrap_or_else(|| args.run.join("rest.csv"));
     flume_schema::atomic::write_atomic(&out, |w| Quantities::write(&rows, w))
         .with_context(|| format!("writing {}", out.display()))?;
-    let period = |p: Option<(f64, f64)>| {
-        p.map(|p| format!("{:.3} s", p.1))
-            .unwrap_or_else(|| "not found".into())
+    let period = |p: Option<Periods>| {
+        p.map(|p| {
+            format!(
+                "{:.3} s (first half cycle {:.3} s)",
+                p.natural, p.first_half
+            )
+        })
+        .unwrap_or_else(|| "not found".into())
     };
     eprintln!(
         "rao rest: {} settles with its CG at {:.5} m, trim {:.3} deg, draft {:.5} m; hydrostatics: {:.5} m, {:.3} deg, {:.5} m (draft {:+.2} %, trim {:+.3} deg); natural periods: heave {}, pitch {} -> {}",

@@ -200,17 +200,17 @@ fn decay_of_damped_oscillators_and_a_missing_series() {
 /// The default hull's heave and pitch decaying, as damped oscillators, to the balance that
 /// `gencase hull` reports (CG 0.12301 m above the water, trim 0.005628 rad, draft 0.0786 m,
 /// docs/default_hull.md): rao rest finds that rest state, recomputes the balance from the mesh,
-/// and gives the two natural periods.
+/// and gives the two natural periods. Held for its first 0.3 s, as the case's `release` holds it.
 #[test]
 fn rest_of_a_hull_settling_at_its_hydrostatic_balance() {
     let dir = tempfile::tempdir().unwrap();
     let x = oscillator;
     let mut csv = String::from("time_s,z_m,roll_rad,pitch_rad\n");
-    for i in 0..=1000 {
-        let t = i as f64 * 0.004;
+    for i in 0..=1075 {
+        let t = (i as f64 * 0.004 - 0.3).max(0.0);
         let z = 0.12301 + x(0.15, 0.6, 0.01, t);
         let pitch = 0.005628 + x(0.12, 0.5, 0.017453, t);
-        csv += &format!("{t},{z},0,{pitch}\n");
+        csv += &format!("{},{z},0,{pitch}\n", i as f64 * 0.004);
     }
     std::fs::write(dir.path().join("body_hull.csv"), csv).unwrap();
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/hull_rest.toml");
@@ -234,4 +234,21 @@ fn rest_of_a_hull_settling_at_its_hydrostatic_balance() {
     assert!(get("trim_difference_deg").abs() < 0.001);
     assert!((get("heave_period_natural_s") - 0.6).abs() < 1e-3 * 0.6);
     assert!((get("pitch_period_natural_s") - 0.5).abs() < 1e-3 * 0.5);
+    // The first half cycle: T_d = T_n / sqrt(1 - zeta^2), 0.6069 s and 0.5036 s.
+    for (k, td) in [
+        (
+            "heave_period_first_half_s",
+            0.6 / (1.0f64 - 0.15 * 0.15).sqrt(),
+        ),
+        (
+            "pitch_period_first_half_s",
+            0.5 / (1.0f64 - 0.12 * 0.12).sqrt(),
+        ),
+    ] {
+        assert!(
+            (get(k) - td).abs() < 2e-3 * td,
+            "{k} {} against {td}",
+            get(k)
+        );
+    }
 }

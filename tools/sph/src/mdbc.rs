@@ -6,7 +6,7 @@
 //!
 //! - its ghost node r_g = 2 s - r, with s its nearest point of the boundary surface (gencase
 //!   writes it; a body's turns with the body, effects/rigid_body.rs);
-//! - the fluid's density and velocity at r_g by a first-order consistent interpolation: with
+//! - the fluid's density at r_g by a first-order consistent interpolation: with
 //!   d = r_j - r_g, V_j = m_j / rho_j, and the test functions W_j and G_j d_j (G = -F >= 0, so
 //!   that grad W = -G d), the Taylor expansion f_j = f_g + grad f . d summed against them gives
 //!
@@ -19,6 +19,9 @@
 //!   gradient of r, kernel.rs). Where the support is cut (a free surface, a corner) A loses rank:
 //!   below |det A| = DET_THRESHOLD the ghost takes the Shepard mean f_g = sum V W f / sum V W
 //!   (and no gradient); with no fluid at all, rho0 and the wall's own velocity;
+//! - the fluid's velocity at r_g by the Shepard mean v_g = sum V W v / sum V W (zeroth order, as
+//!   DualSPHysics's mDBC: it enters only the viscous term, and its first-order sums would be a
+//!   third of the pass);
 //! - the density extrapolated back to the particle, rho = rho_g + (r - r_g) . grad rho, clamped
 //!   at rho0 from below as DBC is (a boundary particle under rho0 would pull the fluid onto the
 //!   wall at a free surface);
@@ -54,12 +57,16 @@ use rayon::prelude::*;
 /// English et al. (2022) use 1e-3 on the same scaled system, as does this solver.
 pub const DET_THRESHOLD: f64 = 1e-3;
 
-/// Per-lane sums: 13 moments of A (1 + 3 + 3 + 6) and 4 quantities (rho - rho0, vx, vy, vz)
-/// times 4 right-hand sides.
+/// Per-lane sums: 13 moments of A (1 + 3 + 3 + 6), the density's 4 right-hand sides and the
+/// velocity's Shepard sums (3).
 const NA: usize = 13;
-const NS: usize = NA + 16;
+/// sum V W (rho - rho0), then sum V G d (rho - rho0) (3).
+const RHO: usize = NA;
+/// sum V W v (3).
+const VEL: usize = NA + 4;
+const NS: usize = VEL + 3;
 // The layout of the moments: [sum V W, sum V W d (3), sum V G d (3), sum V G d d (xx, xy, xz,
-// yy, yz, zz)], then per quantity q at NA + 4 q: [sum V W f, sum V G d f (3)].
+// yy, yz, zz)].
 const W_D: usize = 1;
 const G_D: usize = 4;
 const G_DD: usize = 7;
@@ -416,7 +423,8 @@ fn sums<const D3: bool>(
     let g = -sc.fac;
     for j in 0..len {
         let vol = ms[j] * irs[j];
-        let f = [rhos[j] - rho0, vxs[j], vys[j], vzs[j]];
+        let drho = rhos[j] - rho0;
+        let v = [vxs[j], vys[j], vzs[j]];
         for l in 0..LANES {
             let d = [
                 xs[j] - gx[0][l],
@@ -444,18 +452,13 @@ fn sums<const D3: bool>(
                     acc[dd(k, m)][l] += vg * dk * dm;
                 }
             }
-            for (qi, &fq) in f.iter().enumerate() {
-                if qi == 2 && !D3 {
+            acc[RHO][l] += vw * drho;
+            for (k, &dk) in d.iter().enumerate() {
+                if k == 1 && !D3 {
                     continue;
                 }
-                let base = NA + 4 * qi;
-                acc[base][l] += vw * fq;
-                for (k, &dk) in d.iter().enumerate() {
-                    if k == 1 && !D3 {
-                        continue;
-                    }
-                    acc[base + 1 + k][l] += vg * dk * fq;
-                }
+                acc[RHO + 1 + k][l] += vg * dk * drho;
+                acc[VEL + k][l] += vw * v[k];
             }
         }
     }
@@ -468,15 +471,11 @@ fn solve<const D3: bool>(s: &[f32; NS]) -> (GhostKind, f64, [f64; 3], [f32; 3]) 
         return (GhostKind::Dry, 0.0, [0.0; 3], [0.0; 3]);
     }
     let v = |i: usize| s[i] as f64;
-    let shepard = || {
-        let m = |q: usize| (v(NA + 4 * q) / a0) as f32;
-        (
-            GhostKind::Shepard,
-            v(NA) / a0,
-            [0.0; 3],
-            [m(1), if D3 { m(2) } else { 0.0 }, m(3)],
-        )
-    };
+    // The velocity by the Shepard mean on both paths (zeroth order, as DualSPHysics's mDBC): it
+    // enters only the viscous term, and its first-order sums were a third of the pass.
+    let m = |k: usize| (v(VEL + k) / a0) as f32;
+    let vg = [m(0), if D3 { m(1) } else { 0.0 }, m(2)];
+    let shepard = || (GhostKind::Shepard, v(RHO) / a0, [0.0; 3], vg);
     if D3 {
         let a = Matrix4::new(
             v(0),
@@ -499,16 +498,11 @@ fn solve<const D3: bool>(s: &[f32; NS]) -> (GhostKind, f64, [f64; 3], [f32; 3]) 
         if a.determinant().abs() < DET_THRESHOLD {
             return shepard();
         }
-        let rhs = Matrix4::from_fn(|row, q| v(NA + 4 * q + row));
+        let rhs = nalgebra::Vector4::from_fn(|row, _| v(RHO + row));
         let Some(x) = a.lu().solve(&rhs) else {
             return shepard();
         };
-        (
-            GhostKind::Corrected,
-            x[(0, 0)],
-            [x[(1, 0)], x[(2, 0)], x[(3, 0)]],
-            [x[(0, 1)] as f32, x[(0, 2)] as f32, x[(0, 3)] as f32],
-        )
+        (GhostKind::Corrected, x[0], [x[1], x[2], x[3]], vg)
     } else {
         // x and z only: the y rows and columns are empty.
         let a = Matrix3::new(
@@ -525,20 +519,11 @@ fn solve<const D3: bool>(s: &[f32; NS]) -> (GhostKind, f64, [f64; 3], [f32; 3]) 
         if a.determinant().abs() < DET_THRESHOLD {
             return shepard();
         }
-        // Quantities rho, vx, vz; right-hand-side rows 1, x, z.
-        let rhs = Matrix3::from_fn(|row, q| {
-            let q = [0, 1, 3][q];
-            let row = [0, 1, 3][row];
-            v(NA + 4 * q + row)
-        });
+        // Right-hand-side rows 1, x, z.
+        let rhs = nalgebra::Vector3::new(v(RHO), v(RHO + 1), v(RHO + 3));
         let Some(x) = a.lu().solve(&rhs) else {
             return shepard();
         };
-        (
-            GhostKind::Corrected,
-            x[(0, 0)],
-            [x[(1, 0)], 0.0, x[(2, 0)]],
-            [x[(0, 1)] as f32, 0.0, x[(0, 2)] as f32],
-        )
+        (GhostKind::Corrected, x[0], [x[1], 0.0, x[2]], vg)
     }
 }

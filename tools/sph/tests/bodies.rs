@@ -150,6 +150,70 @@ fn a_held_body_does_not_move_and_cannot_be_given_a_motion() {
     assert!(e.to_string().contains("Surge is held"), "{e}");
 }
 
+#[test]
+fn a_body_is_held_until_its_release_and_then_falls_as_newton_says() {
+    let case = vacuum_case("\"heave\"", "release = 0.05\n");
+    let mut s = Solver::new(&case, &square()).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
+    // The first step that starts at or after the release is the first free one.
+    let mut freed = None;
+    while s.time < 0.15 {
+        let t = s.time;
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+        if t >= 0.05 && freed.is_none() {
+            freed = Some(t);
+        }
+    }
+    let t0 = freed.unwrap();
+    let rows = &effects[0].tables()[0].rows;
+    for r in rows.iter() {
+        let (t, z) = (r[column("time_s")], r[column("z_m")]);
+        let want = if t <= t0 {
+            0.5
+        } else {
+            0.5 - 0.5 * G * (t - t0) * (t - t0)
+        };
+        assert!((z - want).abs() < 1e-9, "t {t}: z {z} against {want}");
+    }
+    // A release needs a free degree of freedom, a body at rest and no prescribed motion, and
+    // comes before the end.
+    let base = "version = 1\nname = \"v\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 4.0]\nz = [-0.5, 1.0]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, -0.5]\nmax = [0.02, -0.48]\n[time]\nend = 1.0\n\
+                [[body]]\nname = \"box\"\nstl = \"box.stl\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
+                inertia = [1.0, 0.05, 1.0]\nposition = [2.0, 0.0, 0.5]\n";
+    for (extra, needle) in [
+        ("dof = []\nrelease = 0.1\n", "no free degree"),
+        ("dof = [\"heave\"]\nrelease = 2.0\n", "before time.end"),
+        ("dof = [\"heave\"]\nrelease = -0.1\n", "must be >= 0"),
+        (
+            "dof = [\"heave\"]\nrelease = 0.1\nvelocity = [0.0, 0.0, 1.0]\n",
+            "starts from rest",
+        ),
+    ] {
+        let text = format!("{base}{extra}");
+        let e = flume_schema::Case::from_str_at(&text, std::path::Path::new("v.toml")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("body[0].release"), "{e}");
+        assert!(e.to_string().contains(needle), "{e}");
+    }
+}
+
+/// The water level |x| > `far` from a body at x = 0 (2D): the mean height of the top layer of
+/// the fluid there, plus dp / 2.
+fn level_beyond(s: &Solver, far: f64) -> f64 {
+    let column: Vec<usize> = fluid(s).filter(|&i| s.state.x[i].abs() > far).collect();
+    let top = column
+        .iter()
+        .map(|&i| s.state.z[i])
+        .fold(f64::MIN, f64::max);
+    let layer: Vec<f64> = column
+        .iter()
+        .map(|&i| s.state.z[i])
+        .filter(|&z| z > top - 0.5 * s.dp)
+        .collect();
+    layer.iter().sum::<f64>() / layer.len() as f64 + 0.5 * s.dp
+}
+
 /// A floating box released above its draft: (its heave period, its mean draft).
 fn floating_box(method: &str) -> (f64, f64) {
     // A 0.3 m x 0.2 m box of relative density 0.5 (30 kg per metre of width) in a 2D tank
@@ -178,22 +242,11 @@ fn floating_box(method: &str) -> (f64, f64) {
     // The water level beside the box: the box displaces more water as it sinks, which lifts
     // the level (by 6 mm here), and the heave radiates waves, so the level is measured at every
     // step: the mean height of the top layer of the water 0.15 m or more from the box, plus dp/2.
-    let dp = s.dp;
-    let level_now = |s: &Solver| {
-        let far: Vec<usize> = fluid(s).filter(|&i| s.state.x[i].abs() > 0.3).collect();
-        let top = far.iter().map(|&i| s.state.z[i]).fold(f64::MIN, f64::max);
-        let layer: Vec<f64> = far
-            .iter()
-            .map(|&i| s.state.z[i])
-            .filter(|&z| z > top - 0.5 * dp)
-            .collect();
-        layer.iter().sum::<f64>() / layer.len() as f64 + 0.5 * dp
-    };
     let mut levels = Vec::new();
     // Troughs at about T/2, 3T/2 and 5T/2.
     while s.time < 2.6 {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
-        levels.push((s.time, level_now(&s)));
+        levels.push((s.time, level_beyond(&s, 0.3)));
     }
     let rows = &effects[0].tables()[0].rows;
     let (t, z): (Vec<f64>, Vec<f64>) = rows
@@ -248,6 +301,84 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
         (draft - 0.1).abs() < 0.02 * 0.1,
         "draft {draft:.5} m against 0.1 m"
     );
+}
+
+/// The relative error of the buoyancy of a held 2D box (0.3 m wide, 0.1 m draft, mDBC) against
+/// Archimedes on the measured level, at spacing dp and coefh: the mean vertical force over
+/// [0.5, 1.5] s after the release of the still water, and h.
+fn held_box_buoyancy_error(dp: f64, coefh: f64) -> (f64, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    // Faces on the lattice's cell faces at both spacings (dp 0.05 and 0.025 divide 0.15, 0.1 and
+    // the domain's bounds), so that the body's particles fill the mesh exactly.
+    let stl = box_stl(dir.path(), [-0.15, -0.1, -0.1], [0.15, 0.1, 0.1]);
+    let text = format!(
+        "version = 1\nname = \"held\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.05\n[domain]\nx = [-1.0, 1.0]\nz = [-0.4, 0.3]\n\
+         [time]\nend = 1.5\n[output]\ngauge_interval = 0.005\n\
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\nmethod = \"mdbc\"\n\
+         [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 30.0\ncog = [0.0, 0.0, 0.0]\n\
+         inertia = [1.0, 1.0, 1.0]\ndof = []\nposition = [0.0, 0.0, 0.0]\n",
+        stl.display(),
+    );
+    let case = case(&text);
+    let p = particles_with_body(&case, &stl);
+    let mut s = Solver::new(&case, &p).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
+    let mut levels = Vec::new();
+    while s.time < 1.5 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+        if s.time > 0.5 {
+            levels.push(level_beyond(&s, 0.6));
+        }
+    }
+    let level = levels.iter().sum::<f64>() / levels.len() as f64;
+    let rows = &effects[0].tables()[0].rows;
+    let fz: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[column("time_s")] > 0.5)
+        .map(|r| r[column("fz_n")])
+        .collect();
+    let fz = fz.iter().sum::<f64>() / fz.len() as f64;
+    let archimedes = 1000.0 * G * 0.3 * (level + 0.1);
+    let error = fz / archimedes - 1.0;
+    eprintln!(
+        "dp {dp} coefh {coefh}: h {:.4} m, draft / h {:.2}, force {fz:.2} N/m against {archimedes:.2}: {:+.2} %",
+        s.kernel.h,
+        (level + 0.1) / s.kernel.h,
+        100.0 * error
+    );
+    (error, s.kernel.h)
+}
+
+#[test]
+fn a_held_box_buoyancy_converges_to_archimedes_as_h_shrinks_against_its_draft() {
+    // The sum of the pair forces on a body over-counts its buoyancy where the fluid's kernel
+    // support is cut by the free surface at the body's side (docs/validation.md, "Buoyancy
+    // against h / draft"): about 0.1 rho g h^2 per waterline, and a little at the bottom. The
+    // error is a function of h / draft, not of dp alone, so the smaller coefh is the more
+    // accurate at one dp. Measured (2026-12-16): coefh 1.5, dp 0.05 and 0.025 m: +13.3 and
+    // +3.9 %; coefh 1.0: +4.0 and +1.0 %.
+    let coarse_wide = held_box_buoyancy_error(0.05, 1.5);
+    let fine_wide = held_box_buoyancy_error(0.025, 1.5);
+    let coarse_narrow = held_box_buoyancy_error(0.05, 1.0);
+    let fine_narrow = held_box_buoyancy_error(0.025, 1.0);
+    for e in [coarse_wide, fine_wide, coarse_narrow, fine_narrow] {
+        // Too much, never too little: the sign of the effect.
+        assert!(e.0 > 0.0, "buoyancy error {:+.4} at h {:.4}", e.0, e.1);
+    }
+    // Halving h cuts the error by more than half (first order or better; measured 3.4 and 4).
+    assert!(
+        fine_wide.0 < 0.5 * coarse_wide.0,
+        "{fine_wide:?} {coarse_wide:?}"
+    );
+    assert!(
+        fine_narrow.0 < 0.5 * coarse_narrow.0,
+        "{fine_narrow:?} {coarse_narrow:?}"
+    );
+    // At one dp, the narrower kernel is the closer.
+    assert!(coarse_narrow.0 < coarse_wide.0 && fine_narrow.0 < fine_wide.0);
+    // Within 2 % at h / draft under 0.4 (the paper's hull at dp 0.01 m: 0.33).
+    assert!(fine_narrow.0 < 0.02, "{fine_narrow:?}");
 }
 
 #[test]

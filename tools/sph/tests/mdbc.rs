@@ -183,22 +183,25 @@ fn an_mdbc_tank_presses_on_its_walls_as_hydrostatics_says() {
 }
 
 /// A 0.1 m square body of the water's density at its depth, free in heave, in the middle of a
-/// 2D tank 0.5 m deep: the largest excursion of its CG over `end` seconds.
+/// 2D tank 0.5 m deep, held until `release`: the largest excursion of its CG over the `end`
+/// seconds after.
 ///
 /// The weakly compressible water is denser at depth, by g d / c0^2 = 0.39 % at 0.25 m here
 /// (Tait): a body of density rho0 there is buoyant by that much and rises 14 mm in 2 s, so the
 /// neutral mass is the Tait density at the CG's depth times the volume.
-fn neutral_body_drift(method: &str, end: f64) -> f64 {
+fn neutral_body_drift(method: &str, release: f64, end: f64) -> f64 {
     let dir = tempfile::tempdir().unwrap();
     let stl = box_stl(dir.path(), [-0.05; 3], [0.05; 3]);
     let text = |mass: f64| {
         format!(
             "version = 1\nname = \"neutral\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.2\n\
          [fluid]\nc0 = 25.0\nalpha = 0.05\n[domain]\nx = [-0.4, 0.4]\nz = [-0.5, 0.1]\n\
-         [time]\nend = {end}\n[output]\ngauge_interval = 0.0\n\
+         [time]\nend = {}\n[output]\ngauge_interval = 0.0\n\
          [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\nmethod = \"{method}\"\n\
          [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = {mass}\ncog = [0.0, 0.0, 0.0]\n\
-         inertia = [1.0, 1.0, 1.0]\ndof = [\"heave\"]\nposition = [0.0, 0.0, -0.25]\n",
+         inertia = [1.0, 1.0, 1.0]\ndof = [\"heave\"]\nposition = [0.0, 0.0, -0.25]\n\
+         release = {release}\n",
+            release + end,
             stl.display()
         )
     };
@@ -208,7 +211,7 @@ fn neutral_body_drift(method: &str, end: f64) -> f64 {
     let mut s = Solver::new(&case, &p).unwrap();
     let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&case, &s).unwrap())];
     let mut worst: f64 = 0.0;
-    while s.time < end {
+    while s.time < release + end {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
         let rows = &effects[0].tables()[0].rows;
         let z = rows.last().unwrap()[COLUMNS.iter().position(|c| *c == "z_m").unwrap()];
@@ -222,13 +225,15 @@ fn neutral_body_drift(method: &str, end: f64) -> f64 {
 /// Measured (2026-12-16, dp 0.01 m), largest excursion: mDBC 7.8 mm, DBC 3.3 mm (with the mass
 /// of rho0 V, 14 and 10 mm; mDBC 2.2 mm while its mirrored velocity entered continuity). The tank's own spurious currents are the floor: without the body,
 /// the water where the body would be moves 1.7 mm in the same 2 s, and the water around the body
-/// moves with it. Kept out of the suite until the still tank is stiller
-/// (`cargo test -- --ignored`).
+/// moves with it. Released after 1 s held (`neutral_body_drift("mdbc", 1.0, 2.0)`), into the
+/// settled tank, it drifts more, not less: 15.0 mm (DBC 4.6 mm), so the start-up is not the
+/// cause but a steady imbalance of about 1.5e-3 of its weight (docs/validation.md). Kept out of
+/// the suite until it is found (`cargo test -- --ignored`).
 #[test]
 #[ignore = "fails: the body drifts 7.8 mm in 2 s (mDBC), the criterion is 1 mm; the water alone moves 1.7 mm"]
 fn a_neutrally_buoyant_body_stays_put() {
-    let m = neutral_body_drift("mdbc", 2.0);
-    let d = neutral_body_drift("dbc", 2.0);
+    let m = neutral_body_drift("mdbc", 0.0, 2.0);
+    let d = neutral_body_drift("dbc", 0.0, 2.0);
     eprintln!("drift over 2 s: mDBC {m:.5} m, DBC {d:.5} m");
     assert!(m < 0.001, "mDBC: the body drifted {m:.5} m");
 }

@@ -16,6 +16,9 @@
 //! fluid's loads are. With `symmetry_y0` only the y >= 0 half's particles exist: the loads are
 //! doubled (docs/cases.md); the symmetry forbids sway, roll and yaw, whose loads cancel.
 //!
+//! A body may be held where it starts until its `release` time, so that it is let go into water
+//! that has settled around it; its loads are written meanwhile.
+//!
 //! A body may also carry a constant external force (`force`), and a body with a prescribed
 //! motion (`motion`, a CSV of CG position and Euler angles against time) follows it instead of
 //! its loads: at t + dt/2 in the predictor, at t + dt in the corrector, with the velocity and
@@ -54,6 +57,8 @@ struct Body {
     free_ang: Vector3<f64>,
     /// Constant external force [N].
     force: Vector3<f64>,
+    /// Held until this time [s] (the case's `release`).
+    release: f64,
     prescribed: Option<PrescribedMotion>,
     now: Motion,
     /// At the start of the step.
@@ -133,6 +138,7 @@ impl RigidBodies {
                     free_lin,
                     free_ang,
                     force: Vector3::from(b.force),
+                    release: b.release,
                     prescribed,
                     now,
                     start: now,
@@ -182,11 +188,16 @@ impl RigidBodies {
         v.body_loads(&self.centres, &mut self.loads);
         let (g, f) = (self.gravity, self.load_factor);
         self.acc.clear();
+        let time = v.time;
         let acc = self.bodies.iter_mut().zip(&self.loads).map(|(b, l)| {
             b.load = BodyLoad {
                 force: l.force.map(|c| f * c),
                 moment: l.moment.map(|c| f * c),
             };
+            // Held until its release: the loads are still summed and written.
+            if time < b.release {
+                return (Vector3::zeros(), Vector3::zeros());
+            }
             let force = Vector3::from(b.load.force) + b.mass * g + b.force;
             let a = (force / b.mass).component_mul(&b.free_lin);
             let r = b.now.q.to_rotation_matrix();
