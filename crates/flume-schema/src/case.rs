@@ -389,7 +389,7 @@ pub struct Outlet {
 }
 
 /// Relaxation zone: a half-bell weight C(x; psi, beta) rising from `from` to its maximum at `to`,
-/// blending the velocity towards the steady current.
+/// blending the velocity towards the steady current (sph's effects/relaxation.rs).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Relaxation {
@@ -399,6 +399,13 @@ pub struct Relaxation {
     pub psi: f64,
     #[serde(default = "d_beta")]
     pub beta: f64,
+    /// Relaxation rate at the weight's peak [1/s]: a step blends C min(1, rate dt) of the way
+    /// to the target (DualSPHysics's `coefdt`, 1000 by default there too).
+    #[serde(default = "d_relax_rate")]
+    pub rate: f64,
+}
+fn d_relax_rate() -> f64 {
+    1000.0
 }
 fn d_psi() -> f64 {
     0.1
@@ -1214,6 +1221,20 @@ impl Case {
                 ));
             }
         }
+        if (self.inlet.is_some() || self.outlet.is_some())
+            && self
+                .walls
+                .as_ref()
+                .is_some_and(|w| w.method == BoundaryMethod::Dbc)
+        {
+            // A DBC wall particle by an open end sees the flow from one side only: its density
+            // (integrated by continuity) grows until the run stops (measured: the bottom's last
+            // column under a 1 m/s outlet left the density band within 0.1 s).
+            return Err(issue(
+                "walls.method",
+                "= \"dbc\": open boundaries need mDBC walls (\"mdbc\"): a DBC wall particle by an open end sees the flow from one side only and its density grows without bound",
+            ));
+        }
         if let Some(r) = &self.relaxation {
             let x = self.domain.x;
             if !(r.from < r.to) || r.from < x[0] || r.to > x[1] {
@@ -1227,6 +1248,7 @@ impl Case {
             }
             in_range("relaxation.psi", r.psi, 1e-3, 1.0)?;
             in_range("relaxation.beta", r.beta, 0.1, 50.0)?;
+            in_range("relaxation.rate", r.rate, 1e-3, 1e6)?;
         }
         Ok(())
     }

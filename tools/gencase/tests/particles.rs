@@ -308,7 +308,7 @@ fn open_boundaries_tag_buffers_and_symmetry_makes_half() {
     let case = tank(
         3,
         "symmetry_y0 = true\n",
-        "[current]\nu0 = 1.0\n[inlet]\nlength = 0.1\n[outlet]\nlength = 0.12\n[walls]\nsides = [\"bottom\"]\n",
+        "[current]\nu0 = 1.0\n[inlet]\nlength = 0.1\n[outlet]\nlength = 0.12\n[walls]\nsides = [\"bottom\"]\nmethod = \"mdbc\"\n",
     );
     let scene = gencase::scene::build(&case, &[]).unwrap();
     let set = &scene.particles;

@@ -392,6 +392,17 @@ fn candidates<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     let [ax, ay, az, drho, mu, count] = acc;
     for j in 0..len {
         let (xj, yj, zj) = (xs[j], ys[j], zs[j]);
+        // The candidate ranges follow the block's bounding box by whole cells, so many
+        // candidates lie outside every lane's support; they come in runs along a row, so this
+        // branch predicts well and skips their pair terms (which would all be zero).
+        let mut near = f32::MAX;
+        for l in 0..LANES {
+            let d = [xi[l] - xj, if D3 { yi[l] - yj } else { 0.0 }, zi[l] - zj];
+            near = near.min(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        }
+        if near >= sc.support2 {
+            continue;
+        }
         let (vxj, vyj, vzj) = (vxs[j], vys[j], vzs[j]);
         let oj = if OFF {
             [oxs[j], oys[j], ozs[j]]

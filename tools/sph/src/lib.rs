@@ -159,7 +159,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     }
     let mut solver = Solver::new(&case, &initial).with_context(|| pfile.display().to_string())?;
     let fingerprint = Fingerprint::of(&case, &initial);
-    let mut effects = effects::assemble(&case, &solver)?;
+    let mut effects = effects::assemble(&case, &solver, dir)?;
     solver.name_effects(&effects);
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
@@ -238,7 +238,12 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let (t_begin, ps_begin) = (solver.time, particle_steps);
     let note_every = (end - t_begin) / 50.0;
     let mut next_note = t_begin + note_every;
-    let log = |solver: &Solver, status: &str, particle_steps: f64, wall: f64| -> Result<()> {
+    let log = |solver: &Solver,
+               effects: &[Box<dyn effects::Effect>],
+               status: &str,
+               particle_steps: f64,
+               wall: f64|
+     -> Result<()> {
         output::write_run_log(
             &dir.join("run.csv"),
             &RunLog {
@@ -248,6 +253,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 particles_initial: initial.len(),
                 particle_steps,
                 wall,
+                totals: effects.iter().flat_map(|e| e.totals()).collect(),
             },
             solver,
         )
@@ -338,7 +344,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         output::write_snapshot(dir, "snap_blowup", &solver, true)?;
         eprintln!("sph: {b}; wrote {}", dir.join("snap_blowup.vtk").display());
     }
-    log(&solver, status, particle_steps, wall)?;
+    log(&solver, &effects, status, particle_steps, wall)?;
     eprintln!(
         "sph: {status} at t = {:.6} s after {} steps in {:.1} s: {:.3e} particle-steps/s, {} particles ({} removed)",
         solver.time,

@@ -40,6 +40,12 @@
 //! and mDBC particles are not integrated in density (their density is this, every evaluation).
 //! Boundary particles go in blocks of LANES consecutive ones of one row and class, as in the pair
 //! loop, with their ghosts' bounding box searched for fluid-phase candidates.
+//!
+//! The open boundaries' buffer particles (effects/open_boundary.rs, Tafuni et al. 2018) take
+//! their density the same way: the ghost node mirrored across the buffer's inner plane
+//! (x_g = 2 x_plane - x), the interpolation over the fluid particles only (a buffer's own
+//! particles hold last evaluation's values), the extrapolation back and the clamp at rho0 as for
+//! a wall. Their velocity is the effect's (imposed), so they get no viscous offset.
 
 use crate::forces::{self, LANES, Scheme, Work};
 use crate::grid::Grid;
@@ -125,22 +131,28 @@ pub struct Mdbc {
     wall_free: [[bool; 2]; 3],
     /// Per body: None for DBC, else its slip.
     bodies: Vec<Option<Slip>>,
-    /// Half a particle spacing: a wall particle lies beyond its surface point by at least this
-    /// along each axis whose side it belongs to.
-    half_dp: f64,
+    /// A quarter of the spacing: a wall particle lies beyond its surface point by at least dp / 2
+    /// along each axis whose side it belongs to (its first layer by exactly dp / 2, which a test
+    /// against dp / 2 itself decided by rounding: the first layer of a free-slip wall was taken
+    /// as no-slip until 2026-12-16), and by nothing along the others.
+    side_tol: f64,
     rho0: f64,
     blocks: Vec<Block>,
     ghosts: Vec<[Ghost; LANES]>,
     /// Per mDBC particle (state index): its interaction velocity minus its own, from the last
     /// `apply`, which `reuse` adds to the particle's velocity at the corrector's evaluation.
     offsets: Vec<(u32, [f32; 3])>,
+    /// The inner planes x = const of the inlet and the outlet buffer, where the case has them.
+    planes: [Option<f64>; 2],
     pub counts: GhostCounts,
 }
 
 impl Mdbc {
-    /// The case's mDBC boundaries, or None where every boundary is DBC (nothing to run).
+    /// The case's mDBC boundaries and open-boundary buffers, or None where every boundary is DBC
+    /// and there is no buffer (nothing to run).
     pub fn new(case: &Case, dp: f64) -> Option<Mdbc> {
-        if !case.uses_mdbc() {
+        let planes = crate::effects::open_boundary::planes(case, dp);
+        if !case.uses_mdbc() && planes.iter().all(Option::is_none) {
             return None;
         }
         let walls = case
@@ -168,11 +180,12 @@ impl Mdbc {
             walls,
             wall_free,
             bodies,
-            half_dp: 0.5 * dp,
+            side_tol: 0.25 * dp,
             rho0: case.fluid.rho0,
             blocks: Vec::new(),
             ghosts: Vec::new(),
             offsets: Vec::new(),
+            planes,
             counts: GhostCounts::default(),
         })
     }
@@ -185,6 +198,32 @@ impl Mdbc {
             Role::Wall => self.walls,
             Role::Body => self.bodies.get(body as usize).is_some_and(|b| b.is_some()),
             _ => false,
+        }
+    }
+
+    /// Whether particle of this role takes a ghost node (mDBC particles and buffers).
+    #[inline]
+    fn mirrored(&self, role: Role, body: u16) -> bool {
+        match role {
+            Role::InletBuffer => self.planes[0].is_some(),
+            Role::OutletBuffer => self.planes[1].is_some(),
+            _ => self.covers(role, body),
+        }
+    }
+
+    /// Particle i's ghost node (absolute coordinates): across its surface point for a wall or a
+    /// body, across its buffer's inner plane for a buffer particle.
+    #[inline]
+    fn ghost_of(&self, s: &State, i: usize) -> [f64; 3] {
+        let r = [s.x[i], s.y[i], s.z[i]];
+        let plane = match s.role[i] {
+            Role::InletBuffer => self.planes[0],
+            Role::OutletBuffer => self.planes[1],
+            _ => None,
+        };
+        match plane {
+            Some(xp) => [2.0 * xp - r[0], r[1], r[2]],
+            None => std::array::from_fn(|a| 2.0 * s.surface[i][a] - r[a]),
         }
     }
 
@@ -205,9 +244,9 @@ impl Mdbc {
             if k == 1 && !dim3 {
                 continue;
             }
-            let side = if p[k] < q[k] - self.half_dp {
+            let side = if p[k] < q[k] - self.side_tol {
                 0
-            } else if p[k] > q[k] + self.half_dp {
+            } else if p[k] > q[k] + self.side_tol {
                 1
             } else {
                 continue;
@@ -265,18 +304,22 @@ impl Mdbc {
                     GhostKind::Dry => counts.dry += 1,
                 }
                 let k = blk.begin as usize + l;
-                let own = [work.vx[k], work.vy[k], work.vz[k]];
                 let i = grid.order[k];
-                self.offsets
-                    .push((i, std::array::from_fn(|a| ghost.v[a] - own[a])));
                 let rho = ghost.rho as f32;
                 work.rho[k] = rho;
                 work.p[k] = tait(rho, rho0, b, gamma);
                 work.inv_rho[k] = 1.0 / rho;
+                state.rho[i as usize] = ghost.rho;
+                if work.role[k].fluid_phase() {
+                    // A buffer particle: its velocity is imposed, no offset.
+                    continue;
+                }
+                let own = [work.vx[k], work.vy[k], work.vz[k]];
+                self.offsets
+                    .push((i, std::array::from_fn(|a| ghost.v[a] - own[a])));
                 work.ox[k] = ghost.v[0] - own[0];
                 work.oy[k] = ghost.v[1] - own[1];
                 work.oz[k] = ghost.v[2] - own[2];
-                state.rho[i as usize] = ghost.rho;
             }
         }
         self.counts = counts;
@@ -296,23 +339,27 @@ impl Mdbc {
         }
     }
 
-    /// Blocks of up to LANES consecutive sorted particles of one row and one solid class that
-    /// has an mDBC particle.
+    /// Blocks of up to LANES consecutive sorted particles of one row and one class that has an
+    /// mDBC particle or a buffer with a plane.
     fn cut_blocks(&mut self, g: &Grid, w: &Work) {
         self.blocks.clear();
         let classes = g.classes;
         let last = g.n[0] - 1;
         for row in 0..g.rows() {
-            for c in classes.fluid_phase..classes.count {
+            for c in 0..classes.count {
                 let role = classes.role[c];
-                if role == Role::Wall && !self.walls {
-                    continue;
-                }
-                if role == Role::Body && self.bodies.iter().all(|b| b.is_none()) {
+                let wanted = match role {
+                    Role::Fluid => false,
+                    Role::InletBuffer => self.planes[0].is_some(),
+                    Role::OutletBuffer => self.planes[1].is_some(),
+                    Role::Wall => self.walls,
+                    Role::Body => self.bodies.iter().any(|b| b.is_some()),
+                };
+                if !wanted {
                     continue;
                 }
                 let (lo, hi) = g.span(row, c, 0, last);
-                debug_assert!(w.role[lo..hi].iter().all(|r| r.is_solid()));
+                debug_assert!(w.role[lo..hi].iter().all(|&r| r == role));
                 self.blocks
                     .extend(forces::cut(lo, hi).map(|(begin, len)| Block { begin, len }));
             }
@@ -335,14 +382,13 @@ impl Mdbc {
         for l in 0..b.len as usize {
             let k = begin + l;
             let i = g.order[k] as usize;
-            if !self.covers(s.role[i], s.body[i]) {
+            if !self.mirrored(s.role[i], s.body[i]) {
                 continue;
             }
             active[l] = true;
-            let r = [w.x[k], w.y[k], w.z[k]];
+            let ghost = self.ghost_of(s, i);
             for (a, col) in gx.iter_mut().enumerate() {
-                let surf = (s.surface[i][a] - g.lo[a]) as f32;
-                col[l] = 2.0 * surf - r[a];
+                col[l] = (ghost[a] - g.lo[a]) as f32;
             }
             first.get_or_insert(l);
         }
@@ -366,7 +412,15 @@ impl Mdbc {
         }
         let mut acc = [[0.0f32; LANES]; NS];
         let rho0 = self.rho0 as f32;
-        forces::candidate_ranges::<D3>(g, sc.support2, lo, hi, g.classes.fluid_phase, |a, e| {
+        // A buffer's ghosts see the fluid only (class 0 where there is fluid); a wall's or a
+        // body's, the whole fluid phase (the buffers stand for the water beyond the domain).
+        let buffer = w.role[begin].fluid_phase();
+        let searched = if buffer {
+            usize::from(g.classes.role[0] == Role::Fluid)
+        } else {
+            g.classes.fluid_phase
+        };
+        forces::candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e| {
             sums::<D3>(sc, w, a, e, &gx, rho0, &mut acc)
         });
         std::array::from_fn(|l| {
@@ -377,12 +431,16 @@ impl Mdbc {
             let i = g.order[k] as usize;
             let sums: [f32; NS] = std::array::from_fn(|m| acc[m][l]);
             let own_v = [w.vx[k], w.vy[k], w.vz[k]];
-            // r - r_g = 2 (r - s).
             let r = [s.x[i], s.y[i], s.z[i]];
-            let back: [f64; 3] = std::array::from_fn(|a| 2.0 * (r[a] - s.surface[i][a]));
+            let ghost = self.ghost_of(s, i);
+            let back: [f64; 3] = std::array::from_fn(|a| r[a] - ghost[a]);
             let (kind, drho, grad, vg) = solve::<D3>(&sums);
             let (rho, v) = match kind {
                 GhostKind::Dry => (self.rho0, own_v),
+                _ if buffer => {
+                    let ext: f64 = (0..3).map(|a| back[a] * grad[a]).sum();
+                    ((self.rho0 + drho + ext).max(self.rho0), own_v)
+                }
                 _ => {
                     let ext: f64 = (0..3).map(|a| back[a] * grad[a]).sum();
                     let rho = (self.rho0 + drho + ext).max(self.rho0);
@@ -422,6 +480,23 @@ fn sums<const D3: bool>(
     assert!(ms.len() == len && irs.len() == len);
     let g = -sc.fac;
     for j in 0..len {
+        // The candidate ranges follow the lanes' bounding box by whole cells: about half their
+        // candidates lie outside every lane's support, and skipping those (contiguous runs along
+        // a row, so the branch predicts well) saves their twenty sums.
+        let mut r2s = [0.0f32; LANES];
+        let mut near = f32::MAX;
+        for l in 0..LANES {
+            let d = [
+                xs[j] - gx[0][l],
+                if D3 { ys[j] - gx[1][l] } else { 0.0 },
+                zs[j] - gx[2][l],
+            ];
+            r2s[l] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            near = near.min(r2s[l]);
+        }
+        if near >= sc.support2 {
+            continue;
+        }
         let vol = ms[j] * irs[j];
         let drho = rhos[j] - rho0;
         let v = [vxs[j], vys[j], vzs[j]];
@@ -431,8 +506,7 @@ fn sums<const D3: bool>(
                 if D3 { ys[j] - gx[1][l] } else { 0.0 },
                 zs[j] - gx[2][l],
             ];
-            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let q = r2.sqrt() * sc.inv_h;
+            let q = r2s[l].sqrt() * sc.inv_h;
             let t = 1.0 - 0.5 * q;
             let t = if t > 0.0 { t } else { 0.0 };
             let t3 = t * t * t;

@@ -194,6 +194,8 @@ pub struct RunLog<'a> {
     pub particles_initial: usize,
     pub particle_steps: f64,
     pub wall: f64,
+    /// The effects' totals (open boundaries: crossings and the mass balance).
+    pub totals: Vec<(String, String)>,
 }
 
 pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
@@ -251,6 +253,7 @@ pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
         f.push((format!("time_{name}_s"), format!("{secs:.4}")));
         f.push((format!("share_{name}"), format!("{share:.4}")));
     }
+    f.extend(log.totals.iter().cloned());
     let refs: Vec<(&str, String)> = f.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     flume_schema::csvio::write_record(path, &refs)
         .with_context(|| format!("writing {}", path.display()))

@@ -29,6 +29,33 @@ fn folder(root: &Path, name: &str) -> (PathBuf, PathBuf) {
     (case_path, dir)
 }
 
+/// The case `text` written as `root/file` and two run folders a and b with its particles.
+fn twin_folders(
+    root: &Path,
+    file: &str,
+    text: &str,
+    particles: impl Fn(&Case) -> ParticleSet,
+) -> (PathBuf, PathBuf, PathBuf) {
+    let case_path = root.join(file);
+    std::fs::write(&case_path, text).unwrap();
+    let set = particles(&Case::load(&case_path).unwrap());
+    let (a, b) = (root.join("a"), root.join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+        set.write_bin(&d.join("particles.bin")).unwrap();
+    }
+    (case_path, a, b)
+}
+
+/// Fails with the run's messages unless it succeeded.
+fn ok(run: Output) {
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 fn sph(case: &Path, dir: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_sph"))
         .arg(case)
@@ -204,8 +231,9 @@ fn refuses_effects_it_does_not_have_and_mismatched_particles() {
     let run = sph(&case, &dir, &["--dp", "0.02"]);
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("run gencase again"));
-    let case4 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/flume2d_case4.toml");
-    let run = sph(&case4, &dir, &[]);
+    // Periodic y is not there yet.
+    let case1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/case1.toml");
+    let run = sph(&case1, &dir, &[]);
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("does not implement yet"), "{err}");
@@ -320,22 +348,9 @@ fn a_floating_body_writes_its_series_and_resumes_bitwise() {
                 [[body]]\nname = \"box\"\nstl = \"box.stl\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
                 inertia = [1.0, 0.05, 1.0]\ndof = [\"heave\", \"pitch\"]\nposition = [0.0, 0.0, 0.01]\n\
                 rotation = [0.0, 0.05, 0.0]\n";
-    let case_path = root.path().join("float.toml");
-    std::fs::write(&case_path, text).unwrap();
-    let case = Case::load(&case_path).unwrap();
-    let set = common::particles_with_body(&case, &stl);
-    let (a, b) = (root.path().join("a"), root.path().join("b"));
-    for d in [&a, &b] {
-        std::fs::create_dir_all(d).unwrap();
-        set.write_bin(&d.join("particles.bin")).unwrap();
-    }
-    let ok = |run: Output| {
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
-    };
+    let (case_path, a, b) = twin_folders(root.path(), "float.toml", text, |case| {
+        common::particles_with_body(case, &stl)
+    });
     ok(sph(&case_path, &a, &["--max-steps", "60"]));
     ok(sph(&case_path, &b, &["--max-steps", "25"]));
     ok(sph(&case_path, &b, &["--max-steps", "60", "--resume"]));
@@ -362,4 +377,34 @@ fn a_floating_body_writes_its_series_and_resumes_bitwise() {
         "{:?}",
         log.rows
     );
+}
+
+#[test]
+fn an_open_flume_resumes_bitwise_with_its_mass_balance() {
+    // Particles created, turned fluid and removed between the two halves: the checkpoint holds
+    // the id counter, the tally and the mass series.
+    let root = tempfile::tempdir().unwrap();
+    let text = "version = 1\nname = \"open\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.5\n\
+                [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 0.6]\nz = [-0.2, 0.1]\n[time]\nend = 1.0\n\
+                [output]\ngauge_interval = 0.002\n[walls]\nsides = [\"bottom\"]\nmethod = \"mdbc\"\n\
+                [current]\nu0 = 2.0\n[inlet]\nlength = 0.1\n[outlet]\nlength = 0.1\n";
+    let (case_path, a, b) = twin_folders(root.path(), "open.toml", text, common::particles);
+    ok(sph(&case_path, &a, &["--max-steps", "300"]));
+    ok(sph(&case_path, &b, &["--max-steps", "130"]));
+    ok(sph(&case_path, &b, &["--max-steps", "300", "--resume"]));
+    let (ca, cb) = (
+        Checkpoint::read(&a.join("checkpoint.bin")).unwrap(),
+        Checkpoint::read(&b.join("checkpoint.bin")).unwrap(),
+    );
+    assert_eq!(ca.state, cb.state, "bitwise the same particles");
+    assert_eq!(
+        std::fs::read(a.join("mass.csv")).unwrap(),
+        std::fs::read(b.join("mass.csv")).unwrap()
+    );
+    let log = flume_schema::csvio::Table::read(&a.join("run.csv")).unwrap();
+    let entered = log.f64_column("open_entered").unwrap()[0];
+    assert!(entered > 20.0, "{entered} particles entered");
+    assert_eq!(log.f64_column("open_imbalance_kg").unwrap()[0], 0.0);
+    let mass = flume_schema::csvio::Table::read(&a.join("mass.csv")).unwrap();
+    assert!(mass.rows.len() > 10);
 }

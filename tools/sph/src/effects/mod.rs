@@ -10,6 +10,8 @@
 //! created, removed or given another role, which the solver does between steps).
 
 pub mod gauges;
+pub mod open_boundary;
+pub mod relaxation;
 pub mod rigid_body;
 pub mod sponge;
 
@@ -17,6 +19,7 @@ use crate::hooks::{Changes, StepView};
 use crate::solver::Solver;
 use anyhow::{Result, bail};
 use flume_schema::Case;
+use std::path::Path;
 
 /// What an effect keeps across a checkpoint: its table rows and scalars (next sample time, ...).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -48,6 +51,10 @@ pub trait Effect: Send {
     fn before_corrector(&mut self, _step: &mut StepView<'_>) {}
     /// After each complete step (and its checks): sample the state, ask for changes.
     fn after_step(&mut self, _solver: &Solver, _changes: &mut Changes) {}
+    /// Totals for the run log (name, value).
+    fn totals(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
 }
 
 /// A clear refusal of a scene with an effect the solver does not have yet; run it before
@@ -59,12 +66,6 @@ pub fn refuse_missing(case: &Case) -> Result<()> {
             case.path.display()
         )
     };
-    if case.inlet.is_some() || case.outlet.is_some() {
-        missing("open boundaries (inlet, outlet)", "open-boundary issue")?;
-    }
-    if case.relaxation.is_some() {
-        missing("a relaxation zone", "open-boundary issue")?;
-    }
     if case.periodic_y || case.symmetry_y0 {
         missing("periodic or symmetric y boundaries", "periodicity issue")?;
     }
@@ -72,13 +73,23 @@ pub fn refuse_missing(case: &Case) -> Result<()> {
 }
 
 /// The effects of a scene, in the order their hooks run: bodies first (they move their
-/// particles), then sponges (they change accelerations), then the gauges (they sample).
-/// The caller has refused the missing effects first (`refuse_missing`, before reading the
-/// particles).
-pub fn assemble(case: &Case, solver: &Solver) -> Result<Vec<Box<dyn Effect>>> {
+/// particles), then the open boundaries (they impose the buffers' velocities), then the
+/// relaxation zone (it blends the fluid's velocity), then sponges
+/// (they change accelerations), then the gauges (they sample). `dir` is the run folder (the
+/// inlet grid is read from it). The caller has refused the missing effects first
+/// (`refuse_missing`, before reading the particles).
+pub fn assemble(case: &Case, solver: &Solver, dir: &Path) -> Result<Vec<Box<dyn Effect>>> {
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
     if !case.body.is_empty() {
         effects.push(Box::new(rigid_body::RigidBodies::new(case, solver)?));
+    }
+    if case.inlet.is_some() || case.outlet.is_some() {
+        effects.push(Box::new(open_boundary::OpenBoundaries::new(
+            case, solver, dir,
+        )?));
+    }
+    if case.relaxation.is_some() {
+        effects.push(Box::new(relaxation::RelaxationZone::new(case)));
     }
     if !case.sponge.is_empty() {
         effects.push(Box::new(sponge::Sponges::new(case)));

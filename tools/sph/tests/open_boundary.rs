@@ -1,0 +1,134 @@
+//! Open boundaries (effects/open_boundary.rs): a uniform current through an open 2D flume.
+
+mod common;
+
+use common::case;
+use flume_schema::Case;
+use sph::effects;
+use sph::roles::Role;
+use sph::solver::Solver;
+
+/// A 2D flume `length` long and 0.3 m deep, mDBC bottom (free-slip: no boundary layer, so the
+/// current is uniform in theory), inlet and outlet 0.1 m deep, the current u0, no wave.
+pub fn current_text(length: f64, dp: f64, u0: f64, end: f64) -> String {
+    format!(
+        "version = 1\nname = \"current2d\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = 1.5\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.01\n[domain]\nx = [0.0, {length}]\nz = [-0.3, 0.1]\n\
+         [time]\nend = {end}\n[output]\ngauge_interval = 0.05\n\
+         [walls]\nsides = [\"bottom\"]\nmethod = \"mdbc\"\nfree_slip = [\"bottom\"]\n\
+         [current]\nu0 = {u0}\n[inlet]\nlength = 0.1\n[outlet]\nlength = 0.1\n"
+    )
+}
+
+fn count(s: &Solver, r: Role) -> usize {
+    s.state.role.iter().filter(|&&x| x == r).count()
+}
+
+#[test]
+fn a_uniform_current_flows_through_the_open_flume_and_the_mass_balances() {
+    // 4 s: the water crosses the flume 2.7 times, and a surface disturbance from either end
+    // (sqrt(g d) = 1.7 m/s against and with the current) crosses it at least twice.
+    let (u0, end, dp) = (1.0, 4.0, 0.02);
+    let c = case(&current_text(1.5, dp, u0, end));
+    let p = common::particles(&c);
+    let dir = std::env::temp_dir();
+    let mut s = Solver::new(&c, &p).unwrap();
+    let mut fx = effects::assemble(&c, &s, &dir).unwrap();
+    let fluid0 = count(&s, Role::Fluid);
+    let (inlet0, outlet0) = (count(&s, Role::InletBuffer), count(&s, Role::OutletBuffer));
+    let h = c.h();
+    // The count's mean over each 0.1 s: the inlet's columns (15 particles, 1.5 % of the fluid)
+    // turn fluid all at once every dp / U0 = 0.02 s, the outlet takes particles one by one as
+    // they arrive, so the count at one step jumps by up to a column.
+    let (mut worst_count, mut window, mut sum, mut spent) = (0.0f64, 0.1, 0.0, 0.0);
+    sph::on_pool(|| {
+        while s.time < end {
+            let dt = s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
+            sum += count(&s, Role::Fluid) as f64 * dt;
+            spent += dt;
+            if s.time >= window {
+                worst_count = worst_count.max((sum / spent / fluid0 as f64 - 1.0).abs());
+                (window, sum, spent) = (window + 0.1, 0.0, 0.0);
+            }
+        }
+    });
+    assert!(worst_count < 0.01, "fluid count off by {worst_count}");
+    // The inlet's column is renewed one for one, and the outlet's keeps its size within a
+    // column of 15.
+    assert_eq!(count(&s, Role::InletBuffer), inlet0);
+    let outlet1 = count(&s, Role::OutletBuffer) as f64;
+    assert!(
+        (outlet1 - outlet0 as f64).abs() <= 15.0,
+        "{outlet0} -> {outlet1}"
+    );
+    // Velocity within 2 % of U0 over the flume between the buffers, outside the bottom's
+    // kernel (a free-slip wall: no boundary layer) and the surface's.
+    let st = &s.state;
+    let (x_in, x_out) = (0.1, 1.4);
+    let (mut worst_u, mut worst_w, mut n) = (0.0f64, 0.0f64, 0);
+    for i in 0..st.len() {
+        let (x, z) = (st.x[i], st.z[i]);
+        if st.role[i] != Role::Fluid || x < x_in || x > x_out || z < -0.3 + 2.0 * h || z > -dp {
+            continue;
+        }
+        worst_u = worst_u.max((st.vx[i] as f64 - u0).abs() / u0);
+        worst_w = worst_w.max((st.vz[i] as f64).abs() / u0);
+        n += 1;
+    }
+    eprintln!(
+        "uniform current: count off by {worst_count:.4} (0.1 s means), |u - U0| / U0 up to {worst_u:.4}, |w| / U0 up to {worst_w:.4} over {n} particles"
+    );
+    assert!(n > 200, "{n} particles measured");
+    assert!(worst_u < 0.02, "|u - U0| / U0 up to {worst_u}");
+    assert!(worst_w < 0.02, "|w| / U0 up to {worst_w}");
+    // The mass balance: every row of mass.csv, exactly (equal masses summed in f64).
+    let tables = fx[0].tables();
+    let t = &tables[0];
+    assert_eq!(t.file, "mass.csv");
+    let col = |name: &str| t.header.iter().position(|h| h == name).unwrap();
+    let (imb, fm, min) = (col("imbalance_kg"), col("fluid_mass_kg"), col("mass_in_kg"));
+    assert!(t.rows.len() >= 80, "{} rows", t.rows.len());
+    for r in t.rows {
+        assert_eq!(
+            r[imb], 0.0,
+            "imbalance at t = {}: {} of {}",
+            r[0], r[imb], r[fm]
+        );
+    }
+    // What came in: 2.7 flume lengths of water, U0 rho depth per second.
+    let last = t.rows.last().unwrap();
+    let expected = u0 * c.fluid.rho0 * 0.3 * last[0];
+    assert!(
+        (last[min] / expected - 1.0).abs() < 0.02,
+        "{} kg in against {expected}",
+        last[min]
+    );
+    let totals = fx[0].totals();
+    let total = |k: &str| totals.iter().find(|(n, _)| n == k).unwrap().1.clone();
+    assert_eq!(total("open_lost"), "0");
+    assert_eq!(total("open_created"), total("open_entered"));
+}
+
+#[test]
+fn open_boundaries_with_dbc_walls_or_a_short_buffer_are_refused() {
+    let ok = current_text(1.5, 0.02, 1.0, 1.0);
+    let refuse = |text: String, what: &str| {
+        let e = Case::from_str_at(&text, std::path::Path::new("c.toml"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(what), "{e}");
+    };
+    refuse(
+        ok.replace("method = \"mdbc\"\nfree_slip = [\"bottom\"]\n", ""),
+        "walls.method",
+    );
+    refuse(
+        ok.replace("[inlet]\nlength = 0.1", "[inlet]\nlength = 0.05"),
+        "inlet.length",
+    );
+    refuse(
+        ok.replace("[outlet]\nlength = 0.1", "[outlet]\nlength = 0.05"),
+        "outlet.length",
+    );
+}
