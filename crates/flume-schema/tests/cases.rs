@@ -326,20 +326,12 @@ fn c0_covers_a_collapsing_columns_front() {
 
 #[test]
 fn free_slip_walls_must_be_mdbc_walls_the_case_has() {
-    let t = replaced(
-        "method = \"mdbc\"",
-        "method = \"mdbc\"\nfree_slip = [\"x_max\"]",
-    );
+    // The shipped case slides on its bottom (the towing tank's frame).
+    let t = replaced("free_slip = [\"bottom\"]", "free_slip = [\"x_max\"]");
     expect_err(&t, "walls.free_slip", "not one of walls.sides", "free_slip");
-    let t = replaced(
-        "method = \"mdbc\"",
-        "method = \"dbc\"\nfree_slip = [\"bottom\"]",
-    );
+    let t = replaced("method = \"mdbc\"", "method = \"dbc\"");
     expect_err(&t, "walls.free_slip", "need method = \"mdbc\"", "free_slip");
-    let t = replaced(
-        "method = \"mdbc\"",
-        "method = \"mdbc\"\nfree_slip = [\"bottom\"]",
-    );
+    let t = replaced("free_slip = [\"bottom\"]", "free_slip = [\"bottom\"]");
     let c = try_text(&t).unwrap();
     assert_eq!(
         c.walls.unwrap().free_slip,

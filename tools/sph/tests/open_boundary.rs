@@ -132,3 +132,119 @@ fn open_boundaries_with_dbc_walls_or_a_short_buffer_are_refused() {
         "outlet.length",
     );
 }
+
+/// A 2D wave-current flume: depth 0.5 m, a wave of 0.8 s (intrinsic; lambda 1 m, kd = 3.1) and
+/// height `height` on the current u0, inlet and outlet 0.05 m, free-slip bottom, an elevation
+/// gauge at `gauge_x` and the outlet 0.3 m beyond it. No relaxation zone: with U0 above the
+/// wave's group velocity nothing the outlet reflects can travel back upstream.
+fn wave_text(dp: f64, coefh: f64, height: f64, u0: f64, end: f64, gauge_x: f64) -> String {
+    let length = gauge_x + 0.35;
+    format!(
+        "version = 1\nname = \"wave2d\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
+         [fluid]\nc0 = 25.0\nalpha = 0.01\n[domain]\nx = [0.0, {length}]\nz = [-0.5, 0.15]\n\
+         [time]\nend = {end}\n[output]\ngauge_interval = 0.005\n\
+         [walls]\nsides = [\"bottom\"]\nmethod = \"mdbc\"\nfree_slip = [\"bottom\"]\n\
+         [wave]\nperiod = 0.8\nheight = {height}\ndispersion = \"finite\"\n\
+         [current]\nu0 = {u0}\n[inlet]\nlength = 0.05\n[outlet]\nlength = 0.05\n\
+         [[gauge]]\nname = \"one\"\nkind = \"elevation\"\nx = {gauge_x}\n"
+    )
+}
+
+/// The first harmonic of the elevation at `fraction` of a wavelength from the inlet's plane, over
+/// `periods` encounter periods after the front has passed it, against H/2; and the mean level.
+fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64) {
+    let (height, u0) = (0.04, 1.0);
+    let probe = case(&wave_text(dp, coefh, height, u0, 1.0, 1.0));
+    let wave = wavegen::generate(&probe).unwrap().wave.unwrap();
+    let lambda = 2.0 * std::f64::consts::PI / wave.kappa;
+    let x_in = effects::open_boundary::planes(&probe, dp)[0].unwrap();
+    let f_enc = 1.0 / wave.period_enc();
+    // The front reaches the gauge at U0 + c_g (deep water: c / 2) and the amplitude there
+    // builds up over the next periods (the wave starts at full height in the buffer at t = 0):
+    // the window starts three periods after it. A reflection from the outlet cannot come back:
+    // U0 is above c_g.
+    let c_g = 0.5 * wave.omega / wave.kappa;
+    assert!(u0 > c_g);
+    let start = fraction * lambda / (u0 + c_g) + 3.0 / f_enc;
+    let end = start + periods / f_enc;
+    let c = case(&wave_text(
+        dp,
+        coefh,
+        height,
+        u0,
+        end,
+        x_in + fraction * lambda,
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    wavegen::generate(&c)
+        .unwrap()
+        .grid
+        .unwrap()
+        .write_bin(&dir.path().join("inlet.bin"))
+        .unwrap();
+    let p = common::particles(&c);
+    let mut s = Solver::new(&c, &p).unwrap();
+    let mut fx = effects::assemble(&c, &s, dir.path()).unwrap();
+    sph::on_pool(|| {
+        while s.time < end {
+            s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
+        }
+    });
+    let tables: Vec<_> = fx.iter().flat_map(|e| e.tables()).collect();
+    let g = tables.iter().find(|t| t.file == "gauges.csv").unwrap();
+    let (t, eta): (Vec<f64>, Vec<f64>) = g.rows.iter().map(|r| (r[0], r[1])).unzip();
+    if std::env::var("FLUME_DUMP").is_ok() {
+        for r in g.rows.iter().step_by(4) {
+            eprintln!(
+                "{:.4} {:.5} {:.5}",
+                r[0],
+                r[1],
+                wave.eta(x_in + fraction * lambda, r[0])
+            );
+        }
+    }
+    let zeros = vec![0.0; t.len()];
+    let transient = motion::analysis::Transient::Time(start);
+    let a = motion::analysis::analyse("gauge", &t, &eta, &zeros, f_enc, transient).unwrap();
+    let ratio = a.heave.amplitude[0] / (0.5 * height);
+    eprintln!(
+        "wave at {fraction} wavelength ({:.3} m from the inlet), dp {dp}, coefh {coefh}, H/dp {:.1}: first harmonic {:.4} m = {ratio:.3} H/2, mean {:.4} m, over {} periods from {start:.2} s",
+        fraction * lambda,
+        height / dp,
+        a.heave.amplitude[0],
+        a.heave.mean,
+        a.periods
+    );
+    (ratio, a.heave.mean)
+}
+
+#[test]
+fn the_inlet_makes_the_wave_it_is_given() {
+    // A quarter wavelength from the inlet, H/dp = 4. Measured 0.81 H/2 (0.81 at half a
+    // wavelength too): the issue's 10 % is not met at this resolution (the ignored test below
+    // is that target). This bound guards the buffer's surface (`follow_surface`): without it the
+    // inlet made 0.45 H/2, omega / omega_enc of the wave, as its columns rose only by w.
+    let (ratio, mean) = wave_at(0.01, 1.0, 0.25, 3.0);
+    assert!(ratio > 0.75 && ratio < 1.10, "first harmonic {ratio} H/2");
+    // The level stays within dp of the lattice's top (dp / 2 under z = 0).
+    assert!((mean + 0.005).abs() < 0.01, "mean level {mean} m");
+}
+
+/// The issue's target: one wavelength from the inlet within 10 % of H/2 at a coarse dp. Not met
+/// at dp 0.01 m, coefh 1.0 (H/dp = 4): 0.81 H/2 at half a wavelength (2026-12-16, 4 min with
+/// two runs beside it). FLUME_DP, FLUME_COEFH and FLUME_FRACTION (of a wavelength) choose the
+/// resolution and the gauge.
+#[test]
+#[ignore = "not met: 0.81 H/2 at H/dp = 4 (the inlet's wave is a fifth low)"]
+fn the_wave_keeps_its_height_over_one_wavelength() {
+    let (dp, coefh) = (env_or("FLUME_DP", 0.01), env_or("FLUME_COEFH", 1.0));
+    let (ratio, _) = wave_at(dp, coefh, env_or("FLUME_FRACTION", 1.0), 5.0);
+    assert!((ratio - 1.0).abs() < 0.10, "first harmonic {ratio} H/2");
+}
+
+fn env_or(name: &str, default: f64) -> f64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}

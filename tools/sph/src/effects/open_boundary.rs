@@ -194,6 +194,13 @@ pub struct OpenBoundaries {
     /// The outlet's imposed velocity (U0).
     u_out: f32,
     dim3: bool,
+    dp: f64,
+    /// y range of the inlet's columns (0, 0 in 2D) and their count along x and y.
+    y0: f64,
+    columns: [usize; 2],
+    /// Per column of the inlet buffer: its top particle's height and index (reused each step).
+    tops: Vec<(f64, usize)>,
+
     tally: Tally,
     /// Fluid mass at the start of the run [kg].
     mass0: f64,
@@ -244,6 +251,24 @@ impl OpenBoundaries {
             field: InletField::of(case, dir)?,
             u_out: case.current_u0() as f32,
             dim3: solver.dim3,
+            dp: solver.dp,
+            y0: if solver.dim3 {
+                case.domain.y.map_or(0.0, |y| y[0])
+            } else {
+                0.0
+            },
+            columns: [
+                (shift / solver.dp).round() as usize + 2,
+                if solver.dim3 {
+                    case.domain
+                        .y
+                        .map_or(1, |y| ((y[1] - y[0]) / solver.dp).ceil() as usize + 1)
+                } else {
+                    1
+                },
+            ],
+            tops: Vec::new(),
+
             tally: Tally::default(),
             mass0: fluid_mass(&solver.state),
             interval: case.output.gauge_interval,
@@ -299,6 +324,59 @@ impl OpenBoundaries {
                     v.vz[i] = 0.0;
                 }
                 _ => {}
+            }
+        }
+    }
+
+    /// Keeps the inlet buffer's surface on the field's: each column's top particle is removed
+    /// once it is dp / 2 above eta, and a particle is added a dp above it once eta is dp / 2 above
+    /// it (so the top stays within dp / 2 of eta - dp / 2, the lattice's own place under a flat
+    /// surface). The imposed velocity alone cannot do it: a column is renewed from the particles
+    /// that cross the plane, so its height at a fixed x follows the integral of w there, which is
+    /// eta times omega / omega_enc (0.56 in the test's wave, 0.41 in the paper's case 3), not eta.
+    fn follow_surface(&mut self, solver: &Solver, changes: &mut Changes) {
+        let Some((x0, p, _)) = self.inlet else {
+            return;
+        };
+        let s = &solver.state;
+        let (dp, t) = (self.dp, solver.time);
+        let [nx, ny] = self.columns;
+        self.tops.clear();
+        self.tops.resize(nx * ny, (f64::MIN, usize::MAX));
+        for i in 0..s.len() {
+            if s.role[i] != Role::InletBuffer || s.x[i] < x0 || s.x[i] >= p {
+                continue;
+            }
+            let ix = (((s.x[i] - x0) / dp) as usize).min(nx - 1);
+            let iy = (((s.y[i] - self.y0) / dp).max(0.0) as usize).min(ny - 1);
+            let top = &mut self.tops[iy * nx + ix];
+            if s.z[i] > top.0 {
+                *top = (s.z[i], i);
+            }
+        }
+        let tally = &mut self.tally;
+        // A margin of rounding: the lattice's top row lies dp / 2 under a flat surface to the
+        // last bit or two, and must stay as it is.
+        let margin = 1e-3 * dp;
+        for &(z, i) in &self.tops {
+            if i == usize::MAX {
+                continue;
+            }
+            let eta = self.field.eta(s.x[i], t);
+            if z > eta + 0.5 * dp + margin {
+                changes.remove(i);
+                tally.removed_buffer += 1;
+            } else if z + 0.5 * dp < eta - margin {
+                let zn = z + dp;
+                let (u, w) = self.field.velocity(s.x[i], zn, t);
+                changes.add(Particle::fluid(
+                    Role::InletBuffer,
+                    [s.x[i], s.y[i], zn],
+                    [u as f32, 0.0, w as f32],
+                    s.rho[i],
+                    s.mass[i],
+                ));
+                tally.created += 1;
             }
         }
     }
@@ -376,6 +454,7 @@ impl Effect for OpenBoundaries {
         if solver.time + 1e-12 >= self.next_sample {
             self.sample(solver);
         }
+        self.follow_surface(solver, changes);
         let s = &solver.state;
         let t = solver.time;
         let tally = &mut self.tally;
