@@ -201,14 +201,27 @@ impl Mdbc {
         }
     }
 
-    /// Whether particle of this role takes a ghost node (mDBC particles and buffers).
+    /// The inner plane of a buffer role's buffer (None for another role or a buffer the case
+    /// lacks).
+    #[inline]
+    fn plane(&self, role: Role) -> Option<f64> {
+        match role {
+            Role::InletBuffer => self.planes[0],
+            Role::OutletBuffer => self.planes[1],
+            _ => None,
+        }
+    }
+
+    /// Whether a particle of this role takes a ghost node (mDBC particles and buffers).
     #[inline]
     fn mirrored(&self, role: Role, body: u16) -> bool {
-        match role {
-            Role::InletBuffer => self.planes[0].is_some(),
-            Role::OutletBuffer => self.planes[1].is_some(),
-            _ => self.covers(role, body),
-        }
+        self.plane(role).is_some() || self.covers(role, body)
+    }
+
+    /// Whether some particle's velocity is mirrored for the viscous term (mDBC walls or bodies;
+    /// buffers impose theirs): without one, the pair loop needs no offsets.
+    pub fn mirrors_velocity(&self) -> bool {
+        self.walls || self.bodies.iter().any(Option::is_some)
     }
 
     /// Particle i's ghost node (absolute coordinates): across its surface point for a wall or a
@@ -216,12 +229,7 @@ impl Mdbc {
     #[inline]
     fn ghost_of(&self, s: &State, i: usize) -> [f64; 3] {
         let r = [s.x[i], s.y[i], s.z[i]];
-        let plane = match s.role[i] {
-            Role::InletBuffer => self.planes[0],
-            Role::OutletBuffer => self.planes[1],
-            _ => None,
-        };
-        match plane {
+        match self.plane(s.role[i]) {
             Some(xp) => [2.0 * xp - r[0], r[1], r[2]],
             None => std::array::from_fn(|a| 2.0 * s.surface[i][a] - r[a]),
         }
@@ -350,8 +358,7 @@ impl Mdbc {
                 let role = classes.role[c];
                 let wanted = match role {
                     Role::Fluid => false,
-                    Role::InletBuffer => self.planes[0].is_some(),
-                    Role::OutletBuffer => self.planes[1].is_some(),
+                    Role::InletBuffer | Role::OutletBuffer => self.plane(role).is_some(),
                     Role::Wall => self.walls,
                     Role::Body => self.bodies.iter().any(|b| b.is_some()),
                 };
@@ -435,25 +442,28 @@ impl Mdbc {
             let ghost = self.ghost_of(s, i);
             let back: [f64; 3] = std::array::from_fn(|a| r[a] - ghost[a]);
             let (kind, drho, grad, vg) = solve::<D3>(&sums);
-            let (rho, v) = match kind {
-                GhostKind::Dry => (self.rho0, own_v),
-                _ if buffer => {
-                    let ext: f64 = (0..3).map(|a| back[a] * grad[a]).sum();
-                    ((self.rho0 + drho + ext).max(self.rho0), own_v)
-                }
-                _ => {
-                    let ext: f64 = (0..3).map(|a| back[a] * grad[a]).sum();
-                    let rho = (self.rho0 + drho + ext).max(self.rho0);
-                    let n = s.normal[i];
-                    let v = match self.slip(s, i, D3) {
-                        Slip::NoSlip => std::array::from_fn(|a| 2.0 * own_v[a] - vg[a]),
-                        Slip::FreeSlip => {
-                            let un: f32 = (0..3).map(|a| (own_v[a] - vg[a]) * n[a]).sum();
-                            std::array::from_fn(|a| vg[a] + 2.0 * un * n[a])
-                        }
-                    };
-                    (rho, if D3 { v } else { [v[0], 0.0, v[2]] })
-                }
+            if kind == GhostKind::Dry {
+                return Ghost {
+                    kind,
+                    rho: self.rho0,
+                    v: own_v,
+                };
+            }
+            let ext: f64 = (0..3).map(|a| back[a] * grad[a]).sum();
+            let rho = (self.rho0 + drho + ext).max(self.rho0);
+            // A buffer keeps its imposed velocity.
+            let v = if buffer {
+                own_v
+            } else {
+                let n = s.normal[i];
+                let v = match self.slip(s, i, D3) {
+                    Slip::NoSlip => std::array::from_fn(|a| 2.0 * own_v[a] - vg[a]),
+                    Slip::FreeSlip => {
+                        let un: f32 = (0..3).map(|a| (own_v[a] - vg[a]) * n[a]).sum();
+                        std::array::from_fn(|a| vg[a] + 2.0 * un * n[a])
+                    }
+                };
+                if D3 { v } else { [v[0], 0.0, v[2]] }
             };
             Ghost { kind, rho, v }
         })

@@ -268,10 +268,12 @@ impl Solver {
         gather(&mut w.vx, order, |i| s.vx[i]);
         gather(&mut w.vy, order, |i| s.vy[i]);
         gather(&mut w.vz, order, |i| s.vz[i]);
-        // mDBC writes its particles' viscous offsets over these zeros.
+        // mDBC writes its particles' viscous offsets over these zeros; a scene whose only ghosts
+        // are the buffers' (velocity imposed) has none, and the pair loop runs without them.
+        let offsets = self.mdbc.as_ref().is_some_and(Mdbc::mirrors_velocity);
         for o in [&mut w.ox, &mut w.oy, &mut w.oz] {
             o.clear();
-            if self.mdbc.is_some() {
+            if offsets {
                 o.resize(n, 0.0);
             }
         }

@@ -41,16 +41,16 @@ use std::path::Path;
 pub fn planes(case: &Case, dp: f64) -> [Option<f64>; 2] {
     let x = case.domain.x;
     [
-        case.inlet
-            .as_ref()
-            .map(|i| x[0] + inlet_columns(i.length, dp) as f64 * dp),
+        inlet_shift(case, dp).map(|shift| x[0] + shift),
         case.outlet.as_ref().map(|o| x[1] - o.length),
     ]
 }
 
-/// Lattice columns in an inlet of this length: i with (i + 1/2) dp < length.
-fn inlet_columns(length: f64, dp: f64) -> usize {
-    (length / dp - 0.5 - 1e-9).ceil().max(0.0) as usize
+/// The inlet's renewal shift n dp, n the lattice columns in it (i with (i + 1/2) dp < length).
+fn inlet_shift(case: &Case, dp: f64) -> Option<f64> {
+    case.inlet
+        .as_ref()
+        .map(|i| (i.length / dp - 0.5 - 1e-9).ceil().max(0.0) * dp)
 }
 
 /// What the inlet imposes: velocity (u, w) at (x, z, t) and the surface eta(x, t).
@@ -105,6 +105,12 @@ impl InletField {
                 g.velocity_at(x, z, t).expect("clamped into the grid")
             }
         }
+    }
+
+    /// A new inlet buffer particle at `r`, moving with the field there at time t.
+    fn buffer_particle(&self, r: [f64; 3], t: f64, rho: f64, mass: f32) -> Particle {
+        let (u, w) = self.velocity(r[0], r[2], t);
+        Particle::fluid(Role::InletBuffer, r, [u as f32, 0.0, w as f32], rho, mass)
     }
 
     pub fn eta(&self, x: f64, t: f64) -> f64 {
@@ -193,14 +199,12 @@ pub struct OpenBoundaries {
     field: InletField,
     /// The outlet's imposed velocity (U0).
     u_out: f32,
-    dim3: bool,
     dp: f64,
     /// y range of the inlet's columns (0, 0 in 2D) and their count along x and y.
     y0: f64,
     columns: [usize; 2],
     /// Per column of the inlet buffer: its top particle's height and index (reused each step).
     tops: Vec<(f64, usize)>,
-
     tally: Tally,
     /// Fluid mass at the start of the run [kg].
     mass0: f64,
@@ -224,9 +228,7 @@ impl OpenBoundaries {
     pub fn new(case: &Case, solver: &Solver, dir: &Path) -> Result<OpenBoundaries> {
         let [pin, pout] = planes(case, solver.dp);
         let x = case.domain.x;
-        let shift = case.inlet.as_ref().map_or(0.0, |i| {
-            inlet_columns(i.length, solver.dp) as f64 * solver.dp
-        });
+        let shift = inlet_shift(case, solver.dp).unwrap_or(0.0);
         let header = [
             "time_s",
             "fluid_particles",
@@ -250,7 +252,6 @@ impl OpenBoundaries {
             outlet: pout.map(|p| (p, x[1])),
             field: InletField::of(case, dir)?,
             u_out: case.current_u0() as f32,
-            dim3: solver.dim3,
             dp: solver.dp,
             y0: if solver.dim3 {
                 case.domain.y.map_or(0.0, |y| y[0])
@@ -268,7 +269,6 @@ impl OpenBoundaries {
                 },
             ],
             tops: Vec::new(),
-
             tally: Tally::default(),
             mass0: fluid_mass(&solver.state),
             interval: case.output.gauge_interval,
@@ -367,21 +367,25 @@ impl OpenBoundaries {
                 changes.remove(i);
                 tally.removed_buffer += 1;
             } else if z + 0.5 * dp < eta - margin {
-                let zn = z + dp;
-                let (u, w) = self.field.velocity(s.x[i], zn, t);
-                changes.add(Particle::fluid(
-                    Role::InletBuffer,
-                    [s.x[i], s.y[i], zn],
-                    [u as f32, 0.0, w as f32],
-                    s.rho[i],
-                    s.mass[i],
-                ));
+                let r = [s.x[i], s.y[i], z + dp];
+                changes.add(self.field.buffer_particle(r, t, s.rho[i], s.mass[i]));
                 tally.created += 1;
             }
         }
     }
+}
 
-    fn totals_now(&self) -> Vec<(String, String)> {
+impl Effect for OpenBoundaries {
+    fn name(&self) -> String {
+        match (self.inlet.is_some(), self.outlet.is_some()) {
+            (true, true) => "open_boundaries(inlet+outlet)",
+            (true, false) => "open_boundaries(inlet)",
+            _ => "open_boundaries(outlet)",
+        }
+        .to_string()
+    }
+
+    fn totals(&self) -> Vec<(String, String)> {
         let t = &self.tally;
         let last = self.rows.last().map_or(0.0, |r| r[8]);
         [
@@ -401,21 +405,6 @@ impl OpenBoundaries {
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
         .collect()
-    }
-}
-
-impl Effect for OpenBoundaries {
-    fn name(&self) -> String {
-        match (self.inlet.is_some(), self.outlet.is_some()) {
-            (true, true) => "open_boundaries(inlet+outlet)",
-            (true, false) => "open_boundaries(inlet)",
-            _ => "open_boundaries(outlet)",
-        }
-        .to_string()
-    }
-
-    fn totals(&self) -> Vec<(String, String)> {
-        self.totals_now()
     }
 
     fn tables(&self) -> Vec<Table<'_>> {
@@ -486,17 +475,13 @@ impl Effect for OpenBoundaries {
                         changes.set_role(i, Role::Fluid);
                         tally.entered += 1;
                         tally.mass_in += m;
+                        // (y is 0 in 2D: the state never moves it there.)
                         let xn = x - shift;
                         if z < self.field.eta(xn, t) {
-                            let (u, w) = self.field.velocity(xn, z, t);
-                            let y = if self.dim3 { y } else { 0.0 };
-                            changes.add(Particle::fluid(
-                                Role::InletBuffer,
-                                [xn, y, z],
-                                [u as f32, 0.0, w as f32],
-                                s.rho[i],
-                                s.mass[i],
-                            ));
+                            let p = self
+                                .field
+                                .buffer_particle([xn, y, z], t, s.rho[i], s.mass[i]);
+                            changes.add(p);
                             tally.created += 1;
                         }
                     } else if x < x0 || !in_grid {

@@ -32,15 +32,23 @@ pub struct RelaxationZone {
     div: f64,
 }
 
+/// The bell b(s) of the module header.
+fn bell(z: &Relaxation, s: f64) -> f64 {
+    (z.beta * (s + z.psi)).tanh() - (z.beta * (s - z.psi)).tanh()
+}
+
 impl RelaxationZone {
     pub fn new(case: &Case) -> RelaxationZone {
         let zone = case.relaxation.clone().expect("a relaxation zone");
-        let b = |s: f64| (zone.beta * (s + zone.psi)).tanh() - (zone.beta * (s - zone.psi)).tanh();
-        let sub = b(1.0);
+        RelaxationZone::of(zone, case.current_u0() as f32)
+    }
+
+    fn of(zone: Relaxation, u0: f32) -> RelaxationZone {
+        let sub = bell(&zone, 1.0);
         RelaxationZone {
-            u0: case.current_u0() as f32,
+            u0,
             sub,
-            div: b(0.0) - sub,
+            div: bell(&zone, 0.0) - sub,
             zone,
         }
     }
@@ -55,8 +63,7 @@ impl RelaxationZone {
             return 1.0;
         }
         let s = (x - z.to) / (z.to - z.from);
-        let b = (z.beta * (s + z.psi)).tanh() - (z.beta * (s - z.psi)).tanh();
-        ((b - self.sub) / self.div).clamp(0.0, 1.0)
+        ((bell(z, s) - self.sub) / self.div).clamp(0.0, 1.0)
     }
 }
 
@@ -84,19 +91,14 @@ mod tests {
     use super::*;
 
     fn zone(psi: f64, beta: f64) -> RelaxationZone {
-        let b = |s: f64| (beta * (s + psi)).tanh() - (beta * (s - psi)).tanh();
-        RelaxationZone {
-            zone: Relaxation {
-                from: 1.0,
-                to: 3.0,
-                psi,
-                beta,
-                rate: 1000.0,
-            },
-            u0: 1.0,
-            sub: b(1.0),
-            div: b(0.0) - b(1.0),
-        }
+        let zone = Relaxation {
+            from: 1.0,
+            to: 3.0,
+            psi,
+            beta,
+            rate: 1000.0,
+        };
+        RelaxationZone::of(zone, 1.0)
     }
 
     #[test]
