@@ -5,6 +5,9 @@
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
 #   make hull-rest                 the hull settling in still water against hydrostatics (35 min)
+#   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
+#   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
+#   make current60                 60 s of uniform current through the open 2D flume (minutes)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
@@ -23,13 +26,13 @@ SEAKEEPING := case1 case2 case3 case4 case5
 BIN := target/release
 RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest
+.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
 help:
-	@sed -n '2,14p' Makefile
+	@sed -n '2,17p' Makefile
 
 build:
 	$(CARGO) build --release --workspace
@@ -85,6 +88,39 @@ roll-decay: build
 hull-rest: $(RUNS)/hull_rest/rest.csv
 $(RUNS)/%/rest.csv: $(RUNS)/%/run.csv | build
 	$(BIN)/rao rest $(@D) --case cases/$*.toml
+
+# The wave a flume made against the wave it was given (rao waves): per gauge, along the flume.
+$(RUNS)/%/waves.csv $(RUNS)/%/waves_summary.csv: $(RUNS)/%/run.csv | build
+	$(BIN)/rao waves $(@D) --case cases/$*.toml
+
+# The paper's Section 5.2 (docs/validation.md): cases 2, 3 and 4 in the empty 2D flume, each at
+# every FLUME_DP in $(RUNS)/dp<dp>/. At dp 0.02 m about half an hour a case on 2 cores; the
+# paper's 0.01 and 0.0075 m, hours each.
+FLUME_DP ?= 0.02 0.01 0.0075
+FLUME_CASES := flume2d_case2 flume2d_case3 flume2d_case4
+flume2d: build
+	for dp in $(FLUME_DP); do for c in $(FLUME_CASES); do \
+	  $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/$$c/waves.csv || exit 1; done; done
+	@for dp in $(FLUME_DP); do for c in $(FLUME_CASES); do f=$(RUNS)/dp$$dp/$$c/waves_summary.csv; \
+	  printf '%s: amplitude error up to %s %%, period %s %%, drift %s %% of H, decay %s %% per wavelength, %s s wall\n' $$f \
+	  "$$(grep '^worst_amplitude_error_pct,' $$f | cut -d, -f2)" "$$(grep '^worst_period_error_pct,' $$f | cut -d, -f2)" \
+	  "$$(grep '^worst_drift_pct_of_h,' $$f | cut -d, -f2)" "$$(grep '^decay_per_wavelength_pct,' $$f | cut -d, -f2)" \
+	  "$$(grep '^wall_time_s,' $$f | cut -d, -f2)"; done; done
+
+# Case 3 over dp and coefh: the wave's error against wall time, so the cost of accuracy shows
+# (each point in $(RUNS)/sweep/dp<dp>_c<coefh>/).
+SWEEP_DP ?= 0.025 0.02 0.015
+SWEEP_COEFH ?= 1.0 1.5
+sweep-flume2d: build
+	for dp in $(SWEEP_DP); do for ch in $(SWEEP_COEFH); do \
+	  $(MAKE) --no-print-directory DP=$$dp COEFH=$$ch RUNS=$(RUNS)/sweep/dp$${dp}_c$$ch $(RUNS)/sweep/dp$${dp}_c$$ch/flume2d_case3/waves.csv || exit 1; done; done
+	$(BIN)/rao sweep $(foreach dp,$(SWEEP_DP),$(foreach ch,$(SWEEP_COEFH),$(RUNS)/sweep/dp$(dp)_c$(ch)/flume2d_case3)) \
+	  -o $(RUNS)/sweep/flume2d_case3.csv --plot $(RUNS)/sweep/flume2d_case3.png
+
+# 60 s of a uniform 1 m/s current through the open 2D flume (no wave): count, blow-up, balance.
+current60: $(RUNS)/current60/mass_check.csv
+$(RUNS)/current60/mass_check.csv: $(RUNS)/current60/run.csv | build
+	$(BIN)/rao mass $(@D) -o $@
 
 # Until the hull runs (open boundaries, bodies), the main job is the solver's validation.
 run: $(RUNS)/dambreak2d/front.png

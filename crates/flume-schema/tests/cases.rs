@@ -205,7 +205,8 @@ fn other_physically_unusable_input_is_refused() {
     expect_err(&t, "version", "case version 1", "version = 2");
     let t = replaced("z = [-2.0, 0.6]", "z = [-2.0, 0.6]\ny = [0.0, 1.0]");
     expect_err(&t, "domain.y", "2D case", "y = [0.0, 1.0]");
-    let t = replaced("[inlet]\nlength = 0.1", "[inlet]\nlength = 0.02");
+    // The first "length" is the inlet's.
+    let t = replaced("length = 0.15", "length = 0.02");
     expect_err(&t, "inlet.length", "kernel support", "length = 0.02");
     let t = replaced("c0 = 45.0", "c0 = 20.0");
     expect_err(&t, "fluid.c0", "Mach", "c0 = 20.0");

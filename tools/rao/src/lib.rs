@@ -2,9 +2,12 @@
 
 pub mod decay;
 pub mod front;
+pub mod mass;
 pub mod plot;
 pub mod rest;
+pub mod sweep;
 pub mod table;
+pub mod waves;
 
 use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
@@ -27,6 +30,9 @@ use table::Amplitude;
 ///   rao front runs/dambreak2d --case cases/dambreak2d.toml     # dam-break front against Martin and Moyce
 ///   rao decay runs/roll_decay --dof roll                         # roll damping against the experiment
 ///   rao rest runs/hull_rest --case cases/hull_rest.toml          # draft and trim against hydrostatics
+///   rao waves runs/flume2d_case3 --case cases/flume2d_case3.toml # the flume's wave against the given one
+///   rao sweep runs/sweep/*/flume2d_case3 --plot sweep.png        # its error against wall time
+///   rao mass runs/current60                                      # an open flume keeps its water
 #[derive(Debug, clap::Parser)]
 #[command(
     version,
@@ -69,6 +75,15 @@ pub enum Command {
     /// Where a floating body settles in still water (draft and trim) against the hydrostatics
     /// of its mesh, and its heave and pitch natural periods: rest.csv.
     Rest(rest::RestArgs),
+    /// The wave along a flume against the wave it was given: first harmonic, period and mean
+    /// level per gauge, decay per wavelength, reflection: waves.csv, waves_summary.csv.
+    Waves(waves::WavesArgs),
+    /// Runs of one flume case at several resolutions: the wave's error against wall time, as a
+    /// table and a PNG.
+    Sweep(sweep::SweepArgs),
+    /// An open flume's water over a run: the fluid count against its start, the mass balance:
+    /// mass_check.csv.
+    Mass(mass::MassArgs),
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -76,6 +91,9 @@ pub fn run(args: &Args) -> Result<()> {
         Some(Command::Front(f)) => return front::run(f),
         Some(Command::Decay(d)) => return decay::run(d),
         Some(Command::Rest(r)) => return rest::run(r),
+        Some(Command::Waves(w)) => return waves::run(w),
+        Some(Command::Sweep(s)) => return sweep::run(s),
+        Some(Command::Mass(m)) => return mass::run(m),
         None => {}
     }
     let mut runs = Vec::new();

@@ -252,3 +252,149 @@ fn rest_of_a_hull_settling_at_its_hydrostatic_balance() {
         );
     }
 }
+
+/// A flume run folder for cases/flume2d_case3.toml: its wave (wave.csv as wavegen writes the
+/// columns rao reads), dp 0.02 m, and gauges recording eta = mean + drift + A cos(omega t - k x)
+/// with A shrinking by `decay` per wavelength from H/2 at the inlet's plane, for `end` s.
+fn flume_folder(dir: &Path, decay: f64, drift: f64, end: f64, wall: f64) {
+    let (f_enc, kappa, h, u0) = (1.5969606989840777, 1.7, 0.0741, 3.5);
+    std::fs::write(
+        dir.join("wave.csv"),
+        format!(
+            "case,f_enc_hz,kappa_1_m,wave_height_m,current_m_s,depth_m,dispersion\nflume2d_case3,{f_enc},{kappa},{h},{u0},4.25,deep\n"
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("summary.csv"),
+        "quantity,value\ndp_m,0.02\ncoefh,1.5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("run.csv"),
+        format!("status,particles,steps,wall_time_s,particle_steps_per_s\ncompleted,40000,42000,{wall},1.0e6\n"),
+    )
+    .unwrap();
+    // The inlet's plane at dp 0.02 m: 7 columns of the 0.15 m buffer, x = 0.14 m.
+    let x_in = 0.14;
+    let gauges = [1.074, 1.998, 2.922, 3.846, 4.77];
+    let lambda = 2.0 * std::f64::consts::PI / kappa;
+    let w = 2.0 * std::f64::consts::PI * f_enc;
+    let mut text = String::from("time_s");
+    for n in ["g025", "g050", "g075", "g100", "g125"] {
+        text += &format!(",{n}_eta_m");
+    }
+    text.push('\n');
+    for i in 0..=(end / 0.005).round() as usize {
+        let t = i as f64 * 0.005;
+        text += &format!("{t}");
+        for &x in &gauges {
+            let a = 0.5 * h * (1.0 - decay).powf((x - x_in) / lambda);
+            let eta = -0.001 + drift * t / end + a * (w * t - kappa * x).cos();
+            text += &format!(",{eta}");
+        }
+        text.push('\n');
+    }
+    std::fs::write(dir.join("gauges.csv"), text).unwrap();
+}
+
+#[test]
+fn waves_of_a_flume_against_the_given_wave_and_a_sweep() {
+    let root = tempfile::tempdir().unwrap();
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/flume2d_case3.toml");
+    let (a, b) = (root.path().join("a"), root.path().join("b"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    // 3 % lost per wavelength, a level that rises 2 mm over the run.
+    flume_folder(&a, 0.03, 0.002, 10.0, 600.0);
+    flume_folder(&b, 0.01, 0.0, 10.0, 2400.0);
+    for d in [&a, &b] {
+        succeeded(&rao([
+            "waves".as_ref(),
+            d.as_os_str(),
+            "--case".as_ref(),
+            case.as_os_str(),
+        ]));
+    }
+    // b: the first harmonic at each gauge, its period (a's drifting mean leaks into the first
+    // harmonic a little: its ramp's Fourier coefficient).
+    let t = flume_schema::csvio::Table::read(&b.join("waves.csv")).unwrap();
+    let ratio = t.f64_column("ratio_to_h2").unwrap();
+    let lam = t.f64_column("from_inlet_lambda").unwrap();
+    let period = t.f64_column("period_error_pct").unwrap();
+    for k in 0..ratio.len() {
+        assert!(
+            (ratio[k] - 0.99f64.powf(lam[k])).abs() < 1e-6,
+            "gauge {k}: {}",
+            ratio[k]
+        );
+        assert!(period[k].abs() < 0.01, "gauge {k}: period {} %", period[k]);
+    }
+    let t = flume_schema::csvio::Table::read(&a.join("waves.csv")).unwrap();
+    let drift = t.f64_column("drift_m").unwrap();
+    for k in 0..drift.len() {
+        // The mean of the window's last N/2 whole periods minus that of its first N/2: the 0.2
+        // mm/s rise over the distance between their middles, to the sampling's rounding of a
+        // period (0.005 s against 0.626 s: the wave's A / 125 over 5 periods, 6e-5 m).
+        let s = flume_schema::csvio::Quantities::read(&a.join("waves_summary.csv")).unwrap();
+        let (w0, w1) = (
+            s.f64("window_from_s").unwrap().unwrap(),
+            s.f64("window_to_s").unwrap().unwrap(),
+        );
+        let n = s.f64("periods").unwrap().unwrap();
+        let t_enc = s.f64("t_enc_s").unwrap().unwrap();
+        let want = 0.0002 * (w1 - w0 - (n / 2.0).floor() * t_enc);
+        assert!(
+            (drift[k] - want).abs() < 6e-5,
+            "gauge {k}: drift {} against {want}",
+            drift[k]
+        );
+    }
+    let s = flume_schema::csvio::Quantities::read(&a.join("waves_summary.csv")).unwrap();
+    let sb = flume_schema::csvio::Quantities::read(&b.join("waves_summary.csv")).unwrap();
+    assert!((sb.f64("decay_per_wavelength_pct").unwrap().unwrap() - 1.0).abs() < 1e-6);
+    assert!(s.f64("periods").unwrap().unwrap() >= 10.0);
+    assert!(s.get("reflection_coefficient") == Some(""));
+    assert!(s.get("reflection_note").unwrap().contains("upstream"));
+    // Too short a run for ten periods after the front: refused, saying why.
+    let c = root.path().join("c");
+    std::fs::create_dir_all(&c).unwrap();
+    flume_folder(&c, 0.0, 0.0, 6.0, 1.0);
+    let out = rao([
+        "waves".as_ref(),
+        c.as_os_str(),
+        "--case".as_ref(),
+        case.as_os_str(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("run longer"));
+    // The sweep: each run's error at one wavelength against its wall time.
+    let csv = root.path().join("sweep.csv");
+    let png = root.path().join("sweep.png");
+    succeeded(&rao([
+        "sweep".as_ref(),
+        a.as_os_str(),
+        b.as_os_str(),
+        "-o".as_ref(),
+        csv.as_os_str(),
+        "--plot".as_ref(),
+        png.as_os_str(),
+    ]));
+    let t = flume_schema::csvio::Table::read(&csv).unwrap();
+    let one = t.f64_column("one_wavelength_error_pct").unwrap();
+    // g100 lies (3.846 - 0.14) / lambda = 1.003 wavelengths from the plane.
+    let at = (3.846 - 0.14) * 1.7 / (2.0 * std::f64::consts::PI);
+    // (a's drift leaks 0.04 % into its first harmonic, above.)
+    assert!(
+        (one[0] - 100.0 * (1.0 - 0.97f64.powf(at))).abs() < 0.1,
+        "{}",
+        one[0]
+    );
+    assert!(
+        (one[1] - 100.0 * (1.0 - 0.99f64.powf(at))).abs() < 1e-4,
+        "{}",
+        one[1]
+    );
+    assert_eq!(t.f64_column("wall_time_s").unwrap(), vec![600.0, 2400.0]);
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+}

@@ -25,6 +25,7 @@
 use crate::disjoint::Disjoint;
 use crate::grid::Grid;
 use crate::roles::{BlockWork, Role};
+use crate::y_images::Image;
 use flume_schema::case::DiffusionKind;
 use rayon::prelude::*;
 
@@ -266,12 +267,13 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
         g.classes.fluid_phase
     };
     let mut acc = [[0.0f32; LANES]; 6];
-    candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e| {
+    candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e, img| {
         candidates::<D3, DIFF, MODE, OFF>(
             sc,
             w,
             a,
             e,
+            img,
             (xi, yi, zi),
             (vxi, vyi, vzi),
             oi,
@@ -300,12 +302,35 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     (res, count)
 }
 
-/// Calls `f(a, e)` for each sorted range a..e of the candidates of classes 0..classes that may
-/// lie within the support (squared: `support2`) of the box [lo, hi] (positions relative to the
-/// grid corner): the cells within the support along y and z, rows whose (y, z) distance alone
-/// exceeds it skipped, and each row cut to the cells the support's chord reaches.
+/// Calls `f(a, e, image)` for each sorted range a..e of the candidates of classes 0..classes
+/// that may lie within the support (squared: `support2`) of the box [lo, hi] (positions
+/// relative to the grid corner), each seen through `image` (the identity, or a periodic or
+/// mirror image across a y side: y_images.rs): the cells within the support along y and z, rows
+/// whose (y, z) distance alone exceeds it skipped, and each row cut to the cells the support's
+/// chord reaches.
 #[inline(always)]
 pub(crate) fn candidate_ranges<const D3: bool>(
+    g: &Grid,
+    support2: f32,
+    lo: [f32; 3],
+    hi: [f32; 3],
+    classes: usize,
+    mut f: impl FnMut(usize, usize, Image),
+) {
+    if !D3 {
+        return ranges_of_box::<D3>(g, support2, lo, hi, classes, |a, e| {
+            f(a, e, Image::IDENTITY)
+        });
+    }
+    let (boxes, n) = g.y_images.boxes(lo, hi, support2.sqrt());
+    for &(lo, hi, img) in &boxes[..n] {
+        ranges_of_box::<D3>(g, support2, lo, hi, classes, |a, e| f(a, e, img));
+    }
+}
+
+/// `candidate_ranges` for one box, without images.
+#[inline(always)]
+fn ranges_of_box<const D3: bool>(
     g: &Grid,
     support2: f32,
     lo: [f32; 3],
@@ -358,6 +383,7 @@ fn candidates<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     w: &Work,
     a: usize,
     e: usize,
+    img: Image,
     pos: ([f32; LANES], [f32; LANES], [f32; LANES]),
     vel: ([f32; LANES], [f32; LANES], [f32; LANES]),
     off: ([f32; LANES], [f32; LANES], [f32; LANES]),
@@ -391,7 +417,7 @@ fn candidates<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     assert!(!OFF || (oxs.len() == len && oys.len() == len && ozs.len() == len));
     let [ax, ay, az, drho, mu, count] = acc;
     for j in 0..len {
-        let (xj, yj, zj) = (xs[j], ys[j], zs[j]);
+        let (xj, yj, zj) = (xs[j], img.sy * ys[j] + img.oy, zs[j]);
         // The candidate ranges follow the block's bounding box by whole cells, so many
         // candidates lie outside every lane's support; they come in runs along a row, so this
         // branch predicts well and skips their pair terms (which would all be zero).
@@ -403,9 +429,9 @@ fn candidates<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
         if near >= sc.support2 {
             continue;
         }
-        let (vxj, vyj, vzj) = (vxs[j], vys[j], vzs[j]);
+        let (vxj, vyj, vzj) = (vxs[j], img.sy * vys[j], vzs[j]);
         let oj = if OFF {
-            [oxs[j], oys[j], ozs[j]]
+            [oxs[j], img.sy * oys[j], ozs[j]]
         } else {
             [0.0; 3]
         };

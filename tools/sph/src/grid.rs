@@ -11,6 +11,7 @@
 //! buffer is sized once).
 
 use crate::roles::{Classes, Role};
+use crate::y_images::YImages;
 
 pub struct Grid {
     pub lo: [f64; 3],
@@ -20,6 +21,8 @@ pub struct Grid {
     /// Cells along x, y, z (y is 1 in 2D).
     pub n: [usize; 3],
     pub classes: Classes,
+    /// Periodic or mirror images across the y sides, relative to `lo` (y_images.rs).
+    pub y_images: YImages,
     /// Sorted range of each key ((row, class, x), see the module header), then of the particles
     /// outside the grid; one extra entry at the end.
     pub start: Vec<u32>,
@@ -55,6 +58,7 @@ impl Grid {
             cell,
             n,
             classes,
+            y_images: YImages::None,
             start: Vec::new(),
             order: Vec::with_capacity(capacity),
             rank: Vec::with_capacity(capacity),

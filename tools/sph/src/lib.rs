@@ -13,6 +13,7 @@ pub mod roles;
 pub mod solver;
 pub mod state;
 pub mod timing;
+pub mod y_images;
 
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
@@ -126,8 +127,6 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let case_path = args.case.as_ref().expect("clap requires a case");
     let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     let dir = &args.output;
-    // Refuse a scene with effects the solver lacks before anything else.
-    effects::refuse_missing(&case)?;
     // The run folder exists before the run starts, not only at the first snapshot.
     std::fs::create_dir_all(dir)
         .with_context(|| format!("creating the run folder {}", dir.display()))?;

@@ -52,6 +52,7 @@ use crate::grid::Grid;
 use crate::roles::Role;
 use crate::solver::tait;
 use crate::state::State;
+use crate::y_images::Image;
 use flume_schema::Case;
 use flume_schema::case::{BoundaryMethod, Side, Slip};
 use nalgebra::{Matrix3, Matrix4};
@@ -427,8 +428,8 @@ impl Mdbc {
         } else {
             g.classes.fluid_phase
         };
-        forces::candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e| {
-            sums::<D3>(sc, w, a, e, &gx, rho0, &mut acc)
+        forces::candidate_ranges::<D3>(g, sc.support2, lo, hi, searched, |a, e, img| {
+            sums::<D3>(sc, w, a..e, img, &gx, rho0, &mut acc)
         });
         std::array::from_fn(|l| {
             if !active[l] {
@@ -475,12 +476,13 @@ impl Mdbc {
 fn sums<const D3: bool>(
     sc: &Scheme,
     w: &Work,
-    a: usize,
-    e: usize,
+    range: std::ops::Range<usize>,
+    img: Image,
     gx: &[[f32; LANES]; 3],
     rho0: f32,
     acc: &mut [[f32; LANES]; NS],
 ) {
+    let (a, e) = (range.start, range.end);
     let len = e - a;
     let (xs, ys, zs) = (&w.x[a..e], &w.y[a..e], &w.z[a..e]);
     let (vxs, vys, vzs) = (&w.vx[a..e], &w.vy[a..e], &w.vz[a..e]);
@@ -490,6 +492,7 @@ fn sums<const D3: bool>(
     assert!(ms.len() == len && irs.len() == len);
     let g = -sc.fac;
     for j in 0..len {
+        let yj = img.sy * ys[j] + img.oy;
         // The candidate ranges follow the lanes' bounding box by whole cells: about half their
         // candidates lie outside every lane's support, and skipping those (contiguous runs along
         // a row, so the branch predicts well) saves their twenty sums.
@@ -498,7 +501,7 @@ fn sums<const D3: bool>(
         for l in 0..LANES {
             let d = [
                 xs[j] - gx[0][l],
-                if D3 { ys[j] - gx[1][l] } else { 0.0 },
+                if D3 { yj - gx[1][l] } else { 0.0 },
                 zs[j] - gx[2][l],
             ];
             r2s[l] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -509,11 +512,11 @@ fn sums<const D3: bool>(
         }
         let vol = ms[j] * irs[j];
         let drho = rhos[j] - rho0;
-        let v = [vxs[j], vys[j], vzs[j]];
+        let v = [vxs[j], img.sy * vys[j], vzs[j]];
         for l in 0..LANES {
             let d = [
                 xs[j] - gx[0][l],
-                if D3 { ys[j] - gx[1][l] } else { 0.0 },
+                if D3 { yj - gx[1][l] } else { 0.0 },
                 zs[j] - gx[2][l],
             ];
             let q = r2s[l].sqrt() * sc.inv_h;

@@ -23,6 +23,7 @@ use crate::mdbc::Mdbc;
 use crate::roles::{BlockWork, Classes, Role};
 use crate::state::{Scratch, State};
 use crate::timing::Timers;
+use crate::y_images::YBoundary;
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use rayon::prelude::*;
@@ -57,6 +58,10 @@ pub enum SetupError {
     },
     #[error("particle {index}: {what}")]
     Invalid { index: usize, what: String },
+    #[error(
+        "periodic_y: the domain's y width {width} m is under three kernel supports ({min} m at h = {h} m): a particle would meet the same neighbour twice; widen domain.y or refine dp"
+    )]
+    NarrowPeriod { width: f64, min: f64, h: f64 },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -116,6 +121,8 @@ pub struct Solver {
     pub work: Work,
     /// mDBC walls and bodies (None where every boundary is DBC).
     pub mdbc: Option<Mdbc>,
+    /// Periodic y or the symmetry plane (y_images.rs).
+    pub y_boundary: YBoundary,
     pub timers: Timers,
     scratch: Scratch,
     // Saved start-of-step values.
@@ -198,7 +205,21 @@ impl Solver {
             }),
         );
         let n = state.len();
-        let grid = Grid::new(lo, hi, cell, dim3, Classes::of(&state.role), n);
+        let mut grid = Grid::new(lo, hi, cell, dim3, Classes::of(&state.role), n);
+        let y_boundary = YBoundary::of(case, dim3);
+        if let YBoundary::Periodic { y0, y1 } = y_boundary {
+            // A block's box is at most a cell (h) wide in y: with a period of three supports
+            // its images and itself never reach the same candidate twice.
+            let min = 3.0 * 2.0 * h;
+            if y1 - y0 < min {
+                return Err(SetupError::NarrowPeriod {
+                    width: y1 - y0,
+                    min,
+                    h,
+                });
+            }
+        }
+        grid.y_images = y_boundary.relative(lo[1]);
         Ok(Solver {
             dim3,
             dp,
@@ -216,6 +237,7 @@ impl Solver {
             grid,
             work: Work::default(),
             mdbc,
+            y_boundary,
             timers: Timers::default(),
             scratch: Scratch::default(),
             x0: Vec::with_capacity(n),
@@ -399,6 +421,7 @@ impl Solver {
         self.hook(effects, Stage::Corrector, dt);
         let t = self.timers.start();
         self.corrector(dt);
+        self.put_back_y();
         self.timers.integration += t.elapsed();
         self.time += dt;
         self.step += 1;
@@ -523,6 +546,25 @@ impl Solver {
         self.cover_roles();
         self.sorted = false;
         changes.clear();
+    }
+
+    /// Fluid-phase particles that crossed a periodic side or the symmetry plane in the step,
+    /// put back (y_images.rs).
+    fn put_back_y(&mut self) {
+        let yb = self.y_boundary;
+        if yb == YBoundary::None {
+            return;
+        }
+        let s = &mut self.state;
+        s.y.par_iter_mut()
+            .zip(s.vy.par_iter_mut())
+            .zip(s.role.par_iter())
+            .with_min_len(4096)
+            .for_each(|((y, vy), role)| {
+                if role.fluid_phase() {
+                    yb.put_back(y, vy);
+                }
+            });
     }
 
     fn predictor(&mut self, dt: f64) {

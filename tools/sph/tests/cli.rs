@@ -225,18 +225,12 @@ fn sigint_writes_a_checkpoint_that_resumes() {
 }
 
 #[test]
-fn refuses_effects_it_does_not_have_and_mismatched_particles() {
+fn refuses_mismatched_particles() {
     let root = tempfile::tempdir().unwrap();
     let (case, dir) = folder(root.path(), "run");
     let run = sph(&case, &dir, &["--dp", "0.02"]);
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("run gencase again"));
-    // Periodic y is not there yet.
-    let case1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/case1.toml");
-    let run = sph(&case1, &dir, &[]);
-    assert!(!run.status.success());
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(err.contains("does not implement yet"), "{err}");
 }
 
 #[test]

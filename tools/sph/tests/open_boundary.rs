@@ -152,7 +152,7 @@ fn wave_text(dp: f64, coefh: f64, height: f64, u0: f64, end: f64, gauge_x: f64) 
 
 /// The first harmonic of the elevation at `fraction` of a wavelength from the inlet's plane, over
 /// `periods` encounter periods after the front has passed it, against H/2; and the mean level.
-fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64) {
+fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64, (f64, f64)) {
     let (height, u0) = (0.04, 1.0);
     let probe = case(&wave_text(dp, coefh, height, u0, 1.0, 1.0));
     let wave = wavegen::generate(&probe).unwrap().wave.unwrap();
@@ -215,31 +215,38 @@ fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64) {
         a.heave.mean,
         a.periods
     );
-    (ratio, a.heave.mean)
+    // The still lattice's surface (the gauge's S = 1/2 lies dp / 2 over its top row: the rows
+    // z0 + (k + 1/2) dp up to z = 0) and the wave's set-up M / U0 (the test's assertion).
+    let depth = -c.domain.z[0];
+    let rows = (depth / dp - 0.5 + 1e-9).floor() + 1.0;
+    let still = -depth + rows * dp;
+    let amp = 0.5 * height;
+    let setup = amp * amp * wave.omega / (2.0 * (wave.kappa * depth).tanh() * u0);
+    (ratio, a.heave.mean, (still, setup))
 }
 
+/// The CI target: one wavelength from the inlet the first harmonic within 10 % of H/2 at
+/// a coarse dp (0.0133 m, H/dp = 3, coefh 1.0): measured 0.953 H/2, and 0.916 at dp 0.01 (H/dp
+/// 4; 2026-12-16). The inlet's earlier rule, a new particle n dp behind each one that turned
+/// fluid, made 0.81 here and overshot the paper's case 3 by half its height (docs/solver.md).
+/// FLUME_DP, FLUME_COEFH and FLUME_FRACTION (of a wavelength) choose the resolution and the
+/// gauge.
 #[test]
-fn the_inlet_makes_the_wave_it_is_given() {
-    // A quarter wavelength from the inlet, H/dp = 4. Measured 0.81 H/2 (0.81 at half a
-    // wavelength too): the 10 % is not met at this resolution (the ignored test below
-    // is that target). This bound guards the buffer's surface (`follow_surface`): without it the
-    // inlet made 0.45 H/2, omega / omega_enc of the wave, as its columns rose only by w.
-    let (ratio, mean) = wave_at(0.01, 1.0, 0.25, 3.0);
-    assert!(ratio > 0.75 && ratio < 1.10, "first harmonic {ratio} H/2");
-    // The level stays within dp of the lattice's top (dp / 2 under z = 0).
-    assert!((mean + 0.005).abs() < 0.01, "mean level {mean} m");
-}
-
-/// The target: one wavelength from the inlet within 10 % of H/2 at a coarse dp. Not met
-/// at dp 0.01 m, coefh 1.0 (H/dp = 4): 0.81 H/2 at half a wavelength (2026-12-16, 4 min with
-/// two runs beside it). FLUME_DP, FLUME_COEFH and FLUME_FRACTION (of a wavelength) choose the
-/// resolution and the gauge.
-#[test]
-#[ignore = "not met: 0.81 H/2 at H/dp = 4 (the inlet's wave is a fifth low)"]
 fn the_wave_keeps_its_height_over_one_wavelength() {
-    let (dp, coefh) = (env_or("FLUME_DP", 0.01), env_or("FLUME_COEFH", 1.0));
-    let (ratio, _) = wave_at(dp, coefh, env_or("FLUME_FRACTION", 1.0), 5.0);
+    let (dp, coefh) = (env_or("FLUME_DP", 0.0133), env_or("FLUME_COEFH", 1.0));
+    let (ratio, mean, rest) = wave_at(dp, coefh, env_or("FLUME_FRACTION", 1.0), 4.0);
     assert!((ratio - 1.0).abs() < 0.10, "first harmonic {ratio} H/2");
+    // The mean level: the still lattice's surface plus the wave's set-up. The inflow carries the
+    // wave's Stokes transport M = (H/2)^2 omega / (2 tanh kd) on top of U0 d, and the outlet
+    // buffer lets out U0 times its depth, so the level downstream rises by M / U0 (1.6 mm
+    // here). Within dp / 2: the inflow comes in whole lattice rows, so its mean surface is the
+    // field's to within half a row.
+    assert!(
+        (mean - rest.0 - rest.1).abs() < 0.5 * dp,
+        "mean level {mean} m, still surface {} m, set-up {} m",
+        rest.0,
+        rest.1
+    );
 }
 
 fn env_or(name: &str, default: f64) -> f64 {

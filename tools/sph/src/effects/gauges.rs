@@ -8,6 +8,9 @@
 //! - pressure: Shepard interpolation sum p_b W_ab V_b / sum W_ab V_b over fluid particles
 //!   within 2h of the probe point; empty if none is there;
 //! - front: the largest x of any fluid particle plus dp/2, minus the gauge's x.
+//!
+//! Elevation and pressure sum over the periodic or mirror images of the particles too
+//! (y_images.rs), so a gauge on the seam or on the symmetry plane reads as in the whole scene.
 
 use super::{Effect, EffectState, Table};
 use crate::hooks::Changes;
@@ -67,13 +70,16 @@ impl Gauges {
                     let z = g.z.expect("validated");
                     let (mut num, mut den) = (0.0, 0.0);
                     for i in (0..n).filter(|&i| st.is_fluid(i)) {
-                        let dy = if s.dim3 { st.y[i] - g.y } else { 0.0 };
-                        let r = ((st.x[i] - g.x).powi(2) + dy * dy + (st.z[i] - z).powi(2)).sqrt();
-                        let w = s.kernel.w(r);
-                        if w > 0.0 {
-                            let vol = st.mass[i] as f64 / st.rho[i];
-                            num += s.pressure(st.rho[i]) as f64 * w * vol;
-                            den += w * vol;
+                        let (ys, m) = s.y_boundary.copies(st.y[i]);
+                        for &yc in &ys[..m] {
+                            let dy = if s.dim3 { yc - g.y } else { 0.0 };
+                            let d2 = (st.x[i] - g.x).powi(2) + dy * dy + (st.z[i] - z).powi(2);
+                            let w = s.kernel.w(d2.sqrt());
+                            if w > 0.0 {
+                                let vol = st.mass[i] as f64 / st.rho[i];
+                                num += s.pressure(st.rho[i]) as f64 * w * vol;
+                                den += w * vol;
+                            }
                         }
                     }
                     if den > 0.0 { num / den } else { f64::NAN }
@@ -89,13 +95,17 @@ impl Gauges {
         let st = &s.state;
         let k = &s.kernel;
         let support = k.support();
-        // The fluid-phase particles whose support reaches the vertical, by height.
+        // The fluid-phase particles (and their periodic or mirror images) whose support reaches
+        // the vertical, by height.
         let mut near: Vec<(f64, f64, f64)> = (0..st.len())
             .filter(|&i| st.role[i].fluid_phase())
-            .filter_map(|i| {
-                let dy = if s.dim3 { st.y[i] - y } else { 0.0 };
-                let d2 = (st.x[i] - x).powi(2) + dy * dy;
-                (d2 < support * support).then(|| (st.z[i], d2, st.mass[i] as f64 / st.rho[i]))
+            .flat_map(|i| {
+                let (ys, m) = s.y_boundary.copies(st.y[i]);
+                (0..m).filter_map(move |c| {
+                    let dy = if s.dim3 { ys[c] - y } else { 0.0 };
+                    let d2 = (st.x[i] - x).powi(2) + dy * dy;
+                    (d2 < support * support).then(|| (st.z[i], d2, st.mass[i] as f64 / st.rho[i]))
+                })
             })
             .collect();
         near.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -17,7 +17,7 @@ pub mod sponge;
 
 use crate::hooks::{Changes, StepView};
 use crate::solver::Solver;
-use anyhow::{Result, bail};
+use anyhow::Result;
 use flume_schema::Case;
 use std::path::Path;
 
@@ -57,27 +57,12 @@ pub trait Effect: Send {
     }
 }
 
-/// A clear refusal of a scene with an effect the solver does not have yet; run it before
-/// reading anything else.
-pub fn refuse_missing(case: &Case) -> Result<()> {
-    let missing = |what: &str, issue: &str| -> Result<()> {
-        bail!(
-            "{}: the case uses {what}, which the solver does not implement yet ({issue})",
-            case.path.display()
-        )
-    };
-    if case.periodic_y || case.symmetry_y0 {
-        missing("periodic or symmetric y boundaries", "periodicity issue")?;
-    }
-    Ok(())
-}
-
 /// The effects of a scene, in the order their hooks run: bodies first (they move their
 /// particles), then the open boundaries (they impose the buffers' velocities), then the
 /// relaxation zone (it blends the fluid's velocity), then sponges
 /// (they change accelerations), then the gauges (they sample). `dir` is the run folder (the
-/// inlet grid is read from it). The caller has refused the missing effects first
-/// (`refuse_missing`, before reading the particles).
+/// inlet grid is read from it). Periodic y and the symmetry plane are not effects of this list:
+/// they are images in the neighbour search (y_images.rs), which the solver sets up from the case.
 pub fn assemble(case: &Case, solver: &Solver, dir: &Path) -> Result<Vec<Box<dyn Effect>>> {
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
     if !case.body.is_empty() {

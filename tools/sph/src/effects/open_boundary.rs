@@ -9,13 +9,19 @@
 //!
 //! - **Inlet**, x in [x0, x_in] with x_in = x0 + n dp (n: the lattice columns that gencase made
 //!   buffer): each buffer particle takes the inlet field's velocity (u, w) at its position and
-//!   the stage's time, before each half of the step. One that reaches x_in becomes fluid, and a
-//!   new buffer particle takes its place n dp behind it, at the same height, if that lies below
-//!   the field's surface eta there (a column advanced by its own velocity leaves exactly that
-//!   slot empty). A fluid particle pushed back over x_in leaves the domain through the inlet
-//!   (removed: the buffer's lattice is already full there). The field: the steady current
-//!   U0 (no wave) or wavegen's inlet grid (`DIR/inlet.bin`, or its CSV twin `inlet.csv`: u, w
-//!   and eta over the buffer, current included).
+//!   the stage's time, before each half of the step, so it moves as the field's water does and
+//!   its top particles stay on the field's surface. One that reaches x_in becomes fluid. New
+//!   buffer particles come in at the outer edge x0, row by row of the lattice (heights
+//!   z_k = z0 + (k + 1/2) dp, and in 3D across y as well): each row whose centre lies under the
+//!   surface eta(x0, t) accumulates the inflow u(x0, z_k) dt, and a particle is made at
+//!   x0 + s each time that reaches dp (s the excess). So the inflow is the field's own flux
+//!   through x0, at any phase of the wave, whatever the water at x_in does. (An earlier rule
+//!   made a new particle n dp behind each one that turned fluid, at its height: that carried the
+//!   surface at x_in to x0, where the wave's phase differs, and the paper's case 3 overshot by
+//!   half its height with 7 % more inflow; docs/solver.md.) A fluid particle pushed back over
+//!   x_in leaves the domain through the inlet (removed: the buffer is full there). The field:
+//!   the steady current U0 (no wave) or wavegen's inlet grid (`DIR/inlet.bin`, or its CSV twin
+//!   `inlet.csv`: u, w and eta over the buffer, current included).
 //! - **Outlet**, x in [x_out, x1] with x_out = x1 - length: a fluid particle that passes x_out
 //!   becomes an outlet buffer particle moving at U0 (the paper's choice), its depth the fluid's
 //!   as it arrives and its density extrapolated; past x1 it is removed. One that drifts back
@@ -122,6 +128,106 @@ impl InletField {
             }
         }
     }
+
+    /// The highest surface the field reaches anywhere, any time.
+    fn crest(&self) -> f64 {
+        match self {
+            InletField::Current(_) => 0.0,
+            InletField::Grid(g) => g.eta.iter().copied().fold(f64::MIN, f64::max),
+        }
+    }
+}
+
+/// The inlet's rows at its outer edge x0: lattice heights z_k = z0 + (k + 1/2) dp up to the
+/// field's crest, across y_j = y0 + (j + 1/2) dp (one row of y in 2D), each with the inflow it
+/// has accumulated since its last particle.
+struct Emitter {
+    x0: f64,
+    /// The rows' y (0 in 2D).
+    y: Vec<f64>,
+    z0: f64,
+    nz: usize,
+    /// Per row (j * nz + k): inflow [m] since the last particle, in [0, dp) after each step.
+    s: Vec<f64>,
+    /// Mass and the Tait constants for a new particle's (hydrostatic) density; mDBC's pass
+    /// gives it the fluid's before it is first used.
+    mass: f32,
+    eos: (f64, f64, f64, f64),
+}
+
+impl Emitter {
+    fn new(case: &Case, solver: &Solver, field: &InletField) -> Emitter {
+        let dp = solver.dp;
+        let d = &case.domain;
+        let y = match d.y.filter(|_| solver.dim3) {
+            Some([y0, y1]) => {
+                let n = ((y1 - y0) / dp - 0.5 + 1e-9).ceil().max(0.0) as usize;
+                (0..n).map(|j| y0 + (j as f64 + 0.5) * dp).collect()
+            }
+            None => vec![0.0],
+        };
+        let z0 = d.z[0];
+        let nz = ((field.crest() - z0) / dp - 0.5 + 1e-9).ceil().max(0.0) as usize;
+        let mass = solver
+            .state
+            .role
+            .iter()
+            .zip(&solver.state.mass)
+            .find(|(r, _)| r.is_fluid())
+            .map_or(
+                (case.fluid.rho0 * dp.powi(if solver.dim3 { 3 } else { 2 })) as f32,
+                |(_, &m)| m,
+            );
+        let f = &case.fluid;
+        Emitter {
+            x0: d.x[0],
+            // The lattice's rear column lies at x0 + dp / 2: the next particle is due when it
+            // has moved dp / 2 on.
+            s: vec![0.5 * dp; y.len() * nz],
+            y,
+            z0,
+            nz,
+            mass,
+            eos: (
+                f.rho0,
+                f.rho0 * case.c0() * case.c0() / f.gamma,
+                f.gamma,
+                f.gravity,
+            ),
+        }
+    }
+
+    /// Accumulates the inflow of the step [t - dt, t] (the field at its middle) and makes the
+    /// particles that came in. Returns how many.
+    fn emit(&mut self, field: &InletField, dp: f64, t: f64, dt: f64, changes: &mut Changes) -> u64 {
+        let tm = t - 0.5 * dt;
+        let eta = field.eta(self.x0, tm);
+        let mut made = 0;
+        let (rho0, b, gamma, g) = self.eos;
+        // Hydrostatic (Tait) under the surface eta.
+        let density =
+            |z: f64, eta: f64| rho0 * (1.0 + rho0 * g * (eta - z).max(0.0) / b).powf(1.0 / gamma);
+        for (j, &y) in self.y.iter().enumerate() {
+            for k in 0..self.nz {
+                let z = self.z0 + (k as f64 + 0.5) * dp;
+                // As gencase fills the lattice under a still surface (a row on it included).
+                if z >= eta + 1e-9 * dp {
+                    continue;
+                }
+                let (u, _) = field.velocity(self.x0, z, tm);
+                let s = &mut self.s[j * self.nz + k];
+                *s += u * dt;
+                while *s >= dp {
+                    *s -= dp;
+                    let r = [self.x0 + *s, y, z];
+                    let rho = density(z, field.eta(r[0], t));
+                    changes.add(field.buffer_particle(r, t, rho, self.mass));
+                    made += 1;
+                }
+            }
+        }
+        made
+    }
 }
 
 fn clamp_to(g: &InletGrid, x: f64, z: f64) -> (f64, f64) {
@@ -192,19 +298,18 @@ impl Tally {
 }
 
 pub struct OpenBoundaries {
-    /// (outer edge x0, inner plane x_in, renewal shift n dp) of the inlet.
-    inlet: Option<(f64, f64, f64)>,
+    /// (outer edge x0, inner plane x_in) of the inlet.
+    inlet: Option<(f64, f64)>,
     /// (inner plane x_out, end x1) of the outlet.
     outlet: Option<(f64, f64)>,
     field: InletField,
     /// The outlet's imposed velocity (U0).
     u_out: f32,
     dp: f64,
-    /// y range of the inlet's columns (0, 0 in 2D) and their count along x and y.
-    y0: f64,
-    columns: [usize; 2],
-    /// Per column of the inlet buffer: its top particle's height and index (reused each step).
-    tops: Vec<(f64, usize)>,
+    /// The inlet's rows at its outer edge.
+    emitter: Option<Emitter>,
+    /// The time of the last step's end (a step's dt is the difference).
+    last_time: f64,
     tally: Tally,
     /// Fluid mass at the start of the run [kg].
     mass0: f64,
@@ -228,7 +333,6 @@ impl OpenBoundaries {
     pub fn new(case: &Case, solver: &Solver, dir: &Path) -> Result<OpenBoundaries> {
         let [pin, pout] = planes(case, solver.dp);
         let x = case.domain.x;
-        let shift = inlet_shift(case, solver.dp).unwrap_or(0.0);
         let header = [
             "time_s",
             "fluid_particles",
@@ -247,28 +351,15 @@ impl OpenBoundaries {
         ]
         .map(String::from)
         .to_vec();
+        let field = InletField::of(case, dir)?;
         let mut ob = OpenBoundaries {
-            inlet: pin.map(|p| (x[0], p, shift)),
+            inlet: pin.map(|p| (x[0], p)),
             outlet: pout.map(|p| (p, x[1])),
-            field: InletField::of(case, dir)?,
+            emitter: pin.map(|_| Emitter::new(case, solver, &field)),
+            field,
             u_out: case.current_u0() as f32,
             dp: solver.dp,
-            y0: if solver.dim3 {
-                case.domain.y.map_or(0.0, |y| y[0])
-            } else {
-                0.0
-            },
-            columns: [
-                (shift / solver.dp).round() as usize + 2,
-                if solver.dim3 {
-                    case.domain
-                        .y
-                        .map_or(1, |y| ((y[1] - y[0]) / solver.dp).ceil() as usize + 1)
-                } else {
-                    1
-                },
-            ],
-            tops: Vec::new(),
+            last_time: solver.time,
             tally: Tally::default(),
             mass0: fluid_mass(&solver.state),
             interval: case.output.gauge_interval,
@@ -327,52 +418,6 @@ impl OpenBoundaries {
             }
         }
     }
-
-    /// Keeps the inlet buffer's surface on the field's: each column's top particle is removed
-    /// once it is dp / 2 above eta, and a particle is added a dp above it once eta is dp / 2 above
-    /// it (so the top stays within dp / 2 of eta - dp / 2, the lattice's own place under a flat
-    /// surface). The imposed velocity alone cannot do it: a column is renewed from the particles
-    /// that cross the plane, so its height at a fixed x follows the integral of w there, which is
-    /// eta times omega / omega_enc (0.56 in the test's wave, 0.41 in the paper's case 3), not eta.
-    fn follow_surface(&mut self, solver: &Solver, changes: &mut Changes) {
-        let Some((x0, p, _)) = self.inlet else {
-            return;
-        };
-        let s = &solver.state;
-        let (dp, t) = (self.dp, solver.time);
-        let [nx, ny] = self.columns;
-        self.tops.clear();
-        self.tops.resize(nx * ny, (f64::MIN, usize::MAX));
-        for i in 0..s.len() {
-            if s.role[i] != Role::InletBuffer || s.x[i] < x0 || s.x[i] >= p {
-                continue;
-            }
-            let ix = (((s.x[i] - x0) / dp) as usize).min(nx - 1);
-            let iy = (((s.y[i] - self.y0) / dp).max(0.0) as usize).min(ny - 1);
-            let top = &mut self.tops[iy * nx + ix];
-            if s.z[i] > top.0 {
-                *top = (s.z[i], i);
-            }
-        }
-        let tally = &mut self.tally;
-        // A margin of rounding: the lattice's top row lies dp / 2 under a flat surface to the
-        // last bit or two, and must stay as it is.
-        let margin = 1e-3 * dp;
-        for &(z, i) in &self.tops {
-            if i == usize::MAX {
-                continue;
-            }
-            let eta = self.field.eta(s.x[i], t);
-            if z > eta + 0.5 * dp + margin {
-                changes.remove(i);
-                tally.removed_buffer += 1;
-            } else if z + 0.5 * dp < eta - margin {
-                let r = [s.x[i], s.y[i], z + dp];
-                changes.add(self.field.buffer_particle(r, t, s.rho[i], s.mass[i]));
-                tally.created += 1;
-            }
-        }
-    }
 }
 
 impl Effect for OpenBoundaries {
@@ -417,7 +462,10 @@ impl Effect for OpenBoundaries {
 
     fn save(&self) -> EffectState {
         let mut scalars = self.tally.to_vec();
-        scalars.extend([self.mass0, self.next_sample]);
+        scalars.extend([self.mass0, self.next_sample, self.last_time]);
+        if let Some(e) = &self.emitter {
+            scalars.extend(&e.s);
+        }
         EffectState {
             rows: self.rows.clone(),
             scalars,
@@ -428,6 +476,10 @@ impl Effect for OpenBoundaries {
         self.tally = Tally::from_slice(&s.scalars[..Tally::LEN]);
         self.mass0 = s.scalars[Tally::LEN];
         self.next_sample = s.scalars[Tally::LEN + 1];
+        self.last_time = s.scalars[Tally::LEN + 2];
+        if let Some(e) = &mut self.emitter {
+            e.s.copy_from_slice(&s.scalars[Tally::LEN + 3..]);
+        }
         self.rows = s.rows;
     }
 
@@ -443,9 +495,12 @@ impl Effect for OpenBoundaries {
         if solver.time + 1e-12 >= self.next_sample {
             self.sample(solver);
         }
-        self.follow_surface(solver, changes);
+        if let Some(e) = &mut self.emitter {
+            let dt = solver.time - self.last_time;
+            self.tally.created += e.emit(&self.field, self.dp, solver.time, dt, changes);
+        }
+        self.last_time = solver.time;
         let s = &solver.state;
-        let t = solver.time;
         let tally = &mut self.tally;
         for i in 0..s.len() {
             let (x, y, z) = (s.x[i], s.y[i], s.z[i]);
@@ -457,7 +512,7 @@ impl Effect for OpenBoundaries {
                         // The core removes it; counted here.
                         tally.lost += 1;
                         tally.mass_lost += m;
-                    } else if self.inlet.is_some_and(|(_, p, _)| x < p) {
+                    } else if self.inlet.is_some_and(|(_, p)| x < p) {
                         changes.remove(i);
                         tally.removed_inlet += 1;
                         tally.mass_out += m;
@@ -468,22 +523,13 @@ impl Effect for OpenBoundaries {
                     }
                 }
                 Role::InletBuffer => {
-                    let Some((x0, p, shift)) = self.inlet else {
+                    let Some((x0, p)) = self.inlet else {
                         continue;
                     };
                     if x >= p && in_grid {
                         changes.set_role(i, Role::Fluid);
                         tally.entered += 1;
                         tally.mass_in += m;
-                        // (y is 0 in 2D: the state never moves it there.)
-                        let xn = x - shift;
-                        if z < self.field.eta(xn, t) {
-                            let p = self
-                                .field
-                                .buffer_particle([xn, y, z], t, s.rho[i], s.mass[i]);
-                            changes.add(p);
-                            tally.created += 1;
-                        }
                     } else if x < x0 || !in_grid {
                         changes.remove(i);
                         tally.removed_buffer += 1;

@@ -79,6 +79,8 @@ pub struct RigidBodies {
     gravity: Vector3<f64>,
     /// 2 with the y = 0 symmetry plane (half the hull's particles), else 1.
     load_factor: f64,
+    /// The y = 0 symmetry plane: the case holds the y >= 0 half of each body.
+    symmetric: bool,
     interval: f64,
     next: f64,
     loads: Vec<BodyLoad>,
@@ -171,6 +173,7 @@ impl RigidBodies {
             local,
             gravity: Vector3::new(0.0, 0.0, -case.fluid.gravity),
             load_factor: if case.symmetry_y0 { 2.0 } else { 1.0 },
+            symmetric: case.symmetry_y0,
             interval: case.output.gauge_interval,
             next: 0.0,
             loads: Vec::with_capacity(n),
@@ -194,6 +197,13 @@ impl RigidBodies {
                 force: l.force.map(|c| f * c),
                 moment: l.moment.map(|c| f * c),
             };
+            if self.symmetric {
+                // The whole body's y force, roll and yaw moments vanish by symmetry (its half
+                // feels them: the other half's would cancel them).
+                b.load.force[1] = 0.0;
+                b.load.moment[0] = 0.0;
+                b.load.moment[2] = 0.0;
+            }
             // Held until its release: the loads are still summed and written.
             if time < b.release {
                 return (Vector3::zeros(), Vector3::zeros());

@@ -1,0 +1,540 @@
+//! `rao waves`: the wave a flume made, gauge by gauge (its first harmonic against H/2, its period
+//! against the encounter period, its mean level's drift), the height's decay along the flume and
+//! the reflection from the outlet by the separation of incident and reflected waves.
+
+use anyhow::{Context, Result, bail};
+use flume_schema::Case;
+use flume_schema::case::GaugeKind;
+use flume_schema::csvio::{Quantities, Table};
+use motion::analysis::{Transient, analyse};
+use nalgebra::{Complex, DMatrix, DVector};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+/// rao waves: the wave along a flume against the wave it was given.
+///
+/// Reads RUN/gauges.csv (elevation gauges), RUN/wave.csv (wavegen: f_enc, H, lambda, current)
+/// and RUN/summary.csv (gencase: the run's dp, for the inlet's plane), with the case for the
+/// gauges' places. The window is common to all gauges: it starts --settle-periods encounter
+/// periods after the wave's front has passed the farthest gauge (the front moves at U0 plus the
+/// group velocity) and holds the latest whole encounter periods to the end of the series, at
+/// least --min-periods. Per gauge: the first-harmonic amplitude (least squares, with the mean and
+/// two more harmonics) against H/2, the period between zero up-crossings against the encounter
+/// period, the mean level and its drift (the mean of the window's second half minus its first's)
+/// against H. Along the flume: the first harmonic's decay per wavelength (a fit of its
+/// logarithm against x), and the reflection coefficient |A_r| / |A_i| from a least-squares fit
+/// of an incident and a reflected wave to the gauges' complex first harmonics, where a wave at
+/// the encounter frequency can travel upstream at all (none can where U0 omega_e > g / 4 in
+/// deep water: the paper's flume, whose outlet then cannot send anything back to the gauges).
+/// Writes RUN/waves.csv (one row per gauge) and RUN/waves_summary.csv (quantity,value, with
+/// the run's cost from run.csv).
+///
+/// Example:
+///   rao waves runs/flume2d_case3 --case cases/flume2d_case3.toml
+#[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct WavesArgs {
+    /// Run folder with gauges.csv, wave.csv and summary.csv.
+    pub run: PathBuf,
+    /// The case (its gauges and inlet).
+    #[arg(long)]
+    pub case: PathBuf,
+    /// Encounter periods to wait after the front has passed the farthest gauge.
+    #[arg(long, default_value_t = 3.0)]
+    pub settle_periods: f64,
+    /// The fewest whole encounter periods the window may hold.
+    #[arg(long, default_value_t = 10)]
+    pub min_periods: usize,
+}
+
+/// One gauge's wave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaugeWave {
+    pub name: String,
+    pub x: f64,
+    /// Distance from the inlet's plane [m].
+    pub from_inlet: f64,
+    pub amplitude: f64,
+    /// Phase [rad] of the first harmonic: eta = mean + A cos(omega_e t - phase) + ...
+    pub phase: f64,
+    /// Mean time between zero up-crossings [s].
+    pub period: f64,
+    pub mean: f64,
+    pub drift: f64,
+}
+
+/// The flume's wave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlumeWaves {
+    pub f_enc: f64,
+    pub height: f64,
+    pub lambda: f64,
+    pub window: (f64, f64),
+    pub periods: usize,
+    pub gauges: Vec<GaugeWave>,
+    /// Relative loss of the first harmonic per wavelength (None with under two gauges).
+    pub decay_per_wavelength: Option<f64>,
+    pub reflection: Reflection,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reflection {
+    /// |A_r| / |A_i| and the reflected wave's wavenumber.
+    Coefficient { value: f64, k_reflected: f64 },
+    /// No wave at the encounter frequency travels upstream.
+    Impossible,
+    /// Under two gauges.
+    TooFewGauges,
+}
+
+/// The wave's parameters from wave.csv.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveParams {
+    pub f_enc: f64,
+    pub kappa: f64,
+    pub height: f64,
+    pub u0: f64,
+    /// Depth of the dispersion relation (None: deep water).
+    pub depth: Option<f64>,
+    pub gravity: f64,
+}
+
+impl WaveParams {
+    fn read(path: &Path, gravity: f64) -> Result<WaveParams> {
+        let t = Table::read(path)?;
+        let one = |c: &str| -> Result<f64> {
+            t.f64_column(c)?
+                .first()
+                .copied()
+                .with_context(|| format!("{}: no data row", path.display()))
+        };
+        let deep = t.str_column("dispersion")?.first().map(String::as_str) == Some("deep");
+        Ok(WaveParams {
+            f_enc: one("f_enc_hz")?,
+            kappa: one("kappa_1_m")?,
+            height: one("wave_height_m")?,
+            u0: one("current_m_s")?,
+            depth: if deep { None } else { Some(one("depth_m")?) },
+            gravity,
+        })
+    }
+
+    /// Intrinsic frequency sigma(k) and group velocity relative to the water, k > 0.
+    fn sigma(&self, k: f64) -> (f64, f64) {
+        let g = self.gravity;
+        match self.depth {
+            None => ((g * k).sqrt(), 0.5 * (g / k).sqrt()),
+            Some(d) => {
+                let s = (g * k * (k * d).tanh()).sqrt();
+                let n = 0.5 * (1.0 + 2.0 * k * d / (2.0 * k * d).sinh());
+                (s, n * s / k)
+            }
+        }
+    }
+
+    /// The incident wave's group velocity in the flume's frame (U0 plus the water's).
+    pub fn front_speed(&self) -> f64 {
+        self.u0 + self.sigma(self.kappa).1
+    }
+
+    /// The wavenumber of a wave at the encounter frequency that carries energy upstream against
+    /// the current: k > 0 with sigma(k) = omega_e + k U0 and a group velocity over U0 (the
+    /// longest such wave where there are two); None if there is none.
+    pub fn reflected_wavenumber(&self) -> Option<f64> {
+        let w = 2.0 * PI * self.f_enc;
+        let f = |k: f64| self.sigma(k).0 - (w + k * self.u0);
+        // Scan k geometrically over wavelengths from 1e4 m to 1 mm for sign changes.
+        let (mut k0, mut f0) = (2.0 * PI * 1e-4, f(2.0 * PI * 1e-4));
+        let mut roots = Vec::new();
+        while k0 < 2.0 * PI * 1e3 {
+            let k1 = k0 * 1.01;
+            let f1 = f(k1);
+            if f0.signum() != f1.signum() {
+                let (mut a, mut b) = (k0, k1);
+                for _ in 0..100 {
+                    let m = 0.5 * (a + b);
+                    if f(m).signum() == f(a).signum() {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                roots.push(0.5 * (a + b));
+            }
+            (k0, f0) = (k1, f1);
+        }
+        roots.into_iter().find(|&k| self.sigma(k).1 > self.u0)
+    }
+}
+
+/// The inlet's plane at spacing dp (the end of the lattice columns gencase made buffer, as sph's
+/// open boundary places it), or the domain's start without an inlet.
+fn inlet_plane(case: &Case, dp: f64) -> f64 {
+    let x0 = case.domain.x[0];
+    case.inlet.as_ref().map_or(x0, |i| {
+        x0 + (i.length / dp - 0.5 - 1e-9).ceil().max(0.0) * dp
+    })
+}
+
+/// Mean time between the zero up-crossings of y (with its mean removed) in the window.
+fn upcrossing_period(t: &[f64], y: &[f64], mean: f64) -> Option<f64> {
+    let mut cross = Vec::new();
+    for i in 1..t.len() {
+        let (a, b) = (y[i - 1] - mean, y[i] - mean);
+        if a < 0.0 && b >= 0.0 {
+            cross.push(t[i - 1] + (t[i] - t[i - 1]) * a / (a - b));
+        }
+    }
+    (cross.len() >= 2).then(|| (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64)
+}
+
+/// |A_r| / |A_i| from the gauges' complex first harmonics c = A e^{i phase}: the least-squares
+/// solution of c_g = A_i e^{i k_i x_g} + A_r e^{-i k_r x_g} (incident cos(omega t - k_i x),
+/// reflected cos(omega t + k_r x)).
+pub fn separate(x: &[f64], c: &[Complex<f64>], k_i: f64, k_r: f64) -> Option<f64> {
+    let n = x.len();
+    let m = DMatrix::from_fn(n, 2, |g, j| {
+        let phase = if j == 0 { k_i * x[g] } else { -k_r * x[g] };
+        Complex::from_polar(1.0, phase)
+    });
+    let b = DVector::from_column_slice(c);
+    let s = m.svd(true, true).solve(&b, 1e-12).ok()?;
+    Some(s[1].norm() / s[0].norm())
+}
+
+pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
+    let case = Case::load(&args.case)?;
+    let wp = WaveParams::read(&args.run.join("wave.csv"), case.fluid.gravity)?;
+    if !(wp.f_enc > 0.0 && wp.height > 0.0) {
+        bail!(
+            "{}: no wave (f_enc {} Hz, H {} m)",
+            args.run.join("wave.csv").display(),
+            wp.f_enc,
+            wp.height
+        );
+    }
+    let summary = Quantities::read(&args.run.join("summary.csv"))?;
+    let dp = summary
+        .f64("dp_m")?
+        .with_context(|| format!("{}: no dp_m", summary.path))?;
+    let x_in = inlet_plane(&case, dp);
+    let gauges: Vec<_> = case
+        .gauge
+        .iter()
+        .filter(|g| g.kind == GaugeKind::Elevation)
+        .collect();
+    if gauges.is_empty() {
+        bail!("{}: no elevation gauge", args.case.display());
+    }
+    let path = args.run.join("gauges.csv");
+    let t = Table::read(&path)?;
+    let time = t.f64_column("time_s")?;
+    let period = 1.0 / wp.f_enc;
+    let far = gauges.iter().map(|g| g.x - x_in).fold(0.0, f64::max);
+    let from = far / wp.front_speed() + args.settle_periods * period;
+    let end = *time
+        .last()
+        .with_context(|| format!("{}: no rows", path.display()))?;
+    let available = ((end - from) / period + 1e-9).floor();
+    if available < args.min_periods as f64 {
+        bail!(
+            "{}: the series ends at {end:.3} s, which leaves {available} whole encounter periods ({period:.4} s) after {from:.3} s (the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle): at least {} are needed (--min-periods); run longer",
+            path.display(),
+            wp.front_speed(),
+            args.settle_periods,
+            args.min_periods
+        );
+    }
+    let mut out = Vec::new();
+    let mut window = (0.0, 0.0);
+    let mut periods = 0;
+    for g in &gauges {
+        let column = format!("{}_eta_m", g.name);
+        let eta = t
+            .f64_column_opt(&column)
+            .with_context(|| format!("gauge {:?}", g.name))?;
+        let sel: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from).collect();
+        if let Some(&i) = sel.iter().find(|&&i| eta[i].is_none()) {
+            bail!(
+                "{}: gauge {:?} is dry at {} s (line {}), inside the window",
+                path.display(),
+                g.name,
+                time[i],
+                i + 2
+            );
+        }
+        let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
+        let ys: Vec<f64> = sel.iter().map(|&i| eta[i].unwrap()).collect();
+        let zeros = vec![0.0; ts.len()];
+        let a = analyse(
+            &path.display().to_string(),
+            &ts,
+            &ys,
+            &zeros,
+            wp.f_enc,
+            Transient::Time(from),
+        )?;
+        (window, periods) = (a.window, a.periods);
+        let half = a.window.0 + (a.periods / 2) as f64 * period;
+        let mean_of = |lo: f64, hi: f64| {
+            let v: Vec<f64> = ts
+                .iter()
+                .zip(&ys)
+                .filter(|(t, _)| **t >= lo && **t < hi)
+                .map(|(_, y)| *y)
+                .collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        let (w0, w1) = a.window;
+        let second = mean_of(w1 - (a.periods / 2) as f64 * period, w1 + 1e-9);
+        let drift = second - mean_of(w0, half);
+        let inside: Vec<usize> = (0..ts.len()).filter(|&i| ts[i] >= w0 - 1e-9).collect();
+        let (tw, yw): (Vec<f64>, Vec<f64>) = inside.iter().map(|&i| (ts[i], ys[i])).unzip();
+        out.push(GaugeWave {
+            name: g.name.clone(),
+            x: g.x,
+            from_inlet: g.x - x_in,
+            amplitude: a.heave.amplitude[0],
+            phase: a.heave.phase[0],
+            period: upcrossing_period(&tw, &yw, a.heave.mean).unwrap_or(f64::NAN),
+            mean: a.heave.mean,
+            drift,
+        });
+    }
+    let lambda = 2.0 * PI / wp.kappa;
+    let decay_per_wavelength = (out.len() >= 2).then(|| {
+        // Least squares of ln A = a + b x.
+        let n = out.len() as f64;
+        let mx = out.iter().map(|g| g.from_inlet).sum::<f64>() / n;
+        let my = out.iter().map(|g| g.amplitude.ln()).sum::<f64>() / n;
+        let sxy: f64 = out
+            .iter()
+            .map(|g| (g.from_inlet - mx) * (g.amplitude.ln() - my))
+            .sum();
+        let sxx: f64 = out.iter().map(|g| (g.from_inlet - mx).powi(2)).sum();
+        1.0 - (sxy / sxx * lambda).exp()
+    });
+    let reflection = if out.len() < 2 {
+        Reflection::TooFewGauges
+    } else {
+        match wp.reflected_wavenumber() {
+            None => Reflection::Impossible,
+            Some(k_r) => {
+                let x: Vec<f64> = out.iter().map(|g| g.x).collect();
+                let c: Vec<Complex<f64>> = out
+                    .iter()
+                    .map(|g| Complex::from_polar(g.amplitude, g.phase))
+                    .collect();
+                match separate(&x, &c, wp.kappa, k_r) {
+                    Some(value) => Reflection::Coefficient {
+                        value,
+                        k_reflected: k_r,
+                    },
+                    None => Reflection::TooFewGauges,
+                }
+            }
+        }
+    };
+    Ok(FlumeWaves {
+        f_enc: wp.f_enc,
+        height: wp.height,
+        lambda,
+        window,
+        periods,
+        gauges: out,
+        decay_per_wavelength,
+        reflection,
+    })
+}
+
+pub fn run(args: &WavesArgs) -> Result<()> {
+    let w = analyse_run(args)?;
+    let h2 = 0.5 * w.height;
+    let t_enc = 1.0 / w.f_enc;
+    let f = |v: f64| {
+        if v.is_finite() {
+            format!("{v}")
+        } else {
+            String::new()
+        }
+    };
+    let table = args.run.join("waves.csv");
+    flume_schema::atomic::write_atomic(&table, |o| {
+        writeln!(
+            o,
+            "gauge,x_m,from_inlet_m,from_inlet_lambda,first_harmonic_m,ratio_to_h2,amplitude_error_pct,phase_rad,period_s,period_error_pct,mean_m,drift_m,drift_pct_of_h"
+        )?;
+        for g in &w.gauges {
+            writeln!(
+                o,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                g.name,
+                f(g.x),
+                f(g.from_inlet),
+                f(g.from_inlet / w.lambda),
+                f(g.amplitude),
+                f(g.amplitude / h2),
+                f(100.0 * (g.amplitude / h2 - 1.0)),
+                f(g.phase),
+                f(g.period),
+                f(100.0 * (g.period / t_enc - 1.0)),
+                f(g.mean),
+                f(g.drift),
+                f(100.0 * g.drift / w.height)
+            )?;
+        }
+        Ok(())
+    })
+    .with_context(|| format!("writing {}", table.display()))?;
+    let worst = |v: &dyn Fn(&GaugeWave) -> f64| {
+        w.gauges.iter().map(v).fold(0.0, |a: f64, b| a.max(b.abs()))
+    };
+    let (refl, note) = match &w.reflection {
+        Reflection::Coefficient { value, k_reflected } => (
+            f(*value),
+            format!("reflected wavenumber {k_reflected:.4} 1/m"),
+        ),
+        Reflection::Impossible => (
+            String::new(),
+            "no wave at the encounter frequency travels upstream against the current: the outlet cannot send one back".into(),
+        ),
+        Reflection::TooFewGauges => (String::new(), "fewer than two gauges".into()),
+    };
+    let mut rows: Vec<(&str, String)> = vec![
+        ("f_enc_hz", f(w.f_enc)),
+        ("t_enc_s", f(t_enc)),
+        ("wave_height_m", f(w.height)),
+        ("lambda_m", f(w.lambda)),
+        ("window_from_s", f(w.window.0)),
+        ("window_to_s", f(w.window.1)),
+        ("periods", w.periods.to_string()),
+        (
+            "worst_amplitude_error_pct",
+            f(100.0 * worst(&|g| g.amplitude / h2 - 1.0)),
+        ),
+        (
+            "worst_period_error_pct",
+            f(100.0 * worst(&|g| g.period / t_enc - 1.0)),
+        ),
+        (
+            "worst_drift_pct_of_h",
+            f(100.0 * worst(&|g| g.drift / w.height)),
+        ),
+        (
+            "decay_per_wavelength_pct",
+            w.decay_per_wavelength
+                .map(|d| f(100.0 * d))
+                .unwrap_or_default(),
+        ),
+        ("reflection_coefficient", refl),
+        ("reflection_note", note.clone()),
+    ];
+    // The run's cost, so a table of runs shows what accuracy costs.
+    if let Ok(r) = Table::read(&args.run.join("run.csv")) {
+        for c in ["particles", "steps", "wall_time_s", "particle_steps_per_s"] {
+            let v = r.str_column(c).ok().and_then(|v| v.first().cloned());
+            rows.push((c, v.unwrap_or_default()));
+        }
+    }
+    let summary = args.run.join("waves_summary.csv");
+    flume_schema::atomic::write_atomic(&summary, |o| Quantities::write(&rows, o))
+        .with_context(|| format!("writing {}", summary.display()))?;
+    for g in &w.gauges {
+        eprintln!(
+            "rao waves: {:>10} {:.3} lambda from the inlet: first harmonic {:.3} H/2, period {:+.2} %, mean {:+.1} mm, drift {:+.2} % of H",
+            g.name,
+            g.from_inlet / w.lambda,
+            g.amplitude / h2,
+            100.0 * (g.period / t_enc - 1.0),
+            1000.0 * g.mean,
+            100.0 * g.drift / w.height
+        );
+    }
+    eprintln!(
+        "rao waves: {} periods over [{:.3}, {:.3}] s; decay {} per wavelength; reflection {} -> {}, {}",
+        w.periods,
+        w.window.0,
+        w.window.1,
+        w.decay_per_wavelength
+            .map(|d| format!("{:.2} %", 100.0 * d))
+            .unwrap_or_else(|| "n/a".into()),
+        match &w.reflection {
+            Reflection::Coefficient { value, .. } => format!("{:.2} % ({note})", 100.0 * value),
+            _ => note,
+        },
+        table.display(),
+        summary.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn deep(u0: f64, f_enc: f64) -> WaveParams {
+        WaveParams {
+            f_enc,
+            kappa: 1.0,
+            height: 0.1,
+            u0,
+            depth: None,
+            gravity: 9.81,
+        }
+    }
+
+    #[test]
+    fn an_upstream_wave_exists_only_where_u0_omega_is_under_g_over_4() {
+        // Deep water: sqrt(g k) = omega + k U0 has roots only if omega U0 < g / 4.
+        let g = 9.81;
+        for (u0, w) in [
+            (0.0, 3.0),
+            (0.5, 4.0),
+            (1.0, 2.3),
+            (3.5, 10.034),
+            (1.0, 2.6),
+        ] {
+            let p = deep(u0, w / (2.0 * PI));
+            let k = p.reflected_wavenumber();
+            assert_eq!(k.is_some(), u0 * w < g / 4.0, "U0 {u0}, omega {w}: {k:?}");
+            if let Some(k) = k {
+                assert!(((g * k).sqrt() - (w + k * u0)).abs() < 1e-9);
+                // Still water: the incident wave's own wavenumber.
+                if u0 == 0.0 {
+                    assert!((k - w * w / g).abs() < 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn two_waves_are_separated() {
+        let (k_i, k_r) = (1.7, 2.3);
+        let x = [0.5, 0.9, 1.4, 2.2];
+        for r in [0.0, 0.05, 0.3] {
+            let (ai, ar) = (
+                Complex::from_polar(0.04, 0.3),
+                Complex::from_polar(0.04 * r, -1.2),
+            );
+            let c: Vec<Complex<f64>> = x
+                .iter()
+                .map(|&x| {
+                    ai * Complex::from_polar(1.0, k_i * x) + ar * Complex::from_polar(1.0, -k_r * x)
+                })
+                .collect();
+            let got = separate(&x, &c, k_i, k_r).unwrap();
+            assert!((got - r).abs() < 1e-9, "{got} against {r}");
+        }
+    }
+
+    #[test]
+    fn upcrossings_give_the_period() {
+        let t: Vec<f64> = (0..5000).map(|i| i as f64 * 0.002).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| 0.3 + 0.02 * (2.0 * PI * t / 0.6262 + 0.4).sin())
+            .collect();
+        let p = upcrossing_period(&t, &y, 0.3).unwrap();
+        assert!((p - 0.6262).abs() < 1e-5, "{p}");
+    }
+}

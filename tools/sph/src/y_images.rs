@@ -1,0 +1,185 @@
+//! Periodic y (the paper's flume: the water beyond one side is the water inside the other) and
+//! the symmetry plane y = 0 (the case holds the y >= 0 half of a symmetric scene). Both are
+//! images of the particles seen by the neighbour search, not particles: a block whose support
+//! reaches past a side also searches the image of its bounding box there, and each candidate
+//! found through it is seen transformed,
+//!
+//! ```text
+//! periodic, past y1:   y' = y + L      (L = y1 - y0; past y0: y - L), v' = v
+//! symmetry at y = 0:   y' = -y,        vy' = -vy (x, z and their velocities kept)
+//! ```
+//!
+//! so a pair across the seam or the plane gets exactly the terms it would get with the image
+//! standing there (pressure, viscosity, continuity, diffusion, mDBC's ghost sums): a mirrored
+//! neighbour pushes back as a free-slip wall, with no layer of wall particles. After each step the
+//! fluid phase that crossed is put back: periodic, y wrapped into [y0, y1); symmetry, y and vy
+//! mirrored. Bodies are not wrapped (the rigid-body effect places them); with symmetry a body
+//! is its y >= 0 half (gencase cuts it) and its loads are doubled (effects/rigid_body.rs).
+//!
+//! The pair loop works on positions relative to the grid's corner, so the images are kept in
+//! those coordinates (f32, as the loop's).
+
+use flume_schema::Case;
+
+/// How a candidate range is seen: y' = sy y + oy, vy' = sy vy (relative coordinates).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Image {
+    pub sy: f32,
+    pub oy: f32,
+}
+
+impl Image {
+    pub const IDENTITY: Image = Image { sy: 1.0, oy: 0.0 };
+}
+
+/// A box to search, [lo, hi] (relative coordinates), and the image its candidates are seen through.
+pub type SearchBox = ([f32; 3], [f32; 3], Image);
+
+/// The scene's y boundary as the neighbour search sees it (relative coordinates).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum YImages {
+    /// Walls or nothing: no images.
+    #[default]
+    None,
+    /// Period [y0, y0 + length).
+    Periodic { y0: f32, length: f32 },
+    /// The mirror plane y = plane.
+    Mirror { plane: f32 },
+}
+
+/// Absolute y bounds of the same (the state's coordinates), for the wrap after each step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum YBoundary {
+    #[default]
+    None,
+    Periodic {
+        y0: f64,
+        y1: f64,
+    },
+    Mirror {
+        plane: f64,
+    },
+}
+
+impl YBoundary {
+    /// The case's: periodic over its domain's y, or the plane y = 0; none in 2D.
+    pub fn of(case: &Case, dim3: bool) -> YBoundary {
+        match case.domain.y {
+            Some([y0, y1]) if dim3 && case.periodic_y => YBoundary::Periodic { y0, y1 },
+            Some(_) if dim3 && case.symmetry_y0 => YBoundary::Mirror { plane: 0.0 },
+            _ => YBoundary::None,
+        }
+    }
+
+    /// The same, relative to a grid corner at y = `lo`.
+    pub fn relative(self, lo: f64) -> YImages {
+        match self {
+            YBoundary::None => YImages::None,
+            YBoundary::Periodic { y0, y1 } => YImages::Periodic {
+                y0: (y0 - lo) as f32,
+                length: (y1 - y0) as f32,
+            },
+            YBoundary::Mirror { plane } => YImages::Mirror {
+                plane: (plane - lo) as f32,
+            },
+        }
+    }
+
+    /// A particle's y and those of its images (for the samplers that sum over particles
+    /// directly, as the gauges do): itself, then up to two images.
+    #[inline]
+    pub fn copies(self, y: f64) -> ([f64; 3], usize) {
+        match self {
+            YBoundary::None => ([y; 3], 1),
+            YBoundary::Periodic { y0, y1 } => ([y, y - (y1 - y0), y + (y1 - y0)], 3),
+            YBoundary::Mirror { plane } => ([y, 2.0 * plane - y, y], 2),
+        }
+    }
+
+    /// Puts a fluid-phase particle that crossed back: (y, vy) after the step.
+    #[inline]
+    pub fn put_back(self, y: &mut f64, vy: &mut f32) {
+        match self {
+            YBoundary::None => {}
+            YBoundary::Periodic { y0, y1 } => {
+                let l = y1 - y0;
+                if *y < y0 || *y >= y1 {
+                    *y -= l * ((*y - y0) / l).floor();
+                    // Rounding can land exactly on y1.
+                    if *y >= y1 {
+                        *y = y0;
+                    }
+                }
+            }
+            YBoundary::Mirror { plane } => {
+                if *y < plane {
+                    *y = 2.0 * plane - *y;
+                    *vy = -*vy;
+                }
+            }
+        }
+    }
+}
+
+impl YImages {
+    /// The boxes to search for the box [lo, hi] with a support `support`: the box itself, then
+    /// the image of it through each side its support reaches past, each with the image its
+    /// candidates are seen through. At most three (a period narrower than box plus two
+    /// supports would need more: `Solver::new` refuses it).
+    #[inline(always)]
+    pub fn boxes(self, lo: [f32; 3], hi: [f32; 3], support: f32) -> ([SearchBox; 3], usize) {
+        let mut out = [(lo, hi, Image::IDENTITY); 3];
+        let mut n = 1;
+        match self {
+            YImages::None => {}
+            YImages::Periodic { y0, length } => {
+                // Past y0, the candidates near y1 are seen L lower: search the box L higher.
+                if lo[1] - support < y0 {
+                    let (mut a, mut b) = (lo, hi);
+                    a[1] += length;
+                    b[1] += length;
+                    out[n] = (
+                        a,
+                        b,
+                        Image {
+                            sy: 1.0,
+                            oy: -length,
+                        },
+                    );
+                    n += 1;
+                }
+                if hi[1] + support >= y0 + length {
+                    let (mut a, mut b) = (lo, hi);
+                    a[1] -= length;
+                    b[1] -= length;
+                    out[n] = (
+                        a,
+                        b,
+                        Image {
+                            sy: 1.0,
+                            oy: length,
+                        },
+                    );
+                    n += 1;
+                }
+            }
+            YImages::Mirror { plane } => {
+                if lo[1] - support < plane {
+                    let (mut a, mut b) = (lo, hi);
+                    a[1] = 2.0 * plane - hi[1];
+                    b[1] = 2.0 * plane - lo[1];
+                    out[n] = (
+                        a,
+                        b,
+                        Image {
+                            sy: -1.0,
+                            oy: 2.0 * plane,
+                        },
+                    );
+                    n += 1;
+                }
+            }
+        }
+        (out, n)
+    }
+}
