@@ -52,7 +52,9 @@ pub struct Case {
     pub current: Option<Current>,
     pub inlet: Option<Inlet>,
     pub outlet: Option<Outlet>,
-    pub relaxation: Option<Relaxation>,
+    /// Relaxation zones, `[[relaxation]]` (sph's effects/relaxation.rs).
+    #[serde(default)]
+    pub relaxation: Vec<Relaxation>,
     #[serde(default)]
     pub periodic_y: bool,
     #[serde(default)]
@@ -388,13 +390,21 @@ pub struct Outlet {
     pub length: f64,
 }
 
-/// Relaxation zone: a half-bell weight C(x; psi, beta) rising from `from` to its maximum at `to`,
-/// blending the velocity towards the steady current (sph's effects/relaxation.rs).
+/// A relaxation zone: a half-bell weight C(x; psi, beta) rising from 0 at one end of [from, to]
+/// to 1 at the other (`peak`), blending the fluid's velocity towards the zone's target (sph's
+/// effects/relaxation.rs).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Relaxation {
     pub from: f64,
     pub to: f64,
+    /// What the velocity is blended towards.
+    #[serde(default)]
+    pub target: RelaxTarget,
+    /// The end where the weight is 1: `to` for an outlet's zone (the paper's), `from` for a zone
+    /// on a region's upstream side.
+    #[serde(default)]
+    pub peak: ZoneEnd,
     #[serde(default = "d_psi")]
     pub psi: f64,
     #[serde(default = "d_beta")]
@@ -404,6 +414,26 @@ pub struct Relaxation {
     #[serde(default = "d_relax_rate")]
     pub rate: f64,
 }
+/// A relaxation zone's target field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RelaxTarget {
+    /// The steady current (U0, 0, 0): the paper's outlet zone, which absorbs the wave.
+    #[default]
+    Current,
+    /// The undisturbed wave plus current, the field the inlet imposes (needs a [wave]).
+    Wave,
+}
+
+/// One end of a relaxation zone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZoneEnd {
+    From,
+    #[default]
+    To,
+}
+
 fn d_relax_rate() -> f64 {
     1000.0
 }
@@ -885,7 +915,7 @@ impl Case {
             (self.wave.is_some(), "wave"),
             (self.inlet.is_some(), "inlet"),
             (self.outlet.is_some(), "outlet"),
-            (self.relaxation.is_some(), "relaxation"),
+            (!self.relaxation.is_empty(), "relaxation"),
             (self.periodic_y, "periodic_y"),
             (self.symmetry_y0, "symmetry_y0"),
         ] {
@@ -1235,20 +1265,56 @@ impl Case {
                 "= \"dbc\": open boundaries need mDBC walls (\"mdbc\"): a DBC wall particle by an open end sees the flow from one side only and its density grows without bound",
             ));
         }
-        if let Some(r) = &self.relaxation {
-            let x = self.domain.x;
-            if !(r.from < r.to) || r.from < x[0] || r.to > x[1] {
+        // The open water between the buffers (a zone may touch a buffer, not reach into it:
+        // the buffer's velocity is imposed, the zone's blending would fight it).
+        let x = self.domain.x;
+        let open = [
+            self.inlet.as_ref().map_or(x[0], |i| x[0] + i.length),
+            self.outlet.as_ref().map_or(x[1], |o| x[1] - o.length),
+        ];
+        let tol = 1e-9 * len;
+        for (k, r) in self.relaxation.iter().enumerate() {
+            let f = |name: &str| format!("relaxation[{k}].{name}");
+            if !(r.from < r.to) || r.from < x[0] - tol || r.to > x[1] + tol {
                 return Err(issue(
-                    "relaxation.to",
+                    f("to"),
                     format!(
                         "zone [{}, {}] must satisfy from < to inside the domain x = {x:?}",
                         r.from, r.to
                     ),
                 ));
             }
-            in_range("relaxation.psi", r.psi, 1e-3, 1.0)?;
-            in_range("relaxation.beta", r.beta, 0.1, 50.0)?;
-            in_range("relaxation.rate", r.rate, 1e-3, 1e6)?;
+            if r.from < open[0] - tol || r.to > open[1] + tol {
+                return Err(issue(
+                    f("to"),
+                    format!(
+                        "zone [{}, {}] reaches into a buffer: the open water between the inlet and the outlet is [{}, {}] m",
+                        r.from, r.to, open[0], open[1]
+                    ),
+                ));
+            }
+            if r.target == RelaxTarget::Wave && self.wave.is_none() {
+                return Err(issue(
+                    f("target"),
+                    "= \"wave\": the case has no [wave] to relax to",
+                ));
+            }
+            if let Some((j, o)) = self.relaxation[..k]
+                .iter()
+                .enumerate()
+                .find(|(_, o)| r.from < o.to - tol && o.from < r.to - tol)
+            {
+                return Err(issue(
+                    f("from"),
+                    format!(
+                        "zone [{}, {}] overlaps relaxation[{j}] [{}, {}]",
+                        r.from, r.to, o.from, o.to
+                    ),
+                ));
+            }
+            in_range(&f("psi"), r.psi, 1e-3, 1.0)?;
+            in_range(&f("beta"), r.beta, 0.1, 50.0)?;
+            in_range(&f("rate"), r.rate, 1e-3, 1e6)?;
         }
         Ok(())
     }

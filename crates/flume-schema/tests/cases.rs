@@ -210,6 +210,24 @@ fn other_physically_unusable_input_is_refused() {
     expect_err(&t, "inlet.length", "kernel support", "length = 0.02");
     let t = replaced("c0 = 45.0", "c0 = 20.0");
     expect_err(&t, "fluid.c0", "Mach", "c0 = 20.0");
+    // Relaxation zones: inside the open water, a wave to relax to, no two overlapping.
+    let t = replaced("to = 8.83", "to = 8.9");
+    expect_err(&t, "relaxation[0].to", "reaches into a buffer", "to = 8.9");
+    let t = replaced("from = 6.504", "from = 6.504\ntarget = \"wave\"").replace(
+        "[wave]\nomega_gen = 3.77\nkappa = 1.449\nheight = 0.044\ndepth = 4.25\ndispersion = \"deep\"\n",
+        "",
+    );
+    expect_err(&t, "relaxation[0].target", "no [wave]", "target = \"wave\"");
+    let t = replaced(
+        "to = 8.83",
+        "to = 8.83\n\n[[relaxation]]\nfrom = 3.0\nto = 7.0\ntarget = \"wave\"\npeak = \"from\"",
+    );
+    expect_err(
+        &t,
+        "relaxation[1].from",
+        "overlaps relaxation[0]",
+        "from = 3.0",
+    );
     let t = replaced("x = [0.0, ", "x = [9.0, ");
     let e = try_text(&t).unwrap_err();
     assert_eq!(e.field.as_deref(), Some("domain.x"), "{e}");

@@ -9,6 +9,7 @@
 //! sponges, relaxation, buffers), and after the step (to sample, or to ask for particles to be
 //! created, removed or given another role, which the solver does between steps).
 
+pub mod field;
 pub mod gauges;
 pub mod open_boundary;
 pub mod relaxation;
@@ -73,8 +74,8 @@ pub fn assemble(case: &Case, solver: &Solver, dir: &Path) -> Result<Vec<Box<dyn 
             case, solver, dir,
         )?));
     }
-    if case.relaxation.is_some() {
-        effects.push(Box::new(relaxation::RelaxationZone::new(case)));
+    if !case.relaxation.is_empty() {
+        effects.push(Box::new(relaxation::RelaxationZones::new(case, dir)?));
     }
     if !case.sponge.is_empty() {
         effects.push(Box::new(sponge::Sponges::new(case)));

@@ -31,14 +31,14 @@
 //! fluid at the inlet, out the fluid mass that left through either plane, lost the fluid that
 //! left the grid anywhere else (a splash over a side without a wall).
 
+use super::field::Field;
 use super::{Effect, EffectState, Table};
 use crate::hooks::{Changes, StepView};
 use crate::roles::Role;
 use crate::solver::Solver;
 use crate::state::Particle;
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use flume_schema::Case;
-use flume_schema::inlet::InletGrid;
 use std::path::Path;
 
 /// The inner planes x = const of the inlet and outlet buffers: [inlet, outlet]. The inlet's is
@@ -59,85 +59,6 @@ fn inlet_shift(case: &Case, dp: f64) -> Option<f64> {
         .map(|i| (i.length / dp - 0.5 - 1e-9).ceil().max(0.0) * dp)
 }
 
-/// What the inlet imposes: velocity (u, w) at (x, z, t) and the surface eta(x, t).
-pub enum InletField {
-    /// A steady uniform current U0 towards +x under a flat surface at z = 0.
-    Current(f64),
-    /// wavegen's grid: the wave plus the current over the buffer.
-    Grid(InletGrid),
-}
-
-impl InletField {
-    /// The case's field: its wave's grid from `dir` where it has a wave, else its current.
-    pub fn of(case: &Case, dir: &Path) -> Result<InletField> {
-        if case.wave.is_none() {
-            return Ok(InletField::Current(case.current_u0()));
-        }
-        let bin = dir.join("inlet.bin");
-        let csv = dir.join("inlet.csv");
-        let path = if bin.exists() || !csv.exists() {
-            bin
-        } else {
-            csv
-        };
-        let grid = InletGrid::read(&path).with_context(|| {
-            format!(
-                "reading the inlet grid {} (run wavegen {} -o {} first)",
-                path.display(),
-                case.path.display(),
-                dir.display()
-            )
-        })?;
-        let x_in = planes(case, case.resolution.dp)[0].expect("an inlet");
-        let (gx0, gx1) = (grid.x[0], grid.x[grid.nx() - 1]);
-        if gx0 > case.domain.x[0] + 1e-9 || gx1 < x_in - 1e-9 {
-            bail!(
-                "{}: the inlet grid spans x = [{gx0}, {gx1}] m, not the inlet buffer [{}, {x_in}] m: run wavegen again for this case",
-                path.display(),
-                case.domain.x[0]
-            );
-        }
-        Ok(InletField::Grid(grid))
-    }
-
-    /// (u, w) at (x, z, t). The grid's lookups are clamped to its box: a buffer particle lies
-    /// inside it but for the fraction of a step by which it passes the plane before it turns
-    /// fluid, or a bottom particle half a dp under the grid's lowest row.
-    pub fn velocity(&self, x: f64, z: f64, t: f64) -> (f64, f64) {
-        match self {
-            InletField::Current(u0) => (*u0, 0.0),
-            InletField::Grid(g) => {
-                let (x, z) = clamp_to(g, x, z);
-                g.velocity_at(x, z, t).expect("clamped into the grid")
-            }
-        }
-    }
-
-    /// A new inlet buffer particle at `r`, moving with the field there at time t.
-    fn buffer_particle(&self, r: [f64; 3], t: f64, rho: f64, mass: f32) -> Particle {
-        let (u, w) = self.velocity(r[0], r[2], t);
-        Particle::fluid(Role::InletBuffer, r, [u as f32, 0.0, w as f32], rho, mass)
-    }
-
-    pub fn eta(&self, x: f64, t: f64) -> f64 {
-        match self {
-            InletField::Current(_) => 0.0,
-            InletField::Grid(g) => {
-                let (x, _) = clamp_to(g, x, 0.0);
-                g.eta_at(x, t).expect("clamped into the grid")
-            }
-        }
-    }
-
-    /// The highest surface the field reaches anywhere, any time.
-    fn crest(&self) -> f64 {
-        match self {
-            InletField::Current(_) => 0.0,
-            InletField::Grid(g) => g.eta.iter().copied().fold(f64::MIN, f64::max),
-        }
-    }
-}
-
 /// The inlet's rows at its outer edge x0: lattice heights z_k = z0 + (k + 1/2) dp up to the
 /// field's crest, across y_j = y0 + (j + 1/2) dp (one row of y in 2D), each with the inflow it
 /// has accumulated since its last particle.
@@ -156,7 +77,7 @@ struct Emitter {
 }
 
 impl Emitter {
-    fn new(case: &Case, solver: &Solver, field: &InletField) -> Emitter {
+    fn new(case: &Case, solver: &Solver, field: &Field) -> Emitter {
         let dp = solver.dp;
         let d = &case.domain;
         let y = match d.y.filter(|_| solver.dim3) {
@@ -199,7 +120,7 @@ impl Emitter {
 
     /// Accumulates the inflow of the step [t - dt, t] (the field at its middle) and makes the
     /// particles that came in. Returns how many.
-    fn emit(&mut self, field: &InletField, dp: f64, t: f64, dt: f64, changes: &mut Changes) -> u64 {
+    fn emit(&mut self, field: &Field, dp: f64, t: f64, dt: f64, changes: &mut Changes) -> u64 {
         let tm = t - 0.5 * dt;
         let eta = field.eta(self.x0, tm);
         let mut made = 0;
@@ -221,20 +142,15 @@ impl Emitter {
                     *s -= dp;
                     let r = [self.x0 + *s, y, z];
                     let rho = density(z, field.eta(r[0], t));
-                    changes.add(field.buffer_particle(r, t, rho, self.mass));
+                    let (u, w) = field.velocity(r[0], r[2], t);
+                    let v = [u as f32, 0.0, w as f32];
+                    changes.add(Particle::fluid(Role::InletBuffer, r, v, rho, self.mass));
                     made += 1;
                 }
             }
         }
         made
     }
-}
-
-fn clamp_to(g: &InletGrid, x: f64, z: f64) -> (f64, f64) {
-    (
-        x.clamp(g.x[0], g.x[g.nx() - 1]),
-        z.clamp(g.z[0], g.z[g.nz() - 1]),
-    )
 }
 
 /// Cumulative counts and masses of the crossings (saved with a checkpoint).
@@ -302,7 +218,7 @@ pub struct OpenBoundaries {
     inlet: Option<(f64, f64)>,
     /// (inner plane x_out, end x1) of the outlet.
     outlet: Option<(f64, f64)>,
-    field: InletField,
+    field: Field,
     /// The outlet's imposed velocity (U0).
     u_out: f32,
     dp: f64,
@@ -351,7 +267,7 @@ impl OpenBoundaries {
         ]
         .map(String::from)
         .to_vec();
-        let field = InletField::of(case, dir)?;
+        let field = Field::for_inlet(case, dir)?;
         let mut ob = OpenBoundaries {
             inlet: pin.map(|p| (x[0], p)),
             outlet: pout.map(|p| (p, x[1])),

@@ -1,0 +1,143 @@
+//! The field the effects impose, one interface for the inlet buffer and the relaxation zones:
+//! the velocity (u, w) at (x, z, t) and the surface eta(x, t) of the steady current, or of the
+//! wave on it.
+//!
+//! Where it comes from: the inlet reads the run folder's grid (`inlet.bin` from wavegen, or its
+//! CSV twin `inlet.csv`, which a user's own wave code may write), which must cover its buffer. A
+//! relaxation zone with the `wave` target takes the same grid where the grid covers it, and
+//! otherwise evaluates the wave's linear theory itself (wavegen's `LinearWave`, the formulas the
+//! grid samples), so a zone anywhere in the flume needs no grid over the water between. A
+//! user's own field (`inlet.csv` with no `inlet.bin`) must cover every wave zone: the theory
+//! would be another wave there, and the case is refused.
+
+use crate::effects::open_boundary::planes;
+use anyhow::{Context, Result, bail};
+use flume_schema::Case;
+use flume_schema::inlet::InletGrid;
+use std::path::Path;
+use wavegen::theory::LinearWave;
+
+pub enum Field {
+    /// A steady uniform current U0 towards +x under a flat surface at z = 0.
+    Current(f64),
+    /// A sampled grid: the wave plus the current over its box.
+    Grid(InletGrid),
+    /// The wave's linear theory on the current.
+    Theory(LinearWave),
+}
+
+/// The run folder's grid: inlet.bin, or inlet.csv where there is no inlet.bin; and whether it is
+/// the CSV twin (a user's field).
+fn read_grid(case: &Case, dir: &Path) -> Result<(InletGrid, std::path::PathBuf, bool)> {
+    let bin = dir.join("inlet.bin");
+    let csv = dir.join("inlet.csv");
+    let user = !bin.exists() && csv.exists();
+    let path = if user { csv } else { bin };
+    let grid = InletGrid::read(&path).with_context(|| {
+        format!(
+            "reading the inlet grid {} (run wavegen {} -o {} first)",
+            path.display(),
+            case.path.display(),
+            dir.display()
+        )
+    })?;
+    Ok((grid, path, user))
+}
+
+fn covers(g: &InletGrid, from: f64, to: f64) -> bool {
+    g.x[0] <= from + 1e-9 && g.x[g.nx() - 1] >= to - 1e-9
+}
+
+impl Field {
+    /// The inlet's field: its wave's grid from `dir` where the case has a wave, else its current.
+    pub fn for_inlet(case: &Case, dir: &Path) -> Result<Field> {
+        if case.wave.is_none() {
+            return Ok(Field::Current(case.current_u0()));
+        }
+        let (grid, path, _) = read_grid(case, dir)?;
+        let x_in = planes(case, case.resolution.dp)[0].expect("an inlet");
+        if !covers(&grid, case.domain.x[0], x_in) {
+            bail!(
+                "{}: the inlet grid spans x = [{}, {}] m, not the inlet buffer [{}, {x_in}] m: run wavegen again for this case",
+                path.display(),
+                grid.x[0],
+                grid.x[grid.nx() - 1],
+                case.domain.x[0]
+            );
+        }
+        Ok(Field::Grid(grid))
+    }
+
+    /// A wave zone's field over [from, to]: the run folder's grid where it covers the zone, else
+    /// the linear theory; a user's grid (inlet.csv alone) that does not cover it is refused.
+    pub fn for_zone(case: &Case, dir: &Path, from: f64, to: f64) -> Result<Field> {
+        let Some(w) = case.resolved_wave() else {
+            return Ok(Field::Current(case.current_u0()));
+        };
+        if dir.join("inlet.bin").exists() || dir.join("inlet.csv").exists() {
+            let (grid, path, user) = read_grid(case, dir)?;
+            if covers(&grid, from, to) {
+                return Ok(Field::Grid(grid));
+            }
+            if user {
+                bail!(
+                    "{}: the wave field spans x = [{}, {}] m and does not cover the relaxation zone [{from}, {to}] m, whose target is the wave: a user's field must cover every wave zone (the solver's own linear theory would be another wave there)",
+                    path.display(),
+                    grid.x[0],
+                    grid.x[grid.nx() - 1]
+                );
+            }
+        }
+        Ok(Field::Theory(LinearWave::new(&w, case.current_u0())))
+    }
+
+    /// (u, w) at (x, z, t). A grid's lookups are clamped to its box: an inlet buffer particle
+    /// lies inside it but for the fraction of a step by which it passes the plane before it turns
+    /// fluid, or a bottom particle half a dp under the grid's lowest row.
+    pub fn velocity(&self, x: f64, z: f64, t: f64) -> (f64, f64) {
+        match self {
+            Field::Current(u0) => (*u0, 0.0),
+            Field::Grid(g) => {
+                let (x, z) = clamp_to(g, x, z);
+                g.velocity_at(x, z, t).expect("clamped into the grid")
+            }
+            Field::Theory(w) => (w.u(x, z, t), w.w(x, z, t)),
+        }
+    }
+
+    pub fn eta(&self, x: f64, t: f64) -> f64 {
+        match self {
+            Field::Current(_) => 0.0,
+            Field::Grid(g) => {
+                let (x, _) = clamp_to(g, x, 0.0);
+                g.eta_at(x, t).expect("clamped into the grid")
+            }
+            Field::Theory(w) => w.eta(x, t),
+        }
+    }
+
+    /// The highest surface the field reaches anywhere, any time.
+    pub fn crest(&self) -> f64 {
+        match self {
+            Field::Current(_) => 0.0,
+            Field::Grid(g) => g.eta.iter().copied().fold(f64::MIN, f64::max),
+            Field::Theory(w) => w.amplitude,
+        }
+    }
+
+    /// What it is, for the run log.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Field::Current(_) => "current",
+            Field::Grid(_) => "wave+current(grid)",
+            Field::Theory(_) => "wave+current(theory)",
+        }
+    }
+}
+
+fn clamp_to(g: &InletGrid, x: f64, z: f64) -> (f64, f64) {
+    (
+        x.clamp(g.x[0], g.x[g.nx() - 1]),
+        z.clamp(g.z[0], g.z[g.nz() - 1]),
+    )
+}
