@@ -1,5 +1,6 @@
-//! Atomic output: a file is written to a temporary sibling and renamed into place, so a reader
-//! (or `make`) never sees a half-written file, and a crash leaves the previous version intact.
+//! Atomic output: a file is written to a temporary sibling, synced, and renamed into place, and
+//! the folder is synced after the rename, so a reader (or `make`) never sees a half-written file
+//! and a crash or a power cut leaves either the previous version or the new one.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -18,7 +19,8 @@ where
         fill(&mut out)?;
         let file = out.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, path)?;
+        sync_parent(path)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -37,7 +39,10 @@ where
         .map(|e| e.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = temp_sibling(path).with_extension(ext);
-    let r = make(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(E::from));
+    let r = make(&tmp).and_then(|()| {
+        std::fs::rename(&tmp, path)?;
+        sync_parent(path).map_err(E::from)
+    });
     if r.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -47,6 +52,19 @@ where
 /// Writes bytes atomically.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
+}
+
+/// Syncs the folder holding `path`, so that its rename is on disk (a no-op where folders cannot
+/// be opened, as on Windows).
+fn sync_parent(path: &Path) -> io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if cfg!(unix) {
+        File::open(dir)?.sync_all()?;
+    }
+    Ok(())
 }
 
 fn temp_sibling(path: &Path) -> PathBuf {

@@ -7,6 +7,7 @@ pub mod forces;
 pub mod grid;
 pub mod hooks;
 pub mod kernel;
+pub mod lock;
 pub mod mdbc;
 pub mod output;
 pub mod roles;
@@ -130,6 +131,8 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     // The run folder exists before the run starts, not only at the first snapshot.
     std::fs::create_dir_all(dir)
         .with_context(|| format!("creating the run folder {}", dir.display()))?;
+    // Held until the run returns, however it ends.
+    let _lock = lock::RunLock::take(dir)?;
     let pfile = args
         .particles
         .clone()

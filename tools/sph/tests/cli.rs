@@ -402,3 +402,24 @@ fn an_open_flume_resumes_bitwise_with_its_mass_balance() {
     let mass = flume_schema::csvio::Table::read(&a.join("mass.csv")).unwrap();
     assert!(mass.rows.len() > 10);
 }
+
+#[test]
+fn a_second_run_into_a_folder_in_use_is_refused_and_a_stale_lock_is_taken() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, dir) = folder(root.path(), "run");
+    let lock = dir.join("sph.lock");
+    // A live process holds the folder (this test's own).
+    std::fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+    let run = sph(&case, &dir, &["--max-steps", "3"]);
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("another sph"), "{err}");
+    assert!(!dir.join("run.csv").exists(), "nothing written beside the first run");
+    // A lock whose process is gone (a killed run): taken, and removed when the run ends.
+    let gone = Command::new("true").spawn().unwrap();
+    let pid = gone.id();
+    let _ = { gone }.wait();
+    std::fs::write(&lock, format!("{pid}\n")).unwrap();
+    ok(sph(&case, &dir, &["--max-steps", "3"]));
+    assert!(!lock.exists(), "the run removes its lock");
+}
