@@ -414,7 +414,10 @@ fn a_second_run_into_a_folder_in_use_is_refused_and_a_stale_lock_is_taken() {
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("another sph"), "{err}");
-    assert!(!dir.join("run.csv").exists(), "nothing written beside the first run");
+    assert!(
+        !dir.join("run.csv").exists(),
+        "nothing written beside the first run"
+    );
     // A lock whose process is gone (a killed run): taken, and removed when the run ends.
     let gone = Command::new("true").spawn().unwrap();
     let pid = gone.id();
