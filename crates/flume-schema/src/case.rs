@@ -665,11 +665,16 @@ impl Case {
             let line = e
                 .span()
                 .map(|s| source[..s.start.min(source.len())].matches('\n').count() + 1);
+            let mut message = e.message().trim().replace('\n', " ");
+            let field = line.and_then(|l| locate::field_at_line(source, l));
+            if field.as_deref() == Some("relaxation") && message.contains("expected a sequence") {
+                message += ": relaxation zones are a list, `[[relaxation]]` (one table each)";
+            }
             CaseError {
                 file: path.to_path_buf(),
                 line,
-                field: line.and_then(|l| locate::field_at_line(source, l)),
-                message: e.message().trim().replace('\n', " "),
+                field,
+                message,
             }
         })?;
         case.path = path.to_path_buf();

@@ -2,12 +2,14 @@
 //! against the encounter period, its mean level's drift), the height's decay along the flume and
 //! the reflection from the outlet by the separation of incident and reflected waves.
 
+use crate::plot::{FAMILY, axes, legend, register_font};
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::case::GaugeKind;
 use flume_schema::csvio::{Quantities, Table};
 use motion::analysis::{Transient, analyse};
 use nalgebra::{Complex, DMatrix, DVector};
+use plotters::prelude::*;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -26,8 +28,9 @@ use std::path::{Path, PathBuf};
 /// of an incident and a reflected wave to the gauges' complex first harmonics, where a wave at
 /// the encounter frequency can travel upstream at all (none can where U0 omega_e > g / 4 in
 /// deep water: the paper's flume, whose outlet then cannot send anything back to the gauges).
-/// Writes RUN/waves.csv (one row per gauge) and RUN/waves_summary.csv (quantity,value, with
-/// the run's cost from run.csv).
+/// Writes RUN/waves.csv (one row per gauge), RUN/waves_summary.csv (quantity,value, with the
+/// run's cost from run.csv) and RUN/waves.png (the first harmonic along the flume against H/2,
+/// with the 5 % band, and each gauge's series over the window).
 ///
 /// Example:
 ///   rao waves runs/flume2d_case3 --case cases/flume2d_case3.toml
@@ -66,6 +69,8 @@ pub struct GaugeWave {
 /// The flume's wave.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlumeWaves {
+    /// Each gauge's series over the window (time, eta), for the plot.
+    pub series: Vec<Vec<(f64, f64)>>,
     pub f_enc: f64,
     pub height: f64,
     pub lambda: f64,
@@ -246,6 +251,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         );
     }
     let mut out = Vec::new();
+    let mut series = Vec::new();
     let mut window = (0.0, 0.0);
     let mut periods = 0;
     for g in &gauges {
@@ -290,6 +296,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         let drift = second - mean_of(w0, half);
         let inside: Vec<usize> = (0..ts.len()).filter(|&i| ts[i] >= w0 - 1e-9).collect();
         let (tw, yw): (Vec<f64>, Vec<f64>) = inside.iter().map(|&i| (ts[i], ys[i])).unzip();
+        series.push(tw.iter().copied().zip(yw.iter().copied()).collect());
         out.push(GaugeWave {
             name: g.name.clone(),
             x: g.x,
@@ -336,6 +343,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         }
     };
     Ok(FlumeWaves {
+        series,
         f_enc: wp.f_enc,
         height: wp.height,
         lambda,
@@ -347,8 +355,88 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     })
 }
 
+/// The first harmonic along the flume (left) and the gauges' series over the window (right).
+fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
+    register_font();
+    let e = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1300, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let (left, right) = root.split_horizontally(560);
+    let h2 = 0.5 * w.height;
+    let xmax = w
+        .gauges
+        .iter()
+        .map(|g| g.from_inlet / w.lambda)
+        .fold(0.0, f64::max)
+        * 1.1
+        + 0.05;
+    let ratios = w.gauges.iter().map(|g| g.amplitude / h2);
+    let (lo, hi) = ratios.fold((0.7f64, 1.2f64), |(lo, hi), r| {
+        (lo.min(r - 0.05), hi.max(r + 0.05))
+    });
+    let mut c = ChartBuilder::on(&left)
+        .caption("First harmonic along the flume", (FAMILY, 17))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..xmax, lo..hi)
+        .map_err(e)?;
+    axes(&mut c, "distance from the inlet / lambda", "A1 / (H/2)").map_err(e)?;
+    for b in [0.95, 1.05] {
+        c.draw_series(LineSeries::new([(0.0, b), (xmax, b)], BLACK.mix(0.4)))
+            .map_err(e)?;
+    }
+    c.draw_series(LineSeries::new([(0.0, 1.0), (xmax, 1.0)], BLACK))
+        .map_err(e)?
+        .label("given wave (band: 5 %)")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+    let pts: Vec<(f64, f64)> = w
+        .gauges
+        .iter()
+        .map(|g| (g.from_inlet / w.lambda, g.amplitude / h2))
+        .collect();
+    c.draw_series(LineSeries::new(pts.clone(), BLUE))
+        .map_err(e)?;
+    c.draw_series(pts.iter().map(|&p| Circle::new(p, 5, BLUE.filled())))
+        .map_err(e)?
+        .label("this run")
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLUE.filled()));
+    legend(&mut c, SeriesLabelPosition::LowerLeft, 13).map_err(e)?;
+    let ymax = w
+        .series
+        .iter()
+        .flatten()
+        .map(|p| p.1.abs())
+        .fold(h2, f64::max)
+        * 1.2;
+    let mut c = ChartBuilder::on(&right)
+        .caption("Elevation at the gauges over the window", (FAMILY, 17))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
+        .build_cartesian_2d(w.window.0..w.window.1, -ymax..ymax)
+        .map_err(e)?;
+    axes(&mut c, "time [s]", "eta [m]").map_err(e)?;
+    for (k, (g, s)) in w.gauges.iter().zip(&w.series).enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        c.draw_series(LineSeries::new(s.iter().copied(), color))
+            .map_err(e)?
+            .label(format!(
+                "{} ({:.2} lambda)",
+                g.name,
+                g.from_inlet / w.lambda
+            ))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
+    }
+    legend(&mut c, SeriesLabelPosition::UpperRight, 12).map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
 pub fn run(args: &WavesArgs) -> Result<()> {
     let w = analyse_run(args)?;
+    let png = args.run.join("waves.png");
+    flume_schema::atomic::write_path_atomic(&png, |p| draw(p, &w).map_err(anyhow::Error::msg))?;
     let h2 = 0.5 * w.height;
     let t_enc = 1.0 / w.f_enc;
     let f = |v: f64| {

@@ -354,6 +354,7 @@ fn waves_of_a_flume_against_the_given_wave_and_a_sweep() {
     let sb = flume_schema::csvio::Quantities::read(&b.join("waves_summary.csv")).unwrap();
     assert!((sb.f64("decay_per_wavelength_pct").unwrap().unwrap() - 1.0).abs() < 1e-6);
     assert!(s.f64("periods").unwrap().unwrap() >= 10.0);
+    assert!(std::fs::metadata(a.join("waves.png")).unwrap().len() > 10_000);
     assert!(s.get("reflection_coefficient") == Some(""));
     assert!(s.get("reflection_note").unwrap().contains("upstream"));
     // Too short a run for ten periods after the front: refused, saying why.
