@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 ///
 /// Reads each RUN's waves_summary.csv and waves.csv (`rao waves`) and summary.csv (gencase: dp,
 /// coefh), and tabulates per run: dp, coefh, particles per wave height, particles, wall time,
-/// particle-steps per second, the first harmonic's error at the gauge nearest one wavelength from
+/// particle-steps per second and their product (the work, which another job on the cores does not
+/// change, where the wall time doubles), the first harmonic's error at the gauge nearest one wavelength from
 /// the inlet and the worst over all gauges, the worst period error and drift. With --plot, the
 /// two errors against wall time, each point named by its dp and coefh: what accuracy costs.
 ///
@@ -143,12 +144,12 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     flume_schema::atomic::write_atomic(&args.output, |o| {
         writeln!(
             o,
-            "run,dp_m,coefh,particles_per_height,particles,wall_time_s,particle_steps_per_s,one_wavelength_error_pct,worst_amplitude_error_pct,worst_period_error_pct,worst_drift_pct_of_h"
+            "run,dp_m,coefh,particles_per_height,particles,wall_time_s,particle_steps_per_s,particle_steps,one_wavelength_error_pct,worst_amplitude_error_pct,worst_period_error_pct,worst_drift_pct_of_h"
         )?;
         for p in &pts {
             writeln!(
                 o,
-                "{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{}",
                 p.run,
                 p.dp,
                 p.coefh,
@@ -156,6 +157,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                 p.particles,
                 p.wall_time,
                 p.rate,
+                p.rate * p.wall_time,
                 p.one_wavelength,
                 p.worst,
                 p.period,
