@@ -733,6 +733,15 @@ impl Case {
         2.0 * self.h()
     }
 
+    /// The inlet's inner plane at spacing dp: the end of the lattice columns gencase makes
+    /// buffer (points x0 + (i + 1/2) dp below x0 + length), x0 + n dp; None without an inlet.
+    /// sph's open boundary turns its particles fluid there and `rao waves` measures from it.
+    pub fn inlet_plane(&self, dp: f64) -> Option<f64> {
+        self.inlet
+            .as_ref()
+            .map(|i| self.domain.x[0] + (i.length / dp - 0.5 - 1e-9).ceil().max(0.0) * dp)
+    }
+
     /// Still-water depth of the flume (0 when the domain starts dry).
     pub fn water_depth(&self) -> f64 {
         if self.domain.still_water {

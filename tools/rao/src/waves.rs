@@ -172,15 +172,6 @@ impl WaveParams {
     }
 }
 
-/// The inlet's plane at spacing dp (the end of the lattice columns gencase made buffer, as sph's
-/// open boundary places it), or the domain's start without an inlet.
-fn inlet_plane(case: &Case, dp: f64) -> f64 {
-    let x0 = case.domain.x[0];
-    case.inlet.as_ref().map_or(x0, |i| {
-        x0 + (i.length / dp - 0.5 - 1e-9).ceil().max(0.0) * dp
-    })
-}
-
 /// Mean time between the zero up-crossings of y (with its mean removed) in the window.
 fn upcrossing_period(t: &[f64], y: &[f64], mean: f64) -> Option<f64> {
     let mut cross = Vec::new();
@@ -222,7 +213,8 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let dp = summary
         .f64("dp_m")?
         .with_context(|| format!("{}: no dp_m", summary.path))?;
-    let x_in = inlet_plane(&case, dp);
+    // From the inlet's plane as sph places it, or the domain's start without an inlet.
+    let x_in = case.inlet_plane(dp).unwrap_or(case.domain.x[0]);
     let gauges: Vec<_> = case
         .gauge
         .iter()
@@ -254,12 +246,15 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let mut series = Vec::new();
     let mut window = (0.0, 0.0);
     let mut periods = 0;
+    // The samples from the window's earliest start, the same for every gauge.
+    let sel: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from).collect();
+    let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
+    let zeros = vec![0.0; ts.len()];
     for g in &gauges {
         let column = format!("{}_eta_m", g.name);
         let eta = t
             .f64_column_opt(&column)
             .with_context(|| format!("gauge {:?}", g.name))?;
-        let sel: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from).collect();
         if let Some(&i) = sel.iter().find(|&&i| eta[i].is_none()) {
             bail!(
                 "{}: gauge {:?} is dry at {} s (line {}), inside the window",
@@ -269,9 +264,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
                 i + 2
             );
         }
-        let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
         let ys: Vec<f64> = sel.iter().map(|&i| eta[i].unwrap()).collect();
-        let zeros = vec![0.0; ts.len()];
         let a = analyse(
             &path.display().to_string(),
             &ts,

@@ -10,7 +10,6 @@
 //! user's own field (`inlet.csv` with no `inlet.bin`) must cover every wave zone: the theory
 //! would be another wave there, and the case is refused.
 
-use crate::effects::open_boundary::planes;
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::inlet::InletGrid;
@@ -55,7 +54,7 @@ impl Field {
             return Ok(Field::Current(case.current_u0()));
         }
         let (grid, path, _) = read_grid(case, dir)?;
-        let x_in = planes(case, case.resolution.dp)[0].expect("an inlet");
+        let x_in = case.inlet_plane(case.resolution.dp).expect("an inlet");
         if !covers(&grid, case.domain.x[0], x_in) {
             bail!(
                 "{}: the inlet grid spans x = [{}, {}] m, not the inlet buffer [{}, {x_in}] m: run wavegen again for this case",

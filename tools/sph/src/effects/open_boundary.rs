@@ -39,24 +39,16 @@ use crate::solver::Solver;
 use crate::state::Particle;
 use anyhow::Result;
 use flume_schema::Case;
+use gencase::scene::hydrostatic_density;
 use std::path::Path;
 
 /// The inner planes x = const of the inlet and outlet buffers: [inlet, outlet]. The inlet's is
-/// the end of the columns gencase made buffer (lattice points at x0 + (i + 1/2) dp with
-/// x < x0 + length), so the renewal shift is a whole number of dp.
+/// the end of the columns gencase made buffer (`Case::inlet_plane`).
 pub fn planes(case: &Case, dp: f64) -> [Option<f64>; 2] {
-    let x = case.domain.x;
     [
-        inlet_shift(case, dp).map(|shift| x[0] + shift),
-        case.outlet.as_ref().map(|o| x[1] - o.length),
+        case.inlet_plane(dp),
+        case.outlet.as_ref().map(|o| case.domain.x[1] - o.length),
     ]
-}
-
-/// The inlet's renewal shift n dp, n the lattice columns in it (i with (i + 1/2) dp < length).
-fn inlet_shift(case: &Case, dp: f64) -> Option<f64> {
-    case.inlet
-        .as_ref()
-        .map(|i| (i.length / dp - 0.5 - 1e-9).ceil().max(0.0) * dp)
 }
 
 /// The inlet's rows at its outer edge x0: lattice heights z_k = z0 + (k + 1/2) dp up to the
@@ -70,10 +62,10 @@ struct Emitter {
     nz: usize,
     /// Per row (j * nz + k): inflow [m] since the last particle, in [0, dp) after each step.
     s: Vec<f64>,
-    /// Mass and the Tait constants for a new particle's (hydrostatic) density; mDBC's pass
-    /// gives it the fluid's before it is first used.
+    /// A new particle's mass; its density is hydrostatic (gencase's, from the case), which
+    /// mDBC's pass replaces by the fluid's before it is first used.
     mass: f32,
-    eos: (f64, f64, f64, f64),
+    case: Case,
 }
 
 impl Emitter {
@@ -99,7 +91,6 @@ impl Emitter {
                 (case.fluid.rho0 * dp.powi(if solver.dim3 { 3 } else { 2 })) as f32,
                 |(_, &m)| m,
             );
-        let f = &case.fluid;
         Emitter {
             x0: d.x[0],
             // The lattice's rear column lies at x0 + dp / 2: the next particle is due when it
@@ -109,12 +100,7 @@ impl Emitter {
             z0,
             nz,
             mass,
-            eos: (
-                f.rho0,
-                f.rho0 * case.c0() * case.c0() / f.gamma,
-                f.gamma,
-                f.gravity,
-            ),
+            case: case.clone(),
         }
     }
 
@@ -124,10 +110,6 @@ impl Emitter {
         let tm = t - 0.5 * dt;
         let eta = field.eta(self.x0, tm);
         let mut made = 0;
-        let (rho0, b, gamma, g) = self.eos;
-        // Hydrostatic (Tait) under the surface eta.
-        let density =
-            |z: f64, eta: f64| rho0 * (1.0 + rho0 * g * (eta - z).max(0.0) / b).powf(1.0 / gamma);
         for (j, &y) in self.y.iter().enumerate() {
             for k in 0..self.nz {
                 let z = self.z0 + (k as f64 + 0.5) * dp;
@@ -141,7 +123,7 @@ impl Emitter {
                 while *s >= dp {
                     *s -= dp;
                     let r = [self.x0 + *s, y, z];
-                    let rho = density(z, field.eta(r[0], t));
+                    let rho = hydrostatic_density(&self.case, z, field.eta(r[0], t));
                     let (u, w) = field.velocity(r[0], r[2], t);
                     let v = [u as f32, 0.0, w as f32];
                     changes.add(Particle::fluid(Role::InletBuffer, r, v, rho, self.mass));

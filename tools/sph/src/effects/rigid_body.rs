@@ -77,9 +77,8 @@ pub struct RigidBodies {
     slot: Vec<u32>,
     local: Vec<Local>,
     gravity: Vector3<f64>,
-    /// 2 with the y = 0 symmetry plane (half the hull's particles), else 1.
-    load_factor: f64,
-    /// The y = 0 symmetry plane: the case holds the y >= 0 half of each body.
+    /// The y = 0 symmetry plane: the case holds the y >= 0 half of each body, whose loads count
+    /// twice.
     symmetric: bool,
     interval: f64,
     next: f64,
@@ -172,7 +171,6 @@ impl RigidBodies {
             slot,
             local,
             gravity: Vector3::new(0.0, 0.0, -case.fluid.gravity),
-            load_factor: if case.symmetry_y0 { 2.0 } else { 1.0 },
             symmetric: case.symmetry_y0,
             interval: case.output.gauge_interval,
             next: 0.0,
@@ -189,7 +187,8 @@ impl RigidBodies {
         self.centres
             .extend(self.bodies.iter().map(|b| -> [f64; 3] { b.now.c.into() }));
         v.body_loads(&self.centres, &mut self.loads);
-        let (g, f) = (self.gravity, self.load_factor);
+        let g = self.gravity;
+        let f = if self.symmetric { 2.0 } else { 1.0 };
         self.acc.clear();
         let time = v.time;
         let acc = self.bodies.iter_mut().zip(&self.loads).map(|(b, l)| {
