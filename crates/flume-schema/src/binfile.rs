@@ -185,18 +185,23 @@ mod tests {
         what: "test",
     };
 
+    /// `payload` behind a valid header of K.
+    fn framed(payload: &[u8]) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        bytes.extend_from_slice(&K.magic);
+        bytes.extend_from_slice(&K.version.to_le_bytes());
+        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(payload);
+        bytes
+    }
+
     #[test]
     fn a_payload_claiming_2_to_the_60_elements_is_refused_without_allocating_them() {
         // bincode's varint: 253 then the u64 length; then 16 bytes of data for 2^60 claimed f64s.
         let mut payload = vec![253u8];
         payload.extend_from_slice(&(1u64 << 60).to_le_bytes());
         payload.extend_from_slice(&[0u8; 16]);
-        let mut bytes = Vec::new();
-        bytes.extend_from_slice(&K.magic);
-        bytes.extend_from_slice(&K.version.to_le_bytes());
-        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        bytes.extend_from_slice(&payload);
-        let e = from_bytes::<Vec<f64>>(K, Path::new("x.bin"), &bytes).unwrap_err();
+        let e = from_bytes::<Vec<f64>>(K, Path::new("x.bin"), &framed(&payload)).unwrap_err();
         assert!(matches!(e, BinError::Corrupt { .. }), "{e}");
         // A particle file's header fields (dimension, dp, h), then 2^60 positions claimed.
         let mut payload = vec![3u8];
@@ -205,13 +210,9 @@ mod tests {
         payload.push(253);
         payload.extend_from_slice(&(1u64 << 60).to_le_bytes());
         payload.extend_from_slice(&[0u8; 48]);
-        let mut bytes = Vec::new();
-        bytes.extend_from_slice(&K.magic);
-        bytes.extend_from_slice(&K.version.to_le_bytes());
-        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        bytes.extend_from_slice(&payload);
         let e =
-            from_bytes::<crate::particles::ParticleSet>(K, Path::new("p.bin"), &bytes).unwrap_err();
+            from_bytes::<crate::particles::ParticleSet>(K, Path::new("p.bin"), &framed(&payload))
+                .unwrap_err();
         assert!(matches!(e, BinError::Corrupt { .. }), "{e}");
     }
 

@@ -60,6 +60,34 @@ pub fn particles(case: &Case) -> ParticleSet {
     gencase::scene::build(case, &[]).unwrap().particles
 }
 
+/// Runs the scene of `case` from particles `p` with the effects it names (run folder `dir`) until
+/// `end` (a blow-up fails the test), on the pool as the binary does; returns the effects.
+pub fn run_scene(
+    case: &Case,
+    p: &ParticleSet,
+    dir: &Path,
+    end: f64,
+) -> Vec<Box<dyn sph::effects::Effect>> {
+    let mut s = Solver::new(case, p).unwrap();
+    let mut fx = sph::effects::assemble(case, &s, dir).unwrap();
+    sph::on_pool(|| {
+        while s.time < end {
+            s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
+        }
+    });
+    fx
+}
+
+/// The header and rows of the table `file` (gauges.csv, body_<name>.csv, ...) an effect wrote.
+pub fn table_of(fx: &[Box<dyn sph::effects::Effect>], file: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let tables: Vec<_> = fx.iter().flat_map(|e| e.tables()).collect();
+    let t = tables
+        .iter()
+        .find(|t| t.file == file)
+        .unwrap_or_else(|| panic!("no effect writes {file}"));
+    (t.header.to_vec(), t.rows.to_vec())
+}
+
 /// Runs until `end` (or a blow-up, which fails the test), calling `each` after every step.
 pub fn run_until(s: &mut Solver, end: f64, mut each: impl FnMut(&Solver)) {
     while s.time < end {

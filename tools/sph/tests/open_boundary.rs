@@ -182,19 +182,11 @@ fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64, (f64,
         .unwrap()
         .write_bin(&dir.path().join("inlet.bin"))
         .unwrap();
-    let p = common::particles(&c);
-    let mut s = Solver::new(&c, &p).unwrap();
-    let mut fx = effects::assemble(&c, &s, dir.path()).unwrap();
-    sph::on_pool(|| {
-        while s.time < end {
-            s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
-        }
-    });
-    let tables: Vec<_> = fx.iter().flat_map(|e| e.tables()).collect();
-    let g = tables.iter().find(|t| t.file == "gauges.csv").unwrap();
-    let (t, eta): (Vec<f64>, Vec<f64>) = g.rows.iter().map(|r| (r[0], r[1])).unzip();
+    let fx = common::run_scene(&c, &common::particles(&c), dir.path(), end);
+    let (_, rows) = common::table_of(&fx, "gauges.csv");
+    let (t, eta): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r[0], r[1])).unzip();
     if std::env::var("FLUME_DUMP").is_ok() {
-        for r in g.rows.iter().step_by(4) {
+        for r in rows.iter().step_by(4) {
             eprintln!(
                 "{:.4} {:.5} {:.5}",
                 r[0],

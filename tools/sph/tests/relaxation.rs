@@ -24,27 +24,20 @@ fn a_wave_zone_makes_its_wave_and_a_current_zone_absorbs_it() {
     let c = case(text);
     let wave = wavegen::generate(&c).unwrap().wave.unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let mut s = Solver::new(&c, &particles(&c)).unwrap();
-    let mut fx = sph::effects::assemble(&c, &s, dir.path()).unwrap();
+    let fx = run_scene(&c, &particles(&c), dir.path(), 3.2);
     assert!(
         fx.iter()
             .any(|e| e.name() == "relaxation(wave+current(theory);current)"),
         "the wave zone evaluates the theory (no grid in the run folder)"
     );
-    sph::on_pool(|| {
-        while s.time < 3.2 {
-            s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
-        }
-    });
-    let tables: Vec<_> = fx.iter().flat_map(|e| e.tables()).collect();
-    let g = tables.iter().find(|t| t.file == "gauges.csv").unwrap();
-    let t: Vec<f64> = g.rows.iter().map(|r| r[0]).collect();
+    let (_, rows) = table_of(&fx, "gauges.csv");
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let zeros = vec![0.0; t.len()];
     // From 1.2 s: the front (c_g 0.69 m/s) passed the gauge at 0.4 s; the wave reflected by the
     // absorber's remains could not come back before 3.2 s.
     let f_enc = 1.0 / wave.period_enc();
     let amp = |k: usize| {
-        let eta: Vec<f64> = g.rows.iter().map(|r| r[k]).collect();
+        let eta: Vec<f64> = rows.iter().map(|r| r[k]).collect();
         let a = motion::analysis::analyse(
             "gauge",
             &t,

@@ -80,15 +80,17 @@ fn with_copies(p: &ParticleSet, copies: &[(f64, f64)]) -> ParticleSet {
     out
 }
 
+/// Each id's index in the state (the solver reorders its particles).
+fn by_id(s: &Solver) -> Vec<usize> {
+    let mut k = vec![usize::MAX; s.state.len()];
+    for (i, &id) in s.state.id.iter().enumerate() {
+        k[id as usize] = i;
+    }
+    k
+}
+
 /// Particle i of `a` against particle i of `b` (by id): pair-loop results, density, neighbours.
 fn same_sums(a: &Solver, b: &Solver, what: &str) {
-    let by_id = |s: &Solver| {
-        let mut k = vec![usize::MAX; s.state.len()];
-        for (i, &id) in s.state.id.iter().enumerate() {
-            k[id as usize] = i;
-        }
-        k
-    };
     let (ka, kb) = (by_id(a), by_id(b));
     let n = a.state.len();
     let top: [f64; 4] = std::array::from_fn(|c| {
@@ -163,10 +165,10 @@ fn periodic_y_sums_as_three_copies_side_by_side() {
     // copy of the reference moves as the periodic scene.
     a.advance(&mut []).unwrap();
     b.advance(&mut []).unwrap();
-    let at = |s: &Solver, id: usize| s.state.id.iter().position(|&x| x as usize == id).unwrap();
+    let (ka, kb) = (by_id(&a), by_id(&b));
     let mut worst = [0.0f64; 2];
     for id in 0..p.len() {
-        let (i, j) = (at(&a, id), at(&b, id));
+        let (i, j) = (ka[id], kb[id]);
         let dy = (b.state.y[j] - a.state.y[i]).rem_euclid(l);
         let dy = dy.min(l - dy);
         let dr = (a.state.x[i] - b.state.x[j])
@@ -184,7 +186,7 @@ fn periodic_y_sums_as_three_copies_side_by_side() {
         worst = [worst[0].max(dr), worst[1].max(dv)];
         assert!(a.state.y[i] >= y[0] - 1e-12 && a.state.y[i] < y[1] || a.state.role[i].is_solid());
     }
-    let (i, j) = (at(&a, k), at(&b, k));
+    let (i, j) = (ka[k], kb[k]);
     assert!(b.state.y[j] >= y[1], "the reference's particle crossed");
     assert!(a.state.y[i] < y[0] + DP, "wrapped to {}", a.state.y[i]);
     assert!((a.state.vy[i] - b.state.vy[j]).abs() < 1e-5);
@@ -249,16 +251,9 @@ fn dam_break(half: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
          [[gauge]]\nname = \"front\"\nkind = \"front\"\nx = 0.0\n"
     );
     let c = case(&text);
-    let mut s = Solver::new(&c, &particles(&c)).unwrap();
-    let mut fx = sph::effects::assemble(&c, &s, std::path::Path::new(".")).unwrap();
-    sph::on_pool(|| {
-        while s.time < 0.3 {
-            s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
-        }
-    });
-    let tables: Vec<_> = fx.iter().flat_map(|e| e.tables()).collect();
-    let g = tables.iter().find(|t| t.file == "gauges.csv").unwrap();
-    let col = |k: usize| g.rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
+    let fx = run_scene(&c, &particles(&c), std::path::Path::new("."), 0.3);
+    let (_, rows) = table_of(&fx, "gauges.csv");
+    let col = |k: usize| rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
     (col(0), col(1), col(2))
 }
 
@@ -307,19 +302,10 @@ fn floating_box(half: bool) -> (Vec<f64>, Vec<f64>) {
         stl.display(),
     );
     let c = case(&text);
-    let p = particles_with_body(&c, &stl);
-    let mut s = Solver::new(&c, &p).unwrap();
-    let mut fx = sph::effects::assemble(&c, &s, dir.path()).unwrap();
-    sph::on_pool(|| {
-        while s.time < 0.4 {
-            s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
-        }
-    });
-    let tables: Vec<_> = fx.iter().flat_map(|e| e.tables()).collect();
-    let b = tables.iter().find(|t| t.file == "body_box.csv").unwrap();
-    let k = b.header.iter().position(|h| h == "z_m").unwrap();
-
-    b.rows.iter().map(|r| (r[0], r[k])).unzip()
+    let fx = run_scene(&c, &particles_with_body(&c, &stl), dir.path(), 0.4);
+    let (header, rows) = table_of(&fx, "body_box.csv");
+    let k = header.iter().position(|h| h == "z_m").unwrap();
+    rows.iter().map(|r| (r[0], r[k])).unzip()
 }
 
 #[test]
