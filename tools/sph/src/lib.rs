@@ -16,7 +16,7 @@ pub mod state;
 pub mod timing;
 pub mod y_images;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -169,6 +169,9 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let mut next_chk = output::next_multiple(0.0, out.checkpoint_interval);
     let (mut particle_steps, mut wall_before) = (0.0f64, 0.0f64);
     let chk_path = dir.join("checkpoint.bin");
+    // The last checkpoint written or resumed from (time, step): a failed write (a full disk)
+    // names it, since it stays whole (output is atomic) and the run can go on from it.
+    let mut last_chk: Option<(f64, u64)> = None;
     if args.resume {
         let c = Checkpoint::read(&chk_path)?;
         let mut differs = c.fingerprint.differences(&fingerprint);
@@ -202,6 +205,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         next_snap = c.next_snapshot;
         snaps = c.snapshots;
         next_chk = c.next_checkpoint;
+        last_chk = Some((c.time, c.step));
         for (e, s) in effects.iter_mut().zip(c.effects) {
             e.restore(s);
         }
@@ -261,10 +265,18 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         )
     };
     let snapshot_due = out.snapshot_interval > 0.0;
+    let kept = |e: anyhow::Error, last: Option<(f64, u64)>, now: f64| match last {
+        Some((t, step)) => anyhow!(
+            "{e:#}; the run stopped at t = {now:.6} s, and its last checkpoint {} (t = {t:.6} s, step {step}) is whole: make room and run again with --resume",
+            chk_path.display()
+        ),
+        None => anyhow!("{e:#}; the run stopped at t = {now:.6} s, before its first checkpoint"),
+    };
     let outcome = loop {
         if snapshot_due && solver.time + 1e-12 >= next_snap {
             let t = Instant::now();
-            output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, out.vtk)?;
+            output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, out.vtk)
+                .map_err(|e| kept(e, last_chk, solver.time))?;
             snaps += 1;
             next_snap = output::next_multiple(solver.time, out.snapshot_interval);
             solver.timers.output += t.elapsed();
@@ -292,8 +304,10 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 state: solver.state.clone(),
                 effects: effects.iter().map(|e| e.save()).collect(),
             }
-            .write(&chk_path)?;
-            output::write_tables(dir, &effects)?;
+            .write(&chk_path)
+            .map_err(|e| kept(e, last_chk, solver.time))?;
+            last_chk = Some((solver.time, solver.step));
+            output::write_tables(dir, &effects).map_err(|e| kept(e, last_chk, solver.time))?;
             next_chk = following;
             solver.timers.output += t.elapsed();
         }
@@ -336,7 +350,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     };
     bar.finish_and_clear();
     let wall = wall_before + start.elapsed().as_secs_f64();
-    output::write_tables(dir, &effects)?;
+    output::write_tables(dir, &effects).map_err(|e| kept(e, last_chk, solver.time))?;
     let status = match &outcome {
         Outcome::Completed => "completed",
         Outcome::Interrupted => "interrupted",

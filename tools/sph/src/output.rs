@@ -92,8 +92,8 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     pub fn write(&self, path: &Path) -> Result<()> {
-        binfile::write(CHECKPOINT, path, self)
-            .with_context(|| format!("writing {}", path.display()))
+        // The error names the file already.
+        binfile::write(CHECKPOINT, path, self).map_err(|e| anyhow::anyhow!("writing {e}"))
     }
     pub fn read(path: &Path) -> Result<Checkpoint> {
         Ok(binfile::read(CHECKPOINT, path)?)
@@ -129,8 +129,7 @@ pub fn snapshot_set(s: &Solver) -> ParticleSet {
 pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<()> {
     let set = snapshot_set(s);
     let bin = dir.join(format!("{name}.bin"));
-    set.write_bin(&bin)
-        .with_context(|| format!("writing {}", bin.display()))?;
+    set.write_bin(&bin).map_err(|e| anyhow::anyhow!("writing {e}"))?;
     if vtk {
         let p: Vec<f32> = s.state.rho.iter().map(|&r| s.pressure(r)).collect();
         let path = dir.join(format!("{name}.vtk"));

@@ -2,11 +2,12 @@
 
 mod common;
 
+use common::{ok, sph, twin_folders};
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use sph::output::Checkpoint;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 const CASE: &str = "version = 1\nname = \"small_dambreak\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
     [fluid]\nc0 = 35.0\nalpha = 0.02\n[domain]\nx = [0.0, 0.8]\nz = [0.0, 0.4]\nstill_water = false\n\
@@ -27,44 +28,6 @@ fn folder(root: &Path, name: &str) -> (PathBuf, PathBuf) {
         .write_bin(&dir.join("particles.bin"))
         .unwrap();
     (case_path, dir)
-}
-
-/// The case `text` written as `root/file` and two run folders a and b with its particles.
-fn twin_folders(
-    root: &Path,
-    file: &str,
-    text: &str,
-    particles: impl Fn(&Case) -> ParticleSet,
-) -> (PathBuf, PathBuf, PathBuf) {
-    let case_path = root.join(file);
-    std::fs::write(&case_path, text).unwrap();
-    let set = particles(&Case::load(&case_path).unwrap());
-    let (a, b) = (root.join("a"), root.join("b"));
-    for d in [&a, &b] {
-        std::fs::create_dir_all(d).unwrap();
-        set.write_bin(&d.join("particles.bin")).unwrap();
-    }
-    (case_path, a, b)
-}
-
-/// Fails with the run's messages unless it succeeded.
-fn ok(run: Output) {
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-}
-
-fn sph(case: &Path, dir: &Path, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph"))
-        .arg(case)
-        .arg("-o")
-        .arg(dir)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .unwrap()
 }
 
 #[test]

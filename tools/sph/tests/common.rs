@@ -7,6 +7,7 @@ use flume_schema::particles::ParticleSet;
 use sph::roles::Role;
 use sph::solver::Solver;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 pub fn case(text: &str) -> Case {
     Case::from_str_at(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
@@ -123,4 +124,42 @@ pub fn fluid_energy(s: &Solver, g: f64) -> f64 {
             m * (0.5 * v2 + g * s.state.z[i] + e(s.state.rho[i]))
         })
         .sum()
+}
+
+/// The case `text` written as `root/file` and two run folders a and b with its particles.
+pub fn twin_folders(
+    root: &Path,
+    file: &str,
+    text: &str,
+    particles: impl Fn(&Case) -> ParticleSet,
+) -> (PathBuf, PathBuf, PathBuf) {
+    let case_path = root.join(file);
+    std::fs::write(&case_path, text).unwrap();
+    let set = particles(&Case::load(&case_path).unwrap());
+    let (a, b) = (root.join("a"), root.join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+        set.write_bin(&d.join("particles.bin")).unwrap();
+    }
+    (case_path, a, b)
+}
+
+/// Fails with the run's messages unless it succeeded.
+pub fn ok(run: Output) {
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+pub fn sph(case: &Path, dir: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph"))
+        .arg(case)
+        .arg("-o")
+        .arg(dir)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap()
 }
