@@ -8,6 +8,8 @@
 #   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make current60                 60 s of uniform current through the open 2D flume (minutes)
+#   make stability                 the hard scenes of cases/stability/ with their checks (2 hours)
+#   make fuzz                      every file reader fed mutated files (minutes)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
@@ -26,7 +28,7 @@ SEAKEEPING := case1 case2 case3 case4 case5
 BIN := target/release
 RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60
+.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -117,6 +119,23 @@ sweep-flume2d: build
 	$(BIN)/rao sweep $(foreach dp,$(SWEEP_DP),$(foreach ch,$(SWEEP_COEFH),$(RUNS)/sweep/dp$(dp)_c$(ch)/flume2d_case3)) \
 	  -o $(RUNS)/sweep/flume2d_case3.csv --plot $(RUNS)/sweep/flume2d_case3.png
 
+# The stability suite (docs/validation.md): each scene of cases/stability/ runs with its [checks]
+# (a failed check stops its run and make), the slamming drop again at half the time step, the
+# steep wave through rao waves; rao stability tabulates them. make test runs each coarser and
+# shorter (tools/sph/tests/stability.rs). The 3D current's 60 s take most of the time.
+STABILITY := dambreak_wall drop body_wall two_bodies steep_wave current3d
+stability: build
+	for s in $(STABILITY); do $(MAKE) --no-print-directory $(RUNS)/stability/$$s/run.csv || exit 1; done
+	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv $(RUNS)/stability/steep_wave/waves.csv
+	$(BIN)/rao stability $(STABILITY:%=$(RUNS)/stability/%) $(RUNS)/stability/drop_half_dt \
+	  -o $(RUNS)/stability/stability.csv --md $(RUNS)/stability/stability.md
+
+# The drop with dt halved (sph --cfl): its peak force against the drop's.
+$(RUNS)/stability/drop_half_dt/run.csv: cases/stability/drop.toml $(RUNS)/stability/drop/particles.bin | build
+	@mkdir -p $(@D)
+	cp $(RUNS)/stability/drop/particles.bin $(@D)/
+	$(RUN) $(BIN)/sph $< -o $(@D) --cfl 0.1 $(RES)
+
 # 60 s of a uniform 1 m/s current through the open 2D flume (no wave): count, blow-up, balance.
 current60: $(RUNS)/current60/mass_check.csv
 $(RUNS)/current60/mass_check.csv: $(RUNS)/current60/run.csv | build
@@ -132,6 +151,13 @@ hull: build
 test:
 	$(CARGO) test --release --workspace
 
+# Every file a stage reads, mutated FUZZ_CASES times per reader (tools/sph/tests/fuzz.rs; make
+# test runs 64): no panic, no hang, a one-line refusal naming the file. A failure's seed goes to
+# tools/sph/tests/fuzz.proptest-regressions (commit it) and is replayed first on every run.
+FUZZ_CASES ?= 20000
+fuzz:
+	FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --release -p sph --test fuzz
+
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
@@ -139,6 +165,20 @@ lint:
 # Run alone on the machine: other work on the cores measures nothing.
 bench: build
 	$(BIN)/sph bench
+
+# gencase's inside test (docs/performance.md): the default hull as made (906 triangles) and split
+# 5 x 5 and 13 x 13 (22 650 and 153 114, a CAD export's size), at BENCH_DP, by the rows' test and
+# by the winding number at every point; gencase's summary line gives each wall time, and each
+# pair's particles are compared byte for byte. Run alone.
+BENCH_DP ?= 0.02
+bench-gencase: build
+	@mkdir -p $(RUNS)/bench_gencase
+	@for n in 1 5 13; do d=$(RUNS)/bench_gencase; \
+	  $(BIN)/gencase hull --subdivide $$n -o $$d/hull$$n.stl 2>&1 | head -1; \
+	  sed "s|hull/c2s_parametric.stl|$(CURDIR)/$$d/hull$$n.stl|" cases/hull_rest.toml > $$d/hull$$n.toml; \
+	  for m in rows winding; do printf 'subdivide %s, %s: ' $$n $$m; \
+	    $(BIN)/gencase $$d/hull$$n.toml -o $$d/$$n-$$m --dp $(BENCH_DP) --inside $$m --no-vtk 2>&1 | grep -o '[0-9.]* s ->' ; done; \
+	  cmp -s $$d/$$n-rows/particles.bin $$d/$$n-winding/particles.bin && echo "  the same particles" || echo "  PARTICLES DIFFER"; done
 
 clean:
 	rm -rf $(RUNS)

@@ -65,6 +65,10 @@ pub struct Case {
     pub gauge: Vec<Gauge>,
     #[serde(default)]
     pub body: Vec<Body>,
+    /// The stability checks of a run (sph's checks.rs); absent, only the core's every-step
+    /// checks run (finite values, density band, speed limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checks: Option<Checks>,
     /// Where the case was read from (relative paths in it are relative to its folder).
     #[serde(skip)]
     pub path: PathBuf,
@@ -451,6 +455,33 @@ pub enum Axis {
     Y,
 }
 
+/// `[checks]`: invariants sph verifies every `interval` (checks.rs, docs/solver.md), on top of the
+/// every-step ones; a run that fails one stops as on a blow-up (snapshot, exit code 3).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checks {
+    /// Seconds between checks; 0 (the default) for every step.
+    #[serde(default)]
+    pub interval: f64,
+    /// The fluid's and the bodies' energy (kinetic, potential, elastic) never above its start by
+    /// more than `energy_tolerance` of the energy the scene can give up (the start's less that of
+    /// its fluid settled flat on the domain's floor). Only for a closed scene: nothing enters,
+    /// nothing is forced.
+    #[serde(default)]
+    pub energy: bool,
+    #[serde(default = "default_energy_tolerance")]
+    pub energy_tolerance: f64,
+    /// The particle count within this fraction of its start (an open flume's steady count).
+    pub count_band: Option<f64>,
+    /// How many fluid particles may leave the domain other than through an outlet.
+    #[serde(default)]
+    pub lost: u64,
+}
+
+fn default_energy_tolerance() -> f64 {
+    0.01
+}
+
 /// A damping layer: no damping at `from`, full `rate` [1/s] at `to` (the wall side).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -571,10 +602,27 @@ pub struct Body {
     /// the field existed holds (`sph --resume`).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub release: f64,
+    /// The STL's unit in metres: 0.001 for a file in millimetres. The mesh is scaled by it as
+    /// it is read; `cog` is in metres in the scaled frame. Default 1 (not serialised then, so
+    /// existing checkpoints keep their fingerprint).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub stl_scale: f64,
+    /// Vertices closer than this [m, after stl_scale] are welded into one (a CAD export's
+    /// slightly mismatched seams). Default 0: only vertices of equal value (+0 and -0 too).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub weld: f64,
 }
 
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// A case-file error: the file, the line when known, the field and what is wrong.
@@ -943,6 +991,9 @@ impl Case {
         if !self.gauge.is_empty() {
             e.push(format!("gauges({})", self.gauge.len()));
         }
+        if self.checks.is_some() {
+            e.push("checks".to_string());
+        }
         e
     }
 
@@ -1055,6 +1106,7 @@ impl Case {
         self.check_sponges()?;
         self.check_gauges()?;
         self.check_body_fields()?;
+        self.check_checks()?;
 
         if let Some(c0) = f.c0 {
             finite_positive("fluid.c0", c0)?;
@@ -1383,6 +1435,41 @@ impl Case {
         Ok(())
     }
 
+    fn check_checks(&self) -> Check {
+        let Some(c) = &self.checks else { return Ok(()) };
+        in_range("checks.interval", c.interval, 0.0, f64::MAX)?;
+        finite_positive("checks.energy_tolerance", c.energy_tolerance)?;
+        if let Some(b) = c.count_band
+            && !(b > 0.0 && b < 1.0)
+        {
+            return Err(issue(
+                "checks.count_band",
+                format!("= {b}: a fraction of the starting count, in (0, 1)"),
+            ));
+        }
+        if c.energy {
+            // What feeds energy in that the check cannot count.
+            let fed = [
+                (self.inlet.is_some(), "an inlet"),
+                (self.outlet.is_some(), "an outlet"),
+                (!self.relaxation.is_empty(), "relaxation zones"),
+                (
+                    self.body.iter().any(|b| b.motion.is_some()),
+                    "a body with a prescribed motion",
+                ),
+            ];
+            if let Some((_, what)) = fed.iter().find(|(on, _)| *on) {
+                return Err(issue(
+                    "checks.energy",
+                    format!(
+                        "the energy bound is for a closed scene, and this one has {what} (energy comes in or goes out uncounted): leave energy out"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn check_sponges(&self) -> Check {
         for (i, s) in self.sponge.iter().enumerate() {
             let f = format!("sponge[{i}]");
@@ -1463,6 +1550,8 @@ impl Case {
                 ));
             }
             finite_positive(&format!("{f}.mass"), b.mass)?;
+            finite_positive(&format!("{f}.stl_scale"), b.stl_scale)?;
+            in_range(&format!("{f}.weld"), b.weld, 0.0, 0.1)?;
             for (k, v) in b.inertia.iter().enumerate() {
                 if !(v.is_finite() && *v > 0.0) {
                     return Err(issue(
@@ -1624,6 +1713,24 @@ impl Case {
     }
 
     /// Path of a body's STL, resolved against the case folder.
+    /// Body `i`'s mesh as the case means it: read, welded (its `weld`, or `weld` when given,
+    /// in metres) and scaled to metres by its `stl_scale`; with how many vertices were welded.
+    pub fn body_mesh(
+        &self,
+        i: usize,
+        weld: Option<f64>,
+    ) -> Result<(crate::mesh::Mesh, usize), crate::mesh::MeshError> {
+        let b = &self.body[i];
+        let tol = weld.unwrap_or(b.weld) / b.stl_scale;
+        let (mut mesh, merged) = crate::mesh::Mesh::read_welded(&self.body_stl(i), tol)?;
+        if b.stl_scale != 1.0 {
+            for v in &mut mesh.vertices {
+                *v = v.map(|c| c * b.stl_scale);
+            }
+        }
+        Ok((mesh, merged))
+    }
+
     pub fn body_stl(&self, i: usize) -> PathBuf {
         let p = &self.body[i].stl;
         if p.is_absolute() {
@@ -1645,7 +1752,8 @@ impl Case {
                     format!("STL file not found: {}", path.display()),
                 )));
             }
-            let mesh = crate::mesh::Mesh::read(&path)
+            let (mesh, _) = self
+                .body_mesh(i, None)
                 .map_err(|e| self.error(issue(field.clone(), e.to_string())))?;
             let (lo, hi) = mesh.placed_bounds(b.cog, b.position, b.rotation);
             let d = &self.domain;
@@ -1666,8 +1774,13 @@ impl Case {
                     return Err(self.error(issue(
                         format!("body[{i}].position"),
                         format!(
-                            "hull outside the domain: it spans {axis} = [{:.4}, {:.4}] but the domain is [{}, {}]{sym}",
-                            lo[k], hi[k], ranges[k][0], ranges[k][1]
+                            "hull outside the domain: it spans {axis} = [{:.4}, {:.4}] but the domain is [{}, {}]{sym}{}",
+                            lo[k], hi[k], ranges[k][0], ranges[k][1],
+                            if hi[k] - lo[k] > ranges[k][1] - ranges[k][0] {
+                                format!(" (it is larger than the domain: is the STL in metres? stl_scale = {})", b.stl_scale)
+                            } else {
+                                String::new()
+                            }
                         ),
                     )));
                 }

@@ -222,9 +222,15 @@ impl InletGrid {
     /// time sample (at t = 0) is a steady field, a current without a wave, as wavegen writes it:
     /// its period is arbitrary and read as 1 s.
     pub fn from_table(t: &Table) -> Result<InletGrid, InletError> {
+        // -0 and 0 are one coordinate (adding 0 turns -0 into 0): the axes are sorted and
+        // searched in the total order, in which they differ (found by fuzzing: a node at
+        // x = -0 beside one at x = 0 made the lookup panic).
         let cols: Vec<Vec<f64>> = CSV_HEADER
             .iter()
-            .map(|c| t.f64_column(c))
+            .map(|c| {
+                t.f64_column(c)
+                    .map(|v| v.into_iter().map(|x| x + 0.0).collect())
+            })
             .collect::<Result<_, _>>()?;
         let grid_err = |message: String| InletError::Grid {
             path: t.path.clone(),
@@ -264,7 +270,10 @@ impl InletGrid {
             u: vec![f64::NAN; nt * nx * nz],
             w: vec![f64::NAN; nt * nx * nz],
         };
-        let find = |a: &[f64], v: f64| a.binary_search_by(|p| p.total_cmp(&v)).unwrap();
+        let find = |a: &[f64], v: f64| {
+            a.binary_search_by(|p| p.total_cmp(&v))
+                .expect("every coordinate is on its axis, made from the same column")
+        };
         for r in 0..t.rows.len() {
             let k = find(&ts, cols[0][r]);
             let i = find(&g.x, cols[1][r]);
@@ -367,6 +376,19 @@ mod tests {
         let t = Table::parse(std::str::from_utf8(&buf).unwrap(), "steady.csv").unwrap();
         assert_eq!(InletGrid::from_table(&t).unwrap(), g);
         assert_eq!(g.velocity_at(0.3, -0.4, 12.7).unwrap(), (1.2, 0.0));
+    }
+
+    #[test]
+    fn minus_zero_and_zero_are_one_coordinate() {
+        // Found by fuzzing (tools/sph/tests/fuzz.rs): the same node written once at z = -0 and
+        // once at z = 0 panicked the lookup; now it is the node given twice.
+        let text = "t_s,x_m,z_m,u_m_s,w_m_s,eta_m\n0,0,-0,1,0,0\n0,0,0,1,0,0\n";
+        let t = Table::parse(text, "inlet.csv").unwrap();
+        let e = InletGrid::from_table(&t).unwrap_err().to_string();
+        assert!(e.contains("inlet.csv"), "{e}");
+        let text = "t_s,x_m,z_m,u_m_s,w_m_s,eta_m\n0,-0,-1,1,0,0\n0,-0,0,1,0,0\n";
+        let g = InletGrid::from_table(&Table::parse(text, "inlet.csv").unwrap()).unwrap();
+        assert_eq!(g.x, vec![0.0]);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Triangle meshes from STL files (binary or ASCII), in f64.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +26,19 @@ pub fn rotation_matrix(rot: [f64; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]))
 }
 
+/// Bounding box of points.
+pub fn bounds(v: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in v {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
 impl Mesh {
     /// The closed, outward-oriented box [lo, hi] as 12 triangles (tests, simple bodies).
     pub fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
@@ -48,6 +62,57 @@ impl Mesh {
         }
     }
 
+    /// Every triangle split into n x n by a barycentric grid: the same surface, n^2 times the
+    /// triangles. Points on an edge are computed from the edge's two vertices alone, by an
+    /// expression whose bits do not depend on the triangle or the direction it runs the edge in
+    /// (sums and products commute exactly), so neighbours share them and the result is as
+    /// closed as the mesh; corners keep their vertex.
+    pub fn subdivided(&self, n: usize) -> Mesh {
+        if n <= 1 {
+            return self.clone();
+        }
+        let mut out = Mesh {
+            vertices: Vec::new(),
+            triangles: Vec::new(),
+        };
+        let nf = n as f64;
+        for t in &self.triangles {
+            let v = t.map(|i| self.vertices[i]);
+            // Grid point (i, j): weights (n - i - j, i, j) on the triangle's vertices.
+            let point = |i: usize, j: usize| -> [f64; 3] {
+                let w = [n - i - j, i, j];
+                if let Some(k) = w.iter().position(|&wk| wk == n) {
+                    return v[k];
+                }
+                std::array::from_fn(|c| {
+                    // Zero-weight terms left out: an edge point is (wa a + wb b) / n only.
+                    let mut terms = (0..3).filter(|&k| w[k] > 0).map(|k| w[k] as f64 * v[k][c]);
+                    let first = terms.next().expect("some weight is positive");
+                    terms.fold(first, |s, x| s + x) / nf
+                })
+            };
+            let mut index = vec![vec![0usize; n + 1]; n + 1];
+            for i in 0..=n {
+                for j in 0..=(n - i) {
+                    index[i][j] = out.vertices.len();
+                    out.vertices.push(point(i, j));
+                }
+            }
+            for i in 0..n {
+                for j in 0..(n - i) {
+                    out.triangles
+                        .push([index[i][j], index[i + 1][j], index[i][j + 1]]);
+                    if i + j + 1 < n {
+                        out.triangles
+                            .push([index[i + 1][j], index[i + 1][j + 1], index[i][j + 1]]);
+                    }
+                }
+            }
+        }
+        out.weld(0.0);
+        out
+    }
+
     /// The mesh as ASCII STL text (facet normals left zero: readers recompute them).
     pub fn to_ascii_stl(&self) -> String {
         let mut s = String::from("solid flume\n");
@@ -65,7 +130,79 @@ impl Mesh {
         s + "endsolid flume\n"
     }
 
+    /// Reads an STL and welds its vertices by value ([`Mesh::weld`] with tolerance 0).
     pub fn read(path: &Path) -> Result<Mesh, MeshError> {
+        Ok(Self::read_welded(path, 0.0)?.0)
+    }
+
+    /// Reads an STL and welds vertices closer than `tolerance` [in the file's units] (0: equal
+    /// values); returns the mesh and how many vertices were merged into others.
+    pub fn read_welded(path: &Path, tolerance: f64) -> Result<(Mesh, usize), MeshError> {
+        let mut mesh = Self::read_raw(path)?;
+        let merged = mesh.weld(tolerance);
+        Ok((mesh, merged))
+    }
+
+    /// Merges vertices of equal value, or within `tolerance` of one another (0: equal values
+    /// only), and points the triangles at the survivors; returns how many were merged. A mesh
+    /// modelled as a half and mirrored has its centreline vertices at y = +0 on one side and -0
+    /// on the other: equal values, different bits, so a reader that welds by bits (as stl_io
+    /// does) leaves the two halves unjoined and the hull open. Within a tolerance, vertices are
+    /// merged into the first one met within it (cells of the tolerance's size), so a chain of
+    /// close vertices does not collapse beyond it.
+    pub fn weld(&mut self, tolerance: f64) -> usize {
+        // Adding 0 turns -0 into +0; then equal values have equal bits.
+        let canon = |p: [f64; 3]| p.map(|c| c + 0.0);
+        let n = self.vertices.len();
+        let mut keep: Vec<[f64; 3]> = Vec::with_capacity(n);
+        let mut remap = vec![0usize; n];
+        if tolerance > 0.0 {
+            let cell = |p: [f64; 3]| p.map(|c| (c / tolerance).floor() as i64);
+            let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+            for (i, v) in self.vertices.iter().enumerate() {
+                let p = canon(*v);
+                let c = cell(p);
+                let mut found = None;
+                'search: for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            let key = [c[0] + dx, c[1] + dy, c[2] + dz];
+                            for &k in grid.get(&key).map(|v| v.as_slice()).unwrap_or(&[]) {
+                                let q = keep[k];
+                                let d2: f64 = (0..3).map(|j| (p[j] - q[j]).powi(2)).sum();
+                                if d2 <= tolerance * tolerance {
+                                    found = Some(k);
+                                    break 'search;
+                                }
+                            }
+                        }
+                    }
+                }
+                remap[i] = found.unwrap_or_else(|| {
+                    keep.push(p);
+                    grid.entry(c).or_default().push(keep.len() - 1);
+                    keep.len() - 1
+                });
+            }
+        } else {
+            let mut seen: HashMap<[u64; 3], usize> = HashMap::new();
+            for (i, v) in self.vertices.iter().enumerate() {
+                let p = canon(*v);
+                remap[i] = *seen.entry(p.map(f64::to_bits)).or_insert_with(|| {
+                    keep.push(p);
+                    keep.len() - 1
+                });
+            }
+        }
+        let merged = n - keep.len();
+        self.vertices = keep;
+        for t in &mut self.triangles {
+            *t = t.map(|i| remap[i]);
+        }
+        merged
+    }
+
+    fn read_raw(path: &Path) -> Result<Mesh, MeshError> {
         let name = path.display().to_string();
         let mut file = std::fs::File::open(path).map_err(|e| MeshError::Read {
             path: name.clone(),

@@ -16,16 +16,18 @@ fn load(name: &str) -> Case {
 #[test]
 fn every_shipped_case_validates() {
     let mut n = 0;
-    for entry in std::fs::read_dir(cases_dir()).unwrap() {
-        let p = entry.unwrap().path();
-        if p.extension().is_some_and(|e| e == "toml") {
-            Case::load(&p).unwrap_or_else(|e| panic!("{e}"));
-            n += 1;
+    for dir in [cases_dir(), cases_dir().join("stability")] {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                Case::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
         }
     }
     assert!(
-        n >= 10,
-        "expected the 5 seakeeping, 3 flume, roll decay and dam break cases, found {n}"
+        n >= 16,
+        "expected the 5 seakeeping, 3 flume, roll decay, dam break and 6 stability cases, found {n}"
     );
 }
 
@@ -167,6 +169,24 @@ fn non_positive_dp_is_refused() {
     );
     let t = replaced("\ndp = 0.01", "\ndp = 0.0");
     expect_err(&t, "resolution.dp", "> 0", "dp = 0.0");
+}
+
+#[test]
+fn checks_that_cannot_hold_are_refused() {
+    // The base case is an open flume: energy comes in at its inlet.
+    let t = base_text() + "\n[checks]\nenergy = true\n";
+    expect_err(
+        &t,
+        "checks.energy",
+        "closed scene, and this one has an inlet",
+        "energy = true",
+    );
+    let t = base_text() + "\n[checks]\ncount_band = 1.5\n";
+    expect_err(&t, "checks.count_band", "in (0, 1)", "count_band = 1.5");
+    let t = base_text() + "\n[checks]\ninterval = -1.0\n";
+    expect_err(&t, "checks.interval", "", "interval = -1.0");
+    let t = base_text() + "\n[checks]\nlost = 2\nenergies = true\n";
+    expect_err(&t, "checks.energies", "unknown field", "energies = true");
 }
 
 #[test]

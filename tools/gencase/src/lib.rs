@@ -6,6 +6,7 @@
 pub mod geom;
 pub mod hull;
 pub mod hydrostatics;
+pub mod inside;
 pub mod scene;
 pub mod section;
 pub mod surface;
@@ -64,6 +65,15 @@ pub struct Args {
     /// Skip the VTK preview.
     #[arg(long)]
     pub no_vtk: bool,
+    /// Weld every body's vertices closer than this [m] (overrides each body's `weld`; by
+    /// default only vertices of equal value are one, +0 and -0 included).
+    #[arg(long, value_name = "METRES")]
+    pub weld: Option<f64>,
+    /// How a 3D body's points are found inside its mesh: crossings along the lattice's rows
+    /// (fast on fine meshes) or the winding number at every point (points x triangles); the
+    /// particles are the same.
+    #[arg(long, value_enum, default_value_t = scene::InsideTest::Rows)]
+    pub inside: scene::InsideTest,
     /// Print a particle file (particles.bin or .csv) as CSV on standard output.
     #[arg(long, value_name = "FILE", conflicts_with = "case")]
     pub dump: Option<PathBuf>,
@@ -76,13 +86,49 @@ pub enum Command {
         /// Output STL file.
         #[arg(short, long, default_value = "c2s_parametric.stl")]
         output: PathBuf,
+        /// Split every triangle into N x N (the same hull, N^2 times the triangles: a CAD
+        /// export's size, for the inside test's cost; docs/performance.md).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=40))]
+        subdivide: u32,
     },
 }
 
-/// Reads and checks a body's STL.
+/// Reads and checks an STL (vertices welded by value, in the file's units).
 pub fn load_surface(path: &Path, allow_open: bool) -> Result<Surface> {
-    let mesh = Mesh::read(path)?;
-    let s = Surface::new(&mesh);
+    checked_surface(path, &Mesh::read(path)?, allow_open)
+}
+
+/// Largest plausible hull or body size [m]: past it, the STL's units are likely not metres.
+const LARGEST_BODY_M: f64 = 50.0;
+const SMALLEST_BODY_M: f64 = 0.01;
+
+/// Body `i` of the case as the case means it (welded with its `weld`, or `weld` when given,
+/// scaled by its `stl_scale`), checked; says how many vertices were welded and warns when its
+/// size looks like the wrong units.
+pub fn load_body(case: &Case, i: usize, allow_open: bool, weld: Option<f64>) -> Result<Surface> {
+    let path = case.body_stl(i);
+    let (mesh, merged) = case.body_mesh(i, weld)?;
+    let b = &case.body[i];
+    let tol = weld.unwrap_or(b.weld);
+    if merged > 0 && tol > 0.0 {
+        eprintln!(
+            "gencase: body {:?}: {merged} vertices welded within {tol} m",
+            b.name
+        );
+    }
+    let (lo, hi) = flume_schema::mesh::bounds(&mesh.vertices);
+    let size = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    if !(SMALLEST_BODY_M..=LARGEST_BODY_M).contains(&size) {
+        eprintln!(
+            "gencase: warning: body {:?} is {size:.4} m across after stl_scale = {}: is the STL in the units that says (millimetres: stl_scale = 0.001)?",
+            b.name, b.stl_scale
+        );
+    }
+    checked_surface(&path, &mesh, allow_open)
+}
+
+fn checked_surface(path: &Path, mesh: &Mesh, allow_open: bool) -> Result<Surface> {
+    let s = Surface::new(mesh);
     let r = &s.report;
     if !r.is_closed() && !allow_open {
         bail!(
@@ -126,9 +172,10 @@ pub fn write_stl(path: &Path, mesh: &Mesh) -> Result<()> {
     .with_context(|| format!("writing {}", path.display()))
 }
 
-fn hull(output: &Path) -> Result<()> {
+fn hull(output: &Path, subdivide: u32) -> Result<()> {
     let t = hull::Targets::table1();
-    let fitted = hull::fit(&t, 1000.0).map_err(anyhow::Error::msg)?;
+    let mut fitted = hull::fit(&t, 1000.0).map_err(anyhow::Error::msg)?;
+    fitted.mesh = fitted.mesh.subdivided(subdivide as usize);
     write_stl(output, &fitted.mesh)?;
     let f = &fitted.floating;
     let s = Surface::new(&fitted.mesh);
@@ -235,8 +282,8 @@ pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(Str
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(Command::Hull { output }) = &args.command {
-        return hull(output);
+    if let Some(Command::Hull { output, subdivide }) = &args.command {
+        return hull(output, *subdivide);
     }
     if let Some(p) = &args.dump {
         return dump(p);
@@ -246,9 +293,9 @@ pub fn run(args: &Args) -> Result<()> {
     let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     case.check_bodies()?;
     let surfaces: Vec<Surface> = (0..case.body.len())
-        .map(|i| load_surface(&case.body_stl(i), args.allow_open))
+        .map(|i| load_body(&case, i, args.allow_open, args.weld))
         .collect::<Result<_>>()?;
-    let scene = scene::build(&case, &surfaces)?;
+    let scene = scene::build_with(&case, &surfaces, args.inside)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating {}", args.output.display()))?;
     let bin = args.output.join("particles.bin");

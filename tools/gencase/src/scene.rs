@@ -210,6 +210,7 @@ fn body_particles(
     surface: &Surface,
     lat: &Lattice,
     cells: &DomainCells,
+    inside_test: InsideTest,
     set: &mut ParticleSet,
 ) -> Result<BodyStats> {
     let b = &case.body[bi];
@@ -235,6 +236,29 @@ fn body_particles(
     };
     let section = (lat.dim == 2).then(|| Section::cut(&placed, 1e-7));
     let grid = (lat.dim == 3).then(|| NearestGrid::new(&placed, radius));
+    // 3D, closed: inside by crossings along the lattice's rows (inside.rs); else the winding
+    // number point by point.
+    let axis = |k: usize| -> Vec<f64> {
+        (r[k].0..r[k].1)
+            .map(|i| {
+                let mut idx = [0i64; 3];
+                idx[k] = i;
+                lat.point(idx)[k]
+            })
+            .collect()
+    };
+    let rows = (lat.dim == 3 && inside_test == InsideTest::Rows)
+        .then(|| {
+            let (xs, ys, zs) = (axis(0), axis(1), axis(2));
+            crate::inside::Rows {
+                xs: &xs,
+                ys: &ys,
+                zs: &zs,
+                dp,
+            }
+            .inside(&placed)
+        })
+        .flatten();
     let progress = bar(total as u64, &format!("gencase: body {}", b.name));
     let chunk = 4096;
     // (inside, Some(surface point, normal)) per lattice cell.
@@ -267,7 +291,11 @@ fn body_particles(
                     (true, near)
                 }
                 (None, Some(g)) => {
-                    if placed.winding(p) <= 0.5 {
+                    let inside = match &rows {
+                        Some((mask, _)) => mask[n],
+                        None => placed.winding(p) > 0.5,
+                    };
+                    if !inside {
                         return (false, None);
                     }
                     let near = g.nearest(p).map(|(q, tri, dist)| {
@@ -371,7 +399,23 @@ pub struct Scene {
 }
 
 /// Builds the particles of a case; `surfaces[i]` is body i's checked surface (STL frame).
+/// How a 3D body's lattice points are found inside its surface.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum InsideTest {
+    /// Crossings along the lattice's rows (inside.rs), the winding number where a row grazes
+    /// the mesh; for an open mesh, the winding number throughout.
+    #[default]
+    Rows,
+    /// The generalised winding number at every point (points times triangles).
+    Winding,
+}
+
 pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
+    build_with(case, surfaces, InsideTest::default())
+}
+
+/// `build` with a choice of inside test (the particles are the same; `gencase --inside`).
+pub fn build_with(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<Scene> {
     let lat = Lattice::new(case);
     let dp = lat.dp;
     let dim = lat.dim;
@@ -393,7 +437,7 @@ pub fn build(case: &Case, surfaces: &[Surface]) -> Result<Scene> {
     let cells = DomainCells::new(case);
     let mut bodies = Vec::new();
     for (i, s) in surfaces.iter().enumerate() {
-        bodies.push(body_particles(case, i, s, &lat, &cells, &mut set)?);
+        bodies.push(body_particles(case, i, s, &lat, &cells, inside, &mut set)?);
     }
     let mass = case.fluid.rho0 * dp.powi(dim as i32);
     let u0 = [case.current_u0(), 0.0, 0.0];

@@ -306,17 +306,7 @@ impl Surface {
     }
 }
 
-pub fn bounds(v: &[V3]) -> (V3, V3) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in v {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    (lo, hi)
-}
+pub use flume_schema::mesh::bounds;
 
 /// Nearest surface points within a radius, through a uniform grid of triangle lists: a triangle
 /// is listed in every cell its box, grown by the radius, touches, so a point's own cell lists

@@ -34,6 +34,46 @@ fn missing_stl_is_a_one_line_error() {
 }
 
 #[test]
+fn a_hull_in_the_wrong_units_is_named_as_such() {
+    // A 0.15 m box read as if its file were in millimetres the other way round (x 1000): 150 m,
+    // larger than the tank; the refusal says what to check. Small enough to fit, a warning.
+    let dir = tempfile::tempdir().unwrap();
+    let stability = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/stability");
+    let base = std::fs::read_to_string(stability.join("body_wall.toml"))
+        .unwrap()
+        .replace(
+            "box_150x100.stl",
+            &stability.join("box_150x100.stl").display().to_string(),
+        );
+    let big = base.replace("mass = 7.5 ", "stl_scale = 1000.0\nmass = 7.5 ");
+    let p = dir.path().join("big.toml");
+    std::fs::write(&p, big).unwrap();
+    let (ok, err) = gencase(&p);
+    assert!(!ok);
+    assert!(
+        err.contains("larger than the domain: is the STL in metres? stl_scale = 1000"),
+        "{err}"
+    );
+    // 4 mm at most: warned before anything else (here the box is then too thin for dp).
+    let tiny = base.replace("mass = 7.5 ", "stl_scale = 0.02\nmass = 7.5 ");
+    let p = dir.path().join("tiny.toml");
+    std::fs::write(&p, tiny).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_gencase"))
+        .arg(&p)
+        .arg("-o")
+        .arg(dir.path().join("run"))
+        .arg("--dp")
+        .arg("0.0025")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: body \"box\" is 0.0040 m across"),
+        "{err}"
+    );
+}
+
+#[test]
 fn writes_particles_preview_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dambreak2d.toml");

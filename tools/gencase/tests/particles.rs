@@ -64,8 +64,141 @@ fn body_case(dir: &Path, stl: &str, dp: f64, dim: u8) -> Case {
 }
 
 fn particleise(case: &Case) -> gencase::scene::Scene {
-    let s = gencase::load_surface(&case.body_stl(0), false).unwrap();
+    let s = gencase::load_body(case, 0, false, None).unwrap();
     gencase::scene::build(case, &[s]).unwrap()
+}
+
+/// A sphere modelled as its y >= 0 half and mirrored, as CAD exports a hull: the seam's
+/// vertices are y = +0 in the half and -0 in its mirror.
+fn mirrored_sphere(r: f64, nlat: usize, nlon: usize) -> Mesh {
+    let mut m = sphere_mesh(r, nlat, nlon);
+    // The meridians at longitude 0 and pi are the seam: exactly y = 0 (sin pi is not 0).
+    for v in &mut m.vertices {
+        if v[1].abs() < 1e-12 {
+            v[1] = 0.0;
+        }
+    }
+    let half: Vec<[usize; 3]> = m
+        .triangles
+        .iter()
+        .filter(|t| t.iter().all(|&i| m.vertices[i][1] >= 0.0))
+        .copied()
+        .collect();
+    let n = m.vertices.len();
+    let mut vertices = m.vertices.clone();
+    vertices.extend(m.vertices.iter().map(|v| [v[0], -v[1], v[2]]));
+    let mut triangles = half.clone();
+    triangles.extend(half.iter().map(|t| [t[0] + n, t[2] + n, t[1] + n]));
+    Mesh {
+        vertices,
+        triangles,
+    }
+}
+
+#[test]
+fn a_mirrored_half_is_welded_by_value_and_particleised_as_its_whole_twin() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = mirrored_sphere(0.1, 12, 16);
+    let seam = m
+        .vertices
+        .iter()
+        .filter(|v| v[1] == 0.0 && v[1].is_sign_negative())
+        .count();
+    assert!(seam > 10, "the mirror has -0 seam vertices: {seam}");
+    // The twin: the same triangles, every vertex given once.
+    let mut twin = m.clone();
+    twin.weld(0.0);
+    write_ascii_stl(&dir.path().join("twin.stl"), &twin);
+    write_ascii_stl(&dir.path().join("ascii.stl"), &m);
+    gencase::write_stl(&dir.path().join("binary.stl"), &m).unwrap();
+    let reference = particleise(&body_case(dir.path(), "twin.stl", 0.01, 3)).particles;
+    for file in ["ascii.stl", "binary.stl"] {
+        let path = dir.path().join(file);
+        let (_, merged) = Mesh::read_welded(&path, 0.0).unwrap();
+        assert!(
+            merged >= seam,
+            "{file}: {merged} welded, {seam} seam vertices"
+        );
+        let s = gencase::load_surface(&path, false)
+            .unwrap_or_else(|e| panic!("{file}: refused: {e:#}"));
+        assert!(s.report.is_closed(), "{file}: {}", s.report.describe());
+        let p = particleise(&body_case(dir.path(), file, 0.01, 3)).particles;
+        assert!(
+            p == reference,
+            "{file}: not the particles of the welded twin"
+        );
+    }
+}
+
+#[test]
+fn a_seam_a_hair_apart_is_welded_within_the_given_tolerance() {
+    // The cube's top face moved up by 0.1 um at its own vertices only (a CAD seam that does
+    // not quite meet): open by value, closed when welded within 1 um.
+    let dir = tempfile::tempdir().unwrap();
+    let cube = cube_mesh(0.1);
+    let mut m = Mesh {
+        vertices: Vec::new(),
+        triangles: Vec::new(),
+    };
+    for t in &cube.triangles {
+        let top = t.iter().all(|&i| cube.vertices[i][2] > 0.0);
+        let base = m.vertices.len();
+        for &i in t {
+            let v = cube.vertices[i];
+            m.vertices
+                .push(if top { [v[0], v[1], v[2] + 1e-7] } else { v });
+        }
+        m.triangles.push([base, base + 1, base + 2]);
+    }
+    gencase::write_stl(&dir.path().join("seam.stl"), &m).unwrap();
+    let e = gencase::load_surface(&dir.path().join("seam.stl"), false).unwrap_err();
+    assert!(format!("{e:#}").contains("not closed"), "{e:#}");
+    let case = body_case(dir.path(), "seam.stl", 0.02, 3);
+    let s = gencase::load_body(&case, 0, false, Some(1e-6)).unwrap();
+    assert!(s.report.is_closed(), "{}", s.report.describe());
+    assert_eq!(s.vertices.len(), 8);
+    // The case's own weld key does the same.
+    let text = std::fs::read_to_string(dir.path().join("case.toml"))
+        .unwrap()
+        .replace(
+            "position = [0.0, 0.0, 0.0]\n",
+            "position = [0.0, 0.0, 0.0]\nweld = 1e-6\n",
+        );
+    std::fs::write(dir.path().join("case.toml"), text).unwrap();
+    let case = Case::load(&dir.path().join("case.toml")).unwrap();
+    assert!(
+        gencase::load_body(&case, 0, false, None)
+            .unwrap()
+            .report
+            .is_closed()
+    );
+}
+
+#[test]
+fn a_hull_in_millimetres_with_its_scale_gives_the_particles_of_the_hull_in_metres() {
+    let dir = tempfile::tempdir().unwrap();
+    write_ascii_stl(&dir.path().join("m.stl"), &cube_mesh(0.1));
+    let mut mm = cube_mesh(0.1);
+    for v in &mut mm.vertices {
+        *v = v.map(|c| c * 1000.0);
+    }
+    write_ascii_stl(&dir.path().join("mm.stl"), &mm);
+    let metres = particleise(&body_case(dir.path(), "m.stl", 0.02, 3)).particles;
+    let text = std::fs::read_to_string(dir.path().join("case.toml"))
+        .unwrap()
+        .replace("stl = \"m.stl\"", "stl = \"mm.stl\"\nstl_scale = 0.001");
+    std::fs::write(dir.path().join("case.toml"), &text).unwrap();
+    let case = Case::load(&dir.path().join("case.toml")).unwrap();
+    let scaled = particleise(&case).particles;
+    // The same lattice points inside; the surface points agree to the f32 rounding of the two
+    // files (0.1 m and 100 mm are not the same f32 once scaled).
+    assert_eq!(scaled.position, metres.position);
+    assert_eq!(scaled.kind, metres.kind);
+    let far = (0..scaled.len())
+        .flat_map(|i| (0..3).map(move |k| (i, k)))
+        .map(|(i, k)| (scaled.surface[i][k] - metres.surface[i][k]).abs())
+        .fold(0.0, f64::max);
+    assert!(far < 1e-7, "surface points {far} m apart");
 }
 
 fn body_points(set: &ParticleSet) -> Vec<usize> {
@@ -555,4 +688,111 @@ fn a_symmetric_body_is_cut_at_y_0_and_a_lopsided_one_refused() {
             "{e}"
         );
     }
+}
+
+/// The lattice axis of points lo + (i + 1/2) dp covering [lo, hi].
+fn axis(lo: f64, hi: f64, dp: f64) -> Vec<f64> {
+    let n = ((hi - lo) / dp).ceil() as usize;
+    (0..n).map(|i| lo + (i as f64 + 0.5) * dp).collect()
+}
+
+#[test]
+fn the_row_inside_test_agrees_with_the_winding_number_point_by_point() {
+    let hull = Mesh::read(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/hull/c2s_parametric.stl"),
+    )
+    .unwrap();
+    // The hull, a sphere, and a cube whose faces and edges the rows run exactly through (at
+    // dp 0.025 m, points at -0.1 + 0.0125 + k 0.025: through the edges at +-0.1? no, beside; at
+    // an offset of half a dp they are): every point as the winding number says.
+    let cases: Vec<(&str, Mesh, f64, f64)> = vec![
+        ("hull", hull, 0.02, 0.0),
+        ("sphere", sphere_mesh(0.1, 16, 32), 0.0071, 0.0),
+        ("cube", cube_mesh(0.1), 0.025, -0.0125),
+    ];
+    for (name, mesh, dp, shift) in cases {
+        let s = Surface::new(&mesh);
+        let (lo, hi) = s.bounds();
+        let [xs, ys, zs] =
+            std::array::from_fn(|k| axis(lo[k] - dp + shift, hi[k] + dp + shift, dp));
+        let (mask, fallback) = gencase::inside::Rows {
+            xs: &xs,
+            ys: &ys,
+            zs: &zs,
+            dp,
+        }
+        .inside(&s)
+        .unwrap();
+        let mut n = 0;
+        let mut inside = 0;
+        for &x in &xs {
+            for &y in &ys {
+                for &z in &zs {
+                    let w = s.winding([x, y, z]) > 0.5;
+                    assert_eq!(mask[n], w, "{name}: point ({x}, {y}, {z})");
+                    inside += usize::from(w);
+                    n += 1;
+                }
+            }
+        }
+        assert!(inside > 50, "{name}: {inside} points inside");
+        eprintln!("{name}: {n} points, {inside} inside, {fallback} by the winding number");
+        if name == "cube" {
+            assert!(fallback > 0, "the cube's rows graze its faces");
+        }
+    }
+}
+
+/// The rows' inside test on a lattice of spacing dp over the mesh's box.
+fn inside_points(m: &Mesh, dp: f64) -> Vec<bool> {
+    let s = Surface::new(m);
+    let (lo, hi) = s.bounds();
+    let [xs, ys, zs] = std::array::from_fn(|k| axis(lo[k], hi[k], dp));
+    gencase::inside::Rows {
+        xs: &xs,
+        ys: &ys,
+        zs: &zs,
+        dp,
+    }
+    .inside(&s)
+    .unwrap()
+    .0
+}
+
+#[test]
+fn a_fine_and_a_coarse_mesh_of_one_sphere_give_its_volume_and_a_subdivided_hull_its_particles() {
+    // A sphere of radius 0.1 m as 9 024 and as 25 times as many triangles, on a lattice of dp
+    // 5 mm (40 points across): each one's particle volume within 0.5 % of 4/3 pi r^3 and of
+    // the other's.
+    let exact = 4.0 / 3.0 * PI * 0.1f64.powi(3);
+    let dp = 0.005;
+    let volumes: Vec<f64> = [(48, 96), (240, 480)]
+        .iter()
+        .map(|&(nlat, nlon)| {
+            let inside = inside_points(&sphere_mesh(0.1, nlat, nlon), dp);
+            inside.iter().filter(|&&v| v).count() as f64 * dp.powi(3)
+        })
+        .collect();
+    for v in &volumes {
+        eprintln!(
+            "particle volume {v}, exact {exact}: {:+.3} %",
+            100.0 * (v / exact - 1.0)
+        );
+        assert!((v / exact - 1.0).abs() < 0.005, "{v} against {exact}");
+    }
+    assert!((volumes[1] / volumes[0] - 1.0).abs() < 0.005, "{volumes:?}");
+    // The default hull split 5 x 5 (25 times the triangles): the same lattice points inside.
+    let hull = Mesh::read(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/hull/c2s_parametric.stl"),
+    )
+    .unwrap();
+    let fine = hull.subdivided(5);
+    assert_eq!(fine.triangles.len(), 25 * hull.triangles.len());
+    let s = Surface::new(&fine);
+    assert!(s.report.is_closed(), "{}", s.report.describe());
+    assert!((s.volume() / Surface::new(&hull).volume() - 1.0).abs() < 1e-12);
+    assert!(
+        inside_points(&fine, 0.013) == inside_points(&hull, 0.013),
+        "the same points inside"
+    );
 }

@@ -5,6 +5,7 @@ pub mod front;
 pub mod mass;
 pub mod plot;
 pub mod rest;
+pub mod stability;
 pub mod sweep;
 pub mod table;
 pub mod waves;
@@ -84,6 +85,9 @@ pub enum Command {
     /// An open flume's water over a run: the fluid count against its start, the mass balance:
     /// mass_check.csv.
     Mass(mass::MassArgs),
+    /// The stability suite's runs in one table: status, checks, loads: stability.csv (make
+    /// stability).
+    Stability(stability::StabilityArgs),
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -94,6 +98,7 @@ pub fn run(args: &Args) -> Result<()> {
         Some(Command::Waves(w)) => return waves::run(w),
         Some(Command::Sweep(s)) => return sweep::run(s),
         Some(Command::Mass(m)) => return mass::run(m),
+        Some(Command::Stability(s)) => return stability::run(s),
         None => {}
     }
     let mut runs = Vec::new();

@@ -6,7 +6,6 @@ use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::case::Dof;
 use flume_schema::csvio::{Quantities, Table};
-use flume_schema::mesh::Mesh;
 use motion::decay::{DecayOptions, analyse_decay, estimate_rest};
 use std::path::PathBuf;
 
@@ -92,7 +91,7 @@ pub fn find(args: &RestArgs) -> Result<Rest> {
         bail!("{}: no body named {:?}", args.case.display(), args.body)
     };
     let b = &case.body[i];
-    let mesh = Mesh::read(&case.body_stl(i))?;
+    let mesh = case.body_mesh(i, None)?.0;
     let floating = gencase::hydrostatics::float(
         &gencase::surface::Surface::new(&mesh),
         b.cog,

@@ -1,6 +1,7 @@
 //! sph: the weakly compressible SPH solver of the flume (docs/solver.md).
 
 pub mod bench;
+pub mod checks;
 mod disjoint;
 pub mod effects;
 pub mod forces;
@@ -43,7 +44,9 @@ use std::time::Instant;
 /// Progress: a bar on a terminal; without one (a log file, a batch job) a line at every 2 % of
 /// the simulated time with the speed and the time to go; --quiet prints neither.
 /// A NaN, a density outside [0.5, 1.5] rho0 or a speed above c0 stops the run with a message
-/// naming the step, time, particle and quantity, after a final snapshot (exit code 3).
+/// naming the step, time, particle and quantity, after a final snapshot (exit code 3); so does
+/// a failed stability check of the case's [checks] (count and mass balance, particles lost,
+/// count band, energy bound; each check's row in checks.csv).
 ///
 /// sph bench runs the solver benchmark (3D dam break, particle-steps per second).
 #[derive(Debug, clap::Parser)]
@@ -73,6 +76,9 @@ pub struct Args {
     /// Override the case's coefh.
     #[arg(long)]
     pub coefh: Option<f64>,
+    /// Override the case's time.cfl (halve it to test that a result does not hang on dt).
+    #[arg(long)]
+    pub cfl: Option<f64>,
     /// Continue from DIR/checkpoint.bin.
     #[arg(long)]
     pub resume: bool,
@@ -126,7 +132,12 @@ pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
 /// Runs a case into `dir`. The caller maps the outcome to an exit code.
 pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let case_path = args.case.as_ref().expect("clap requires a case");
-    let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
+    let mut case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
+    if let Some(cfl) = args.cfl {
+        case.time.cfl = cfl;
+        case.validate()
+            .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
+    }
     let dir = &args.output;
     // The run folder exists before the run starts, not only at the first snapshot.
     std::fs::create_dir_all(dir)
@@ -163,6 +174,8 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let fingerprint = Fingerprint::of(&case, &initial);
     let mut effects = effects::assemble(&case, &solver, dir)?;
     solver.name_effects(&effects);
+    // From the initial state, where the balances start (a resume restores its rows).
+    let mut checks = checks::Checks::new(&case, &solver, &effects);
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
     let (mut next_snap, mut snaps) = (0.0f64, 0u64);
@@ -200,6 +213,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         solver.step = c.step;
         solver.dt = c.dt;
         solver.removed = c.removed;
+        solver.ledger = c.ledger;
         particle_steps = c.particle_steps;
         wall_before = c.wall_before;
         next_snap = c.next_snapshot;
@@ -208,6 +222,9 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         last_chk = Some((c.time, c.step));
         for (e, s) in effects.iter_mut().zip(c.effects) {
             e.restore(s);
+        }
+        if let Some(ch) = checks.as_mut() {
+            ch.restore(c.checks);
         }
         eprintln!(
             "sph: resuming {} at t = {:.6} s, step {}",
@@ -273,6 +290,14 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         None => anyhow!("{e:#}; the run stopped at t = {now:.6} s, before its first checkpoint"),
     };
     let outcome = loop {
+        if let Some(ch) = checks.as_mut() {
+            let t = Instant::now();
+            let result = ch.sample(&solver, &effects, false);
+            solver.timers.checks += t.elapsed();
+            if let Err(b) = result {
+                break Outcome::BlowUp(b);
+            }
+        }
         if snapshot_due && solver.time + 1e-12 >= next_snap {
             let t = Instant::now();
             output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, out.vtk)
@@ -296,6 +321,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 step: solver.step,
                 dt: solver.dt,
                 removed: solver.removed,
+                ledger: solver.ledger,
                 particle_steps,
                 wall_before: wall_before + start.elapsed().as_secs_f64(),
                 next_snapshot: next_snap,
@@ -303,11 +329,13 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 next_checkpoint: following,
                 state: solver.state.clone(),
                 effects: effects.iter().map(|e| e.save()).collect(),
+                checks: checks.as_ref().map(|c| c.save()).unwrap_or_default(),
             }
             .write(&chk_path)
             .map_err(|e| kept(e, last_chk, solver.time))?;
             last_chk = Some((solver.time, solver.step));
-            output::write_tables(dir, &effects).map_err(|e| kept(e, last_chk, solver.time))?;
+            output::write_tables(dir, &effects, checks.as_ref())
+                .map_err(|e| kept(e, last_chk, solver.time))?;
             next_chk = following;
             solver.timers.output += t.elapsed();
         }
@@ -350,7 +378,8 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     };
     bar.finish_and_clear();
     let wall = wall_before + start.elapsed().as_secs_f64();
-    output::write_tables(dir, &effects).map_err(|e| kept(e, last_chk, solver.time))?;
+    output::write_tables(dir, &effects, checks.as_ref())
+        .map_err(|e| kept(e, last_chk, solver.time))?;
     let status = match &outcome {
         Outcome::Completed => "completed",
         Outcome::Interrupted => "interrupted",

@@ -11,10 +11,11 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Version 2: density in f64, static particle data and the id counter in the state, the
-/// fingerprint of the case, the particles and the layout.
+/// fingerprint of the case, the particles and the layout. Version 3: the core's ledger (mass
+/// created and removed, fluid lost) and the stability checks' state.
 pub const CHECKPOINT: Kind = Kind {
     magic: *b"FLUMECHK",
-    version: 2,
+    version: 3,
     what: "sph checkpoint",
 };
 
@@ -81,6 +82,7 @@ pub struct Checkpoint {
     pub step: u64,
     pub dt: DtStats,
     pub removed: u64,
+    pub ledger: crate::solver::Ledger,
     pub particle_steps: f64,
     pub wall_before: f64,
     pub next_snapshot: f64,
@@ -88,6 +90,8 @@ pub struct Checkpoint {
     pub next_checkpoint: f64,
     pub state: State,
     pub effects: Vec<EffectState>,
+    /// The stability checks' rows and scalars (checks.rs), empty without `[checks]`.
+    pub checks: EffectState,
 }
 
 impl Checkpoint {
@@ -129,7 +133,8 @@ pub fn snapshot_set(s: &Solver) -> ParticleSet {
 pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<()> {
     let set = snapshot_set(s);
     let bin = dir.join(format!("{name}.bin"));
-    set.write_bin(&bin).map_err(|e| anyhow::anyhow!("writing {e}"))?;
+    set.write_bin(&bin)
+        .map_err(|e| anyhow::anyhow!("writing {e}"))?;
     if vtk {
         let p: Vec<f32> = s.state.rho.iter().map(|&r| s.pressure(r)).collect();
         let path = dir.join(format!("{name}.vtk"));
@@ -141,10 +146,18 @@ pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<(
     Ok(())
 }
 
-/// Writes every effect's table (gauges.csv, ...).
-pub fn write_tables(dir: &Path, effects: &[Box<dyn Effect>]) -> Result<()> {
-    for e in effects {
-        for t in e.tables() {
+/// Writes every effect's table (gauges.csv, ...) and the stability checks' (checks.csv).
+pub fn write_tables(
+    dir: &Path,
+    effects: &[Box<dyn Effect>],
+    checks: Option<&crate::checks::Checks>,
+) -> Result<()> {
+    for t in effects
+        .iter()
+        .flat_map(|e| e.tables())
+        .chain(checks.map(|c| c.table()))
+    {
+        {
             let path = dir.join(&t.file);
             write_atomic(&path, |w| {
                 writeln!(w, "{}", csv_header(t.header))?;

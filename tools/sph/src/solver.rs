@@ -74,9 +74,15 @@ pub struct BlowUp {
 
 impl std::fmt::Display for BlowUp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // A stability check's failure (checks.rs) says so; the core's are blow-ups.
+        let what = if self.quantity.starts_with("check ") {
+            "failed stability check"
+        } else {
+            "blow-up"
+        };
         write!(
             f,
-            "blow-up at step {}, t = {:.6} s, particle {}: {}",
+            "{what} at step {}, t = {:.6} s, particle {}: {}",
             self.step, self.time, self.particle, self.quantity
         )
     }
@@ -100,6 +106,20 @@ impl Default for DtStats {
     }
 }
 
+/// The core's own account of what it created and removed between steps, for the stability
+/// checks' balance (checks.rs): the count comes from the ids (`State::next_id`) and `removed`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Ledger {
+    /// Fluid particles that left the grid in a step (not through an outlet's removal).
+    pub lost: u64,
+    /// Mass of the particles created and of those removed [kg, or kg/m in 2D], summed in f64 in
+    /// the order they were applied (so the same run gives the same bits on any thread count).
+    pub mass_created: f64,
+    pub mass_removed: f64,
+    /// The last fluid particle lost: its id and where it was.
+    pub last_lost: Option<(u32, [f64; 3])>,
+}
+
 pub struct Solver {
     pub state: State,
     pub dim3: bool,
@@ -109,6 +129,7 @@ pub struct Solver {
     pub step: u64,
     pub dt: DtStats,
     pub removed: u64,
+    pub ledger: Ledger,
     pub rho0: f32,
     pub c0: f32,
     pub cfl: f64,
@@ -227,6 +248,7 @@ impl Solver {
             step: 0,
             dt: DtStats::default(),
             removed: 0,
+            ledger: Ledger::default(),
             rho0: f.rho0 as f32,
             c0: c0 as f32,
             cfl: case.time.cfl,
@@ -526,6 +548,7 @@ impl Solver {
         let n = s.len();
         self.gone.clear();
         self.gone.resize(n, false);
+        let ledger = &mut self.ledger;
         if self.escaped > 0 {
             let g = &self.grid;
             let (x, y, z) = (&s.x, &s.y, &s.z);
@@ -534,13 +557,26 @@ impl Solver {
                 .enumerate()
                 .with_min_len(4096)
                 .for_each(|(i, gone)| *gone = !g.contains([x[i], y[i], z[i]]));
+            // Rare (a particle leaving the grid): a serial pass, in index order.
+            for i in (0..n).filter(|&i| self.gone[i]) {
+                ledger.mass_removed += s.mass[i] as f64;
+                if s.role[i] == Role::Fluid {
+                    ledger.lost += 1;
+                    ledger.last_lost = Some((s.id[i], [s.x[i], s.y[i], s.z[i]]));
+                }
+            }
         }
         for &i in &changes.remove {
-            self.gone[i as usize] = true;
+            let gone = &mut self.gone[i as usize];
+            if !*gone {
+                *gone = true;
+                ledger.mass_removed += s.mass[i as usize] as f64;
+            }
         }
         self.removed += s.remove(&self.gone) as u64;
         for p in &changes.add {
             s.push(p);
+            ledger.mass_created += p.mass as f64;
         }
         self.escaped = 0;
         self.cover_roles();

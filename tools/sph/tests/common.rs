@@ -109,21 +109,9 @@ pub fn max_speed(s: &Solver) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Kinetic + potential + internal (Tait elastic) energy of the fluid [J or J/m in 2D].
+/// Kinetic + potential (from z = 0) + elastic (Tait) energy of the fluid [J or J/m in 2D].
 pub fn fluid_energy(s: &Solver, g: f64) -> f64 {
-    let (rho0, b, gamma) = (s.rho0 as f64, s.b as f64, s.gamma as f64);
-    // e(rho) = int_rho0^rho p / r^2 dr for p = B ((r/rho0)^gamma - 1).
-    let e = |rho: f64| {
-        let f = |r: f64| b * ((r / rho0).powf(gamma) * r.powi(-1) / (gamma - 1.0) + 1.0 / r);
-        f(rho) - f(rho0)
-    };
-    fluid(s)
-        .map(|i| {
-            let m = s.state.mass[i] as f64;
-            let v2 = (s.state.vx[i].powi(2) + s.state.vy[i].powi(2) + s.state.vz[i].powi(2)) as f64;
-            m * (0.5 * v2 + g * s.state.z[i] + e(s.state.rho[i]))
-        })
-        .sum()
+    sph::checks::fluid_energy(s, g, 0.0)
 }
 
 /// The case `text` written as `root/file` and two run folders a and b with its particles.

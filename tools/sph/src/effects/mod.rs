@@ -56,6 +56,17 @@ pub trait Effect: Send {
     fn totals(&self) -> Vec<(String, String)> {
         Vec::new()
     }
+    /// The mechanical energy the effect holds outside the fluid's particles, its potential
+    /// measured from height `z_ref` (a rigid body's kinetic and potential energy), for the
+    /// stability checks' energy bound (checks.rs) [J, or J/m in 2D].
+    fn energy(&self, _z_ref: f64) -> f64 {
+        0.0
+    }
+    /// An invariant of the effect's own that no longer holds (the open boundaries' balance),
+    /// for the stability checks (checks.rs).
+    fn check(&self) -> Option<String> {
+        None
+    }
 }
 
 /// The effects of a scene, in the order their hooks run: bodies first (they move their

@@ -350,6 +350,20 @@ impl Effect for OpenBoundaries {
         .collect()
     }
 
+    /// The balance of the last sample: the fluid's mass against its start plus what entered
+    /// minus what left and was lost, to the checks' tolerance (checks.rs).
+    fn check(&self) -> Option<String> {
+        let r = self.rows.last()?;
+        let (mass, imbalance) = (r[4], r[8]);
+        let scale = self.mass0.max(mass);
+        (imbalance.abs() > crate::checks::MASS_TOLERANCE * scale).then(|| {
+            format!(
+                "the fluid's mass {mass} kg is off its balance (start + in - out - lost) by {imbalance:e} kg at t = {} s",
+                r[0]
+            )
+        })
+    }
+
     fn tables(&self) -> Vec<Table<'_>> {
         vec![Table {
             file: "mass.csv".into(),

@@ -283,6 +283,28 @@ impl Effect for RigidBodies {
         format!("rigid_bodies({})", self.bodies.len())
     }
 
+    /// Kinetic (translation and rotation about the CG), gravity's potential from `z_ref` and the
+    /// constant external force's potential (-F . c) of every body. With the symmetry plane the
+    /// fluid simulated is the half and the body's mass is the whole hull's: half of it, so that
+    /// it adds to the half's fluid energy.
+    fn energy(&self, z_ref: f64) -> f64 {
+        let share = if self.symmetric { 0.5 } else { 1.0 };
+        let e: f64 = self
+            .bodies
+            .iter()
+            .map(|b| {
+                let m = &b.now;
+                let r = m.q.to_rotation_matrix();
+                let inertia = r.matrix() * b.inertia * r.matrix().transpose();
+                let lift = Vector3::new(0.0, 0.0, z_ref);
+                0.5 * b.mass * m.v.norm_squared() + 0.5 * m.w.dot(&(inertia * m.w))
+                    - b.mass * self.gravity.dot(&(m.c - lift))
+                    - b.force.dot(&(m.c - lift))
+            })
+            .sum();
+        share * e
+    }
+
     fn tables(&self) -> Vec<Table<'_>> {
         self.bodies
             .iter()
