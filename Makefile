@@ -175,7 +175,7 @@ bench-gencase: build
 	@mkdir -p $(RUNS)/bench_gencase
 	@for n in 1 5 13; do d=$(RUNS)/bench_gencase; \
 	  $(BIN)/gencase hull --subdivide $$n -o $$d/hull$$n.stl 2>&1 | head -1; \
-	  sed "s|hull/c2s_parametric.stl|$(CURDIR)/$$d/hull$$n.stl|" cases/hull_rest.toml > $$d/hull$$n.toml; \
+	  sed "s|hull/c2s_parametric.stl|hull$$n.stl|" cases/hull_rest.toml > $$d/hull$$n.toml; \
 	  for m in rows winding; do printf 'subdivide %s, %s: ' $$n $$m; \
 	    $(BIN)/gencase $$d/hull$$n.toml -o $$d/$$n-$$m --dp $(BENCH_DP) --inside $$m --no-vtk 2>&1 | grep -o '[0-9.]* s ->' ; done; \
 	  cmp -s $$d/$$n-rows/particles.bin $$d/$$n-winding/particles.bin && echo "  the same particles" || echo "  PARTICLES DIFFER"; done

@@ -51,3 +51,26 @@ pub fn write(set: &ParticleSet, extra: &[(&str, &[f32])], w: &mut dyn Write) -> 
     writeln!(w, "VECTORS velocity float")?;
     f32s(w, set.velocity.iter().flat_map(|p| p.iter().copied()))
 }
+
+/// Line segments as a legacy ASCII VTK polydata with an integer `kind` per segment (a mesh's
+/// open and non-manifold edges, `gencase --defects`).
+pub fn write_segments(segments: &[([f64; 3], [f64; 3], u8)], w: &mut dyn Write) -> io::Result<()> {
+    let n = segments.len();
+    writeln!(
+        w,
+        "# vtk DataFile Version 3.0\nmesh defects: kind 1 open edge, 2 non-manifold edge\nASCII\nDATASET POLYDATA"
+    )?;
+    writeln!(w, "POINTS {} double", 2 * n)?;
+    for (a, b, _) in segments {
+        writeln!(w, "{} {} {}\n{} {} {}", a[0], a[1], a[2], b[0], b[1], b[2])?;
+    }
+    writeln!(w, "LINES {n} {}", 3 * n)?;
+    for i in 0..n {
+        writeln!(w, "2 {} {}", 2 * i, 2 * i + 1)?;
+    }
+    writeln!(w, "CELL_DATA {n}\nSCALARS kind int 1\nLOOKUP_TABLE default")?;
+    for (_, _, k) in segments {
+        writeln!(w, "{k}")?;
+    }
+    Ok(())
+}

@@ -69,6 +69,10 @@ pub struct Args {
     /// default only vertices of equal value are one, +0 and -0 included).
     #[arg(long, value_name = "METRES")]
     pub weld: Option<f64>,
+    /// Write each body's open and non-manifold edges as VTK lines, DIR/defects_<body>.vtk (kind 1
+    /// open, 2 non-manifold), to look at in ParaView beside the STL.
+    #[arg(long)]
+    pub defects: bool,
     /// How a 3D body's points are found inside its mesh: crossings along the lattice's rows
     /// (fast on fine meshes) or the winding number at every point (points x triangles); the
     /// particles are the same.
@@ -95,7 +99,7 @@ pub enum Command {
 
 /// Reads and checks an STL (vertices welded by value, in the file's units).
 pub fn load_surface(path: &Path, allow_open: bool) -> Result<Surface> {
-    checked_surface(path, &Mesh::read(path)?, allow_open)
+    checked_surface(path, &Mesh::read(path)?, allow_open, None)
 }
 
 /// Largest plausible hull or body size [m]: past it, the STL's units are likely not metres.
@@ -105,7 +109,14 @@ const SMALLEST_BODY_M: f64 = 0.01;
 /// Body `i` of the case as the case means it (welded with its `weld`, or `weld` when given,
 /// scaled by its `stl_scale`), checked; says how many vertices were welded and warns when its
 /// size looks like the wrong units.
-pub fn load_body(case: &Case, i: usize, allow_open: bool, weld: Option<f64>) -> Result<Surface> {
+/// With `defects`, a mesh with open or non-manifold edges has them written there as VTK lines.
+pub fn load_body(
+    case: &Case,
+    i: usize,
+    allow_open: bool,
+    weld: Option<f64>,
+    defects: Option<&Path>,
+) -> Result<Surface> {
     let path = case.body_stl(i);
     let (mesh, merged) = case.body_mesh(i, weld)?;
     let b = &case.body[i];
@@ -124,17 +135,37 @@ pub fn load_body(case: &Case, i: usize, allow_open: bool, weld: Option<f64>) -> 
             b.name, b.stl_scale
         );
     }
-    checked_surface(&path, &mesh, allow_open)
+    checked_surface(&path, &mesh, allow_open, defects)
 }
 
-fn checked_surface(path: &Path, mesh: &Mesh, allow_open: bool) -> Result<Surface> {
+fn checked_surface(
+    path: &Path,
+    mesh: &Mesh,
+    allow_open: bool,
+    defects: Option<&Path>,
+) -> Result<Surface> {
     let s = Surface::new(mesh);
     let r = &s.report;
+    let mut wrote = String::new();
+    if let Some(out) = defects.filter(|_| !r.defects.is_empty()) {
+        write_atomic(out, |w| flume_schema::vtk::write_segments(&r.defects, w))
+            .with_context(|| format!("writing {}", out.display()))?;
+        wrote = format!(
+            "; its {} defective edges are in {}",
+            r.defects.len(),
+            out.display()
+        );
+    }
     if !r.is_closed() && !allow_open {
         bail!(
-            "{}: the mesh is not closed ({}); fix the STL or pass --allow-open",
+            "{}: the mesh is not closed ({}){wrote}; fix the STL or pass --allow-open{}",
             path.display(),
-            r.describe()
+            r.describe(),
+            if defects.is_none() {
+                " (--defects writes its open edges as VTK lines for ParaView)"
+            } else {
+                ""
+            }
         );
     }
     if r.flipped + r.degenerate > 0 || r.inverted || !r.is_closed() {
@@ -293,7 +324,17 @@ pub fn run(args: &Args) -> Result<()> {
     let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     case.check_bodies()?;
     let surfaces: Vec<Surface> = (0..case.body.len())
-        .map(|i| load_body(&case, i, args.allow_open, args.weld))
+        .map(|i| {
+            let defects = args.defects.then(|| {
+                args.output
+                    .join(format!("defects_{}.vtk", case.body[i].name))
+            });
+            if defects.is_some() {
+                std::fs::create_dir_all(&args.output)
+                    .with_context(|| format!("creating {}", args.output.display()))?;
+            }
+            load_body(&case, i, args.allow_open, args.weld, defects.as_deref())
+        })
         .collect::<Result<_>>()?;
     let scene = scene::build_with(&case, &surfaces, args.inside)?;
     std::fs::create_dir_all(&args.output)

@@ -28,6 +28,8 @@ pub struct MeshReport {
     /// Where the surface is open: first open edge and the box around all open edges.
     pub open_at: Option<(V3, V3)>,
     pub open_box: Option<(V3, V3)>,
+    /// Every open (1) and non-manifold (2) edge, for `gencase --defects`.
+    pub defects: Vec<(V3, V3, u8)>,
 }
 
 impl MeshReport {
@@ -116,6 +118,7 @@ impl Surface {
             if users.len() == 1 {
                 report.open_edges += 1;
                 let (a, b) = (vertices[key.0], vertices[key.1]);
+                report.defects.push((a, b, 1));
                 report.open_at.get_or_insert((a, b));
                 for p in [a, b] {
                     for k in 0..3 {
@@ -125,6 +128,7 @@ impl Surface {
                 }
             } else if users.len() > 2 {
                 report.non_manifold_edges += 1;
+                report.defects.push((vertices[key.0], vertices[key.1], 2));
             }
         }
         if report.open_edges > 0 {

@@ -64,7 +64,7 @@ fn body_case(dir: &Path, stl: &str, dp: f64, dim: u8) -> Case {
 }
 
 fn particleise(case: &Case) -> gencase::scene::Scene {
-    let s = gencase::load_body(case, 0, false, None).unwrap();
+    let s = gencase::load_body(case, 0, false, None, None).unwrap();
     gencase::scene::build(case, &[s]).unwrap()
 }
 
@@ -154,7 +154,7 @@ fn a_seam_a_hair_apart_is_welded_within_the_given_tolerance() {
     let e = gencase::load_surface(&dir.path().join("seam.stl"), false).unwrap_err();
     assert!(format!("{e:#}").contains("not closed"), "{e:#}");
     let case = body_case(dir.path(), "seam.stl", 0.02, 3);
-    let s = gencase::load_body(&case, 0, false, Some(1e-6)).unwrap();
+    let s = gencase::load_body(&case, 0, false, Some(1e-6), None).unwrap();
     assert!(s.report.is_closed(), "{}", s.report.describe());
     assert_eq!(s.vertices.len(), 8);
     // The case's own weld key does the same.
@@ -167,7 +167,7 @@ fn a_seam_a_hair_apart_is_welded_within_the_given_tolerance() {
     std::fs::write(dir.path().join("case.toml"), text).unwrap();
     let case = Case::load(&dir.path().join("case.toml")).unwrap();
     assert!(
-        gencase::load_body(&case, 0, false, None)
+        gencase::load_body(&case, 0, false, None, None)
             .unwrap()
             .report
             .is_closed()
@@ -355,6 +355,18 @@ fn open_mesh_is_refused_with_where_it_is_open() {
     );
     // Behind the flag it goes on (the winding number bridges the hole).
     assert!(gencase::load_surface(&dir.path().join("open.stl"), true).is_ok());
+    // Asked for, the three open edges are written as VTK lines, named in the refusal.
+    let case = body_case(dir.path(), "open.stl", 0.02, 3);
+    let vtk = dir.path().join("defects_b.vtk");
+    let e = gencase::load_body(&case, 0, false, None, Some(&vtk)).unwrap_err();
+    assert!(format!("{e:#}").contains("defects_b.vtk"), "{e:#}");
+    let text = std::fs::read_to_string(&vtk).unwrap();
+    assert!(text.contains("LINES 3 9"), "{text}");
+    assert_eq!(
+        text.lines().filter(|l| l.trim() == "1").count(),
+        3,
+        "{text}"
+    );
 }
 
 #[test]

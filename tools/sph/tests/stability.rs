@@ -154,7 +154,9 @@ fn settled_heave(dir: &Path, body: &str, span: f64) -> f64 {
 fn bodies_near_a_wall_and_touching_each_other_settle_at_their_draft() {
     // At rest each box floats with its CG at z = 0 (Archimedes). After 1.5 s the heave's mean
     // over the last 0.3 s is within dp / 2 of it (measured 3.1 mm beside the wall, 0.3 and 1.1
-    // mm for the pair, at dp 0.01 m): the wall and the other body do not hold them up or down.
+    // mm for the pair, at dp 0.01 m, where no fluid fits the gap). At dp 5 mm (make stability)
+    // the boxes rest 4 to 6 mm high: a gap of under two dp squeezes its water
+    // (docs/validation.md, "Stability suite"); this bound holds the CI resolution to its value.
     let dp = 0.01;
     let root = tempfile::tempdir().unwrap();
     let (wall, pair) = (root.path().join("wall"), root.path().join("pair"));
