@@ -126,7 +126,8 @@ sweep-flume2d: build
 STABILITY := dambreak_wall drop body_wall two_bodies steep_wave current3d
 stability: build
 	for s in $(STABILITY); do $(MAKE) --no-print-directory $(RUNS)/stability/$$s/run.csv || exit 1; done
-	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv $(RUNS)/stability/steep_wave/waves.csv
+	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv
+	$(BIN)/rao waves $(RUNS)/stability/steep_wave --case cases/stability/steep_wave.toml --min-periods 8
 	$(BIN)/rao stability $(STABILITY:%=$(RUNS)/stability/%) $(RUNS)/stability/drop_half_dt \
 	  -o $(RUNS)/stability/stability.csv --md $(RUNS)/stability/stability.md
 

@@ -808,3 +808,32 @@ fn a_fine_and_a_coarse_mesh_of_one_sphere_give_its_volume_and_a_subdivided_hull_
         "the same points inside"
     );
 }
+
+#[test]
+fn two_bodies_get_their_own_particles_summary_rows_and_body_index() {
+    // The stability suite's two boxes side by side (cases/stability/two_bodies.toml).
+    let case = Case::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/stability/two_bodies.toml"),
+    )
+    .unwrap()
+    .with_resolution(Some(0.01), None)
+    .unwrap();
+    let surfaces: Vec<Surface> = (0..2)
+        .map(|i| gencase::load_body(&case, i, false, None, None).unwrap())
+        .collect();
+    let scene = gencase::scene::build(&case, &surfaces).unwrap();
+    assert_eq!(scene.bodies.len(), 2);
+    let set = &scene.particles;
+    for (k, b) in scene.bodies.iter().enumerate() {
+        let own = (0..set.len())
+            .filter(|&i| set.kind[i] == ParticleKind::Body && set.body[i] == k as u16)
+            .count();
+        assert_eq!(own, b.particles, "{}", b.name);
+        // 0.15 x 0.1 m at dp 0.01 m: 150 lattice points each.
+        assert_eq!(b.particles, 150, "{}", b.name);
+    }
+    let rows = gencase::summary_rows(&case, &scene, 0.0);
+    for name in ["body_left_particles", "body_right_particles"] {
+        assert!(rows.iter().any(|(k, _)| k == name), "{name} missing");
+    }
+}
