@@ -123,18 +123,18 @@ sweep-flume2d: build
 # (a failed check stops its run and make), the slamming drop again at half the time step, the
 # steep wave through rao waves; rao stability tabulates them. make test runs each coarser and
 # shorter (tools/sph/tests/stability.rs). The 3D current's 60 s take most of the time.
-STABILITY := dambreak_wall drop body_wall two_bodies steep_wave current3d
+STABILITY := dambreak_wall drop hull_drop body_wall two_bodies steep_wave current3d
 stability: build
 	for s in $(STABILITY); do $(MAKE) --no-print-directory $(RUNS)/stability/$$s/run.csv || exit 1; done
-	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv
+	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv $(RUNS)/stability/hull_drop_half_dt/run.csv
 	$(BIN)/rao waves $(RUNS)/stability/steep_wave --case cases/stability/steep_wave.toml --min-periods 8
-	$(BIN)/rao stability $(STABILITY:%=$(RUNS)/stability/%) $(RUNS)/stability/drop_half_dt \
+	$(BIN)/rao stability $(STABILITY:%=$(RUNS)/stability/%) $(RUNS)/stability/drop_half_dt $(RUNS)/stability/hull_drop_half_dt \
 	  -o $(RUNS)/stability/stability.csv --md $(RUNS)/stability/stability.md
 
-# The drop with dt halved (sph --cfl): its peak force against the drop's.
-$(RUNS)/stability/drop_half_dt/run.csv: cases/stability/drop.toml $(RUNS)/stability/drop/particles.bin | build
+# A drop with dt halved (sph --cfl): its peak force against the drop's.
+$(RUNS)/stability/%_half_dt/run.csv: cases/stability/%.toml $(RUNS)/stability/%/particles.bin | build
 	@mkdir -p $(@D)
-	cp $(RUNS)/stability/drop/particles.bin $(@D)/
+	cp $(RUNS)/stability/$*/particles.bin $(@D)/
 	$(RUN) $(BIN)/sph $< -o $(@D) --cfl 0.1 $(RES)
 
 # 60 s of a uniform 1 m/s current through the open 2D flume (no wave): count, blow-up, balance.

@@ -207,8 +207,8 @@ fn the_steepest_wave_at_the_highest_encounter_frequency_goes_through_the_open_fl
 #[test]
 fn a_fast_current_runs_through_the_open_3d_flume_with_its_count() {
     let dir = tempfile::tempdir().unwrap();
-    // The case's checks hold the count within 1 % (make stability: 60 s; here 0.3 s, a pass and
-    // a half of the buffers' particles).
+    // The case's checks hold the count within 5 % (a column and a half of particles; make
+    // stability: 60 s, and rao mass's 1 s means within 1 %; here 0.3 s, 2 500 particles through).
     let checks = passes("current3d", dir.path(), 0.05, 0.3, &[]);
     let created = column(&checks, "created");
     assert!(*created.last().unwrap() > 500.0, "{created:?}");
