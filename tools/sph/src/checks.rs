@@ -183,9 +183,10 @@ impl Checks {
             particle: particle.unwrap_or_else(|| fastest(solver)),
             quantity: format!("check {check}: {quantity}"),
         };
-        let created = (s.next_id - self.ids0) as u64;
+        let created = s.next_id.saturating_sub(self.ids0) as i64;
         let n = s.len();
-        let expected_n = self.n0 as u64 + created - solver.removed;
+        // Signed: a broken account must fail the check, not overflow.
+        let expected_n = self.n0 as i64 + created - solver.removed as i64;
         let mass = total_mass(solver);
         let l = &solver.ledger;
         let expected_m = self.mass0 + l.mass_created - l.mass_removed;
@@ -207,7 +208,7 @@ impl Checks {
             (e, bound)
         });
         self.rows.push(row);
-        if n as u64 != expected_n {
+        if n as i64 != expected_n {
             return Err(fail(
                 "count",
                 None,
