@@ -128,6 +128,7 @@ stability: build
 	for s in $(STABILITY); do $(MAKE) --no-print-directory $(RUNS)/stability/$$s/run.csv || exit 1; done
 	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv $(RUNS)/stability/hull_drop_half_dt/run.csv
 	$(BIN)/rao waves $(RUNS)/stability/steep_wave --case cases/stability/steep_wave.toml --min-periods 8
+	$(BIN)/rao mass $(RUNS)/stability/current3d
 	$(BIN)/rao stability $(STABILITY:%=$(RUNS)/stability/%) $(RUNS)/stability/drop_half_dt $(RUNS)/stability/hull_drop_half_dt \
 	  -o $(RUNS)/stability/stability.csv --md $(RUNS)/stability/stability.md
 
