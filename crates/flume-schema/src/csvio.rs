@@ -271,6 +271,16 @@ impl Table {
             }
         })
     }
+
+    /// [`f64_column_opt`](Self::f64_column_opt) with the empty cells as NaN (a gauge in the air),
+    /// for arithmetic that skips them.
+    pub fn f64_column_nan(&self, column: &str) -> Result<Vec<f64>, CsvError> {
+        Ok(self
+            .f64_column_opt(column)?
+            .into_iter()
+            .map(|v| v.unwrap_or(f64::NAN))
+            .collect())
+    }
 }
 
 #[cfg(test)]

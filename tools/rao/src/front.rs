@@ -89,11 +89,7 @@ pub fn run(args: &FrontArgs) -> Result<()> {
     let t = Table::read(&args.run.join("gauges.csv"))?;
     let col = front_column(&t)?;
     let time = t.f64_column("time_s")?;
-    let front: Vec<f64> = t
-        .f64_column_opt(&col)?
-        .into_iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect();
+    let front = t.f64_column_nan(&col)?;
     let rows = rows(&time, &front, a, g);
     let out = args
         .output

@@ -113,14 +113,6 @@ impl Line {
     }
 }
 
-/// A column whose empty cells (a gauge in the air) are NaN.
-fn column(t: &Table, name: &str) -> Result<Vec<f64>> {
-    Ok(t.f64_column_opt(name)?
-        .into_iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect())
-}
-
 /// v above m, or m not yet set (NaN).
 fn above(v: f64, m: f64) -> bool {
     m.is_nan() || v > m
@@ -186,9 +178,9 @@ pub fn line(run: &Path) -> Result<Line> {
     for b in &bodies {
         let t = Table::read(b)?;
         let (time, fz, z) = (
-            column(&t, "time_s")?,
-            column(&t, "fz_n")?,
-            column(&t, "z_m")?,
+            t.f64_column_nan("time_s")?,
+            t.f64_column_nan("fz_n")?,
+            t.f64_column_nan("z_m")?,
         );
         let (peak, at) = max_at(&time, &fz);
         if above(peak, l.peak_fz) {
@@ -209,9 +201,9 @@ pub fn line(run: &Path) -> Result<Line> {
     let gauges = run.join("gauges.csv");
     if gauges.exists() {
         let g = Table::read(&gauges)?;
-        let time = column(&g, "time_s")?;
+        let time = g.f64_column_nan("time_s")?;
         for name in g.header.iter().filter(|h| h.ends_with("_p_pa")) {
-            let p = column(&g, name)?;
+            let p = g.f64_column_nan(name)?;
             let (peak, _) = max_at(&time, &p);
             if above(peak, l.peak_pressure) {
                 l.peak_pressure = peak;

@@ -129,7 +129,7 @@ impl Checks {
             n0: s.len(),
             fluid0: fluid_phase(solver),
             ids0: s.next_id,
-            mass0: total_mass(solver),
+            mass0: s.total_mass(),
             energy0: 0.0,
             energy_free: 0.0,
             header,
@@ -138,13 +138,7 @@ impl Checks {
         checks.energy0 = checks.energy_now(solver, effects);
         // The fluid settled flat: its volume at rho0 spread over the floor, its centre at half
         // that depth.
-        let fluid_mass = chunked_sum(s.len(), |i| {
-            if s.role[i] == Role::Fluid {
-                s.mass[i] as f64
-            } else {
-                0.0
-            }
-        });
+        let fluid_mass = s.fluid_mass();
         let d = &case.domain;
         let floor = (d.x[1] - d.x[0]) * d.y.map_or(1.0, |y| y[1] - y[0]);
         let depth = fluid_mass / case.fluid.rho0 / floor;
@@ -187,7 +181,7 @@ impl Checks {
         let n = s.len();
         // Signed: a broken account must fail the check, not overflow.
         let expected_n = self.n0 as i64 + created - solver.removed as i64;
-        let mass = total_mass(solver);
+        let mass = s.total_mass();
         let l = &solver.ledger;
         let expected_m = self.mass0 + l.mass_created - l.mass_removed;
         let fluid = fluid_phase(solver);
@@ -301,11 +295,6 @@ impl Checks {
             self.next = next;
         }
     }
-}
-
-fn total_mass(solver: &Solver) -> f64 {
-    let m = &solver.state.mass;
-    chunked_sum(m.len(), |i| m[i] as f64)
 }
 
 fn fluid_phase(solver: &Solver) -> usize {

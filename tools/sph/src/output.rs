@@ -157,27 +157,25 @@ pub fn write_tables(
         .flat_map(|e| e.tables())
         .chain(checks.map(|c| c.table()))
     {
-        {
-            let path = dir.join(&t.file);
-            write_atomic(&path, |w| {
-                writeln!(w, "{}", csv_header(t.header))?;
-                for r in t.rows {
-                    let cells: Vec<String> = r
-                        .iter()
-                        .map(|v| {
-                            if v.is_finite() {
-                                format!("{v}")
-                            } else {
-                                String::new()
-                            }
-                        })
-                        .collect();
-                    writeln!(w, "{}", cells.join(","))?;
-                }
-                Ok(())
-            })
-            .with_context(|| format!("writing {}", path.display()))?;
-        }
+        let path = dir.join(&t.file);
+        write_atomic(&path, |w| {
+            writeln!(w, "{}", csv_header(t.header))?;
+            for r in t.rows {
+                let cells: Vec<String> = r
+                    .iter()
+                    .map(|v| {
+                        if v.is_finite() {
+                            format!("{v}")
+                        } else {
+                            String::new()
+                        }
+                    })
+                    .collect();
+                writeln!(w, "{}", cells.join(","))?;
+            }
+            Ok(())
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

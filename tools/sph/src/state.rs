@@ -126,6 +126,16 @@ impl State {
         self.mass.iter().map(|&m| m as f64).sum()
     }
 
+    /// Mass of the fluid particles, summed in f64 in index order.
+    pub fn fluid_mass(&self) -> f64 {
+        self.role
+            .iter()
+            .zip(&self.mass)
+            .filter(|(r, _)| r.is_fluid())
+            .map(|(_, &m)| m as f64)
+            .sum()
+    }
+
     pub fn particle(&self, i: usize) -> Particle {
         Particle {
             position: [self.x[i], self.y[i], self.z[i]],

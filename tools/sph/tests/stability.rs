@@ -67,11 +67,8 @@ fn passes(name: &str, dir: &Path, dp: f64, end: f64, extra: &[&str]) -> Table {
 
 /// A column, its empty cells (a gauge in the air) as NaN.
 fn column(t: &Table, name: &str) -> Vec<f64> {
-    t.f64_column_opt(name)
+    t.f64_column_nan(name)
         .unwrap_or_else(|e| panic!("{name}: {e}"))
-        .into_iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect()
 }
 
 #[test]
@@ -168,25 +165,6 @@ fn bodies_near_a_wall_and_touching_each_other_settle_at_their_draft() {
     }
 }
 
-/// First-harmonic amplitude at frequency f of (t, y) over t >= from, by least squares on
-/// cos, sin and a mean.
-fn first_harmonic(t: &[f64], y: &[f64], f: f64, from: f64) -> f64 {
-    let w = 2.0 * std::f64::consts::PI * f;
-    let mut m = nalgebra::Matrix3::<f64>::zeros();
-    let mut r = nalgebra::Vector3::<f64>::zeros();
-    for (&ti, &yi) in t
-        .iter()
-        .zip(y)
-        .filter(|(t, y)| **t >= from && y.is_finite())
-    {
-        let b = nalgebra::Vector3::new((w * ti).cos(), (w * ti).sin(), 1.0);
-        m += b * b.transpose();
-        r += b * yi;
-    }
-    let c = m.lu().solve(&r).expect("a window of samples");
-    c[0].hypot(c[1])
-}
-
 #[test]
 fn the_steepest_wave_at_the_highest_encounter_frequency_goes_through_the_open_flume() {
     let dir = tempfile::tempdir().unwrap();
@@ -196,7 +174,10 @@ fn the_steepest_wave_at_the_highest_encounter_frequency_goes_through_the_open_fl
     let (t, eta) = (column(&g, "time_s"), column(&g, "g100_eta_m"));
     // One wavelength from the inlet, once the front has passed (1.56 m at U0 + c_g = 4.28 m/s)
     // and three periods have settled: 0.963 H/2 at dp 0.03 m over 8 periods to 4 s; 10 %.
-    let a = first_harmonic(&t, &eta, 3.2415, 1.29);
+    let zeros = vec![0.0; t.len()];
+    let transient = motion::analysis::Transient::Time(1.29);
+    let fit = motion::analysis::analyse("g100", &t, &eta, &zeros, 3.2415, transient).unwrap();
+    let a = fit.heave.amplitude[0];
     let half = 0.1561 / 2.0;
     assert!(
         (a / half - 1.0).abs() < 0.10,

@@ -217,16 +217,6 @@ pub struct OpenBoundaries {
     header: Vec<String>,
 }
 
-/// Mass of the fluid particles [kg], in f64.
-fn fluid_mass(s: &crate::state::State) -> f64 {
-    s.role
-        .iter()
-        .zip(&s.mass)
-        .filter(|(r, _)| r.is_fluid())
-        .map(|(_, &m)| m as f64)
-        .sum()
-}
-
 impl OpenBoundaries {
     pub fn new(case: &Case, solver: &Solver, dir: &Path) -> Result<OpenBoundaries> {
         let [pin, pout] = planes(case, solver.dp);
@@ -259,7 +249,7 @@ impl OpenBoundaries {
             dp: solver.dp,
             last_time: solver.time,
             tally: Tally::default(),
-            mass0: fluid_mass(&solver.state),
+            mass0: solver.state.fluid_mass(),
             interval: case.output.gauge_interval,
             next_sample: 0.0,
             rows: Vec::new(),
@@ -274,7 +264,7 @@ impl OpenBoundaries {
     fn sample(&mut self, solver: &Solver) {
         let s = &solver.state;
         let count = |r: Role| s.role.iter().filter(|&&x| x == r).count() as f64;
-        let m = fluid_mass(s);
+        let m = s.fluid_mass();
         let t = &self.tally;
         let expected = self.mass0 + t.mass_in - t.mass_out - t.mass_lost;
         self.rows.push(vec![
