@@ -10,6 +10,7 @@
 #   make current60                 60 s of uniform current through the open 2D flume (minutes)
 #   make stability                 the hard scenes of cases/stability/ with their checks (2 hours)
 #   make fuzz                      every file reader fed mutated files (minutes)
+#   make flume-check               the hull's near field without the hull: wave and current at the CG (hours)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
 #
@@ -23,37 +24,40 @@ RUN ?=
 DP ?=
 COEFH ?=
 RUNS ?= runs
+# Where the pattern rules find cases/<case>.toml (the near-field targets point it at the cases
+# gencase near-field writes into a run folder).
+CASES ?= cases
 SEAKEEPING := case1 case2 case3 case4 case5
 
 BIN := target/release
 RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase
+.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
 help:
-	@sed -n '2,17p' Makefile
+	@sed -n '2,18p' Makefile
 
 build:
 	$(CARGO) build --release --workspace
 
-# Does cases/<case>.toml have an [inlet]? Then sph needs the inlet grid.
-inlet_of = $(if $(shell grep -qs '^\[inlet\]' cases/$(1).toml && echo y),$(RUNS)/$(1)/inlet.bin)
+# Does $(CASES)/<case>.toml have an [inlet]? Then sph needs the inlet grid.
+inlet_of = $(if $(shell grep -qs '^\[inlet\]' $(CASES)/$(1).toml && echo y),$(RUNS)/$(1)/inlet.bin)
 
-$(RUNS)/%/particles.bin: cases/%.toml | build
+$(RUNS)/%/particles.bin: $(CASES)/%.toml | build
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/gencase $< -o $(@D) $(RES)
 
-$(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: cases/%.toml | build
+$(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: $(CASES)/%.toml | build
 	@mkdir -p $(@D)
 	$(RUN) $(BIN)/wavegen $< -o $(@D) $(RES)
 
 # A run stopped part-way (make's target deleted, its checkpoint kept) goes on from its
 # checkpoint, unless the particles were made again since (a changed case or resolution).
 resume_of = $(if $(shell test $(1)/checkpoint.bin -nt $(1)/particles.bin && echo y),--resume)
-$(RUNS)/%/run.csv: cases/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
+$(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
 	$(RUN) $(BIN)/sph $< -o $(@D) $(RES) $(call resume_of,$(@D))
 
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
@@ -61,7 +65,7 @@ $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
 
 # Dam-break surge front against Martin and Moyce (1952).
 $(RUNS)/%/front.csv $(RUNS)/%/front.png: $(RUNS)/%/run.csv | build
-	$(BIN)/rao front $(@D) --case cases/$*.toml
+	$(BIN)/rao front $(@D) --case $(CASES)/$*.toml
 
 $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 	$(BIN)/rao $(@D) -o $@ --cost
@@ -89,11 +93,11 @@ roll-decay: build
 # hydrostatics of its mesh, heave and pitch natural periods; about an hour on 2 cores.
 hull-rest: $(RUNS)/hull_rest/rest.csv
 $(RUNS)/%/rest.csv: $(RUNS)/%/run.csv | build
-	$(BIN)/rao rest $(@D) --case cases/$*.toml
+	$(BIN)/rao rest $(@D) --case $(CASES)/$*.toml
 
 # The wave a flume made against the wave it was given (rao waves): per gauge, along the flume.
 $(RUNS)/%/waves.csv $(RUNS)/%/waves_summary.csv: $(RUNS)/%/run.csv | build
-	$(BIN)/rao waves $(@D) --case cases/$*.toml
+	$(BIN)/rao waves $(@D) --case $(CASES)/$*.toml $(WAVES_ARGS)
 
 # The paper's Section 5.2 (docs/validation.md): cases 2, 3 and 4 in the empty 2D flume, each at
 # every FLUME_DP in $(RUNS)/dp<dp>/. At dp 0.02 m about half an hour a case on 2 cores; the
@@ -108,6 +112,27 @@ flume2d: build
 	  "$$(grep '^worst_amplitude_error_pct,' $$f | cut -d, -f2)" "$$(grep '^worst_period_error_pct,' $$f | cut -d, -f2)" \
 	  "$$(grep '^worst_drift_pct_of_h,' $$f | cut -d, -f2)" "$$(grep '^decay_per_wavelength_pct,' $$f | cut -d, -f2)" \
 	  "$$(grep '^wall_time_s,' $$f | cut -d, -f2)"; done; done
+
+# The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
+# without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,
+# H/dp 2.5 or more), the wave and current at the hull's CG against what it was given (rao
+# flume-check: 3 % of H/2, 5 deg, 2 % of U0). FLUME_CHECK picks the cases.
+FLUME_CHECK ?= case1 case3
+CHECK_COEFH ?= 1.0
+CHECK_DP_case1 ?= 0.04
+CHECK_DP_case2 ?= 0.0175
+CHECK_DP_case3 ?= 0.0295
+CHECK_DP_case4 ?= 0.0195
+CHECK_DP_case5 ?= 0.0125
+NEAR_CHECK := $(RUNS)/flume_check
+$(NEAR_CHECK)/cases/%_nohull.toml: cases/%.toml | build
+	$(BIN)/gencase near-field $< --no-hull --dp $(CHECK_DP_$*) --coefh $(CHECK_COEFH) -o $(@D)
+flume-check: build
+	for c in $(FLUME_CHECK); do \
+	  $(MAKE) --no-print-directory $(NEAR_CHECK)/cases/$${c}_nohull.toml && \
+	  $(MAKE) --no-print-directory CASES=$(NEAR_CHECK)/cases RUNS=$(NEAR_CHECK) WAVES_ARGS="--min-periods 6" \
+	    $(NEAR_CHECK)/$${c}_nohull/waves.csv || exit 1; done
+	$(BIN)/rao flume-check $(FLUME_CHECK:%=$(NEAR_CHECK)/%_nohull) -o $(NEAR_CHECK)/flume_check.csv --md $(NEAR_CHECK)/flume_check.md
 
 # Case 3 over dp and coefh: the wave's error against wall time, so the cost of accuracy shows
 # (each point in $(RUNS)/sweep/dp<dp>_c<coefh>/).
@@ -165,8 +190,11 @@ lint:
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
 # Run alone on the machine: other work on the cores measures nothing.
+# The solver's speed, DBC and mDBC walls at coefh 1.0, 1.2 and 1.5; both kept in
+# $(RUNS)/machine.csv for sph plan (docs/performance.md). Run alone.
 bench: build
-	$(BIN)/sph bench
+	$(BIN)/sph bench --save $(RUNS)/machine.csv
+	$(BIN)/sph bench --walls mdbc --save $(RUNS)/machine.csv
 
 # gencase's inside test (docs/performance.md): the default hull as made (906 triangles) and split
 # 5 x 5 and 13 x 13 (22 650 and 153 114, a CAD export's size), at BENCH_DP, by the rows' test and

@@ -59,6 +59,11 @@ pub struct Case {
     pub periodic_y: bool,
     #[serde(default)]
     pub symmetry_y0: bool,
+    /// The domain's y_max side is a mirror plane (free slip, no wall particles; sph's
+    /// y_images.rs): with `symmetry_y0`, the paper's periodic sides for a scene symmetric about
+    /// its centre plane, at the cost of no particles.
+    #[serde(default)]
+    pub mirror_y_max: bool,
     #[serde(default)]
     pub sponge: Vec<Sponge>,
     #[serde(default)]
@@ -69,6 +74,10 @@ pub struct Case {
     /// checks run (finite values, density band, speed limit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checks: Option<Checks>,
+    /// How `gencase near-field` sizes a near-field flume around this case's hull
+    /// (docs/near_field.md); the other stages ignore it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub near_field: Option<NearField>,
     /// Where the case was read from (relative paths in it are relative to its folder).
     #[serde(skip)]
     pub path: PathBuf,
@@ -394,14 +403,21 @@ pub struct Outlet {
     pub length: f64,
 }
 
-/// A relaxation zone: a half-bell weight C(x; psi, beta) rising from 0 at one end of [from, to]
-/// to 1 at the other (`peak`), blending the fluid's velocity towards the zone's target (sph's
-/// effects/relaxation.rs).
+/// A relaxation zone: a half-bell weight C(s; psi, beta) rising from 0 at one end of [from, to]
+/// along its `axis` to 1 at the other (`peak`), blending the fluid's velocity towards the zone's
+/// target (sph's effects/relaxation.rs).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Relaxation {
     pub from: f64,
     pub to: f64,
+    /// The coordinate [from, to] is along: x (a zone across the flume, the default), y (beside
+    /// a near field, at its side wall) or z (under it, at its bottom).
+    #[serde(default)]
+    pub axis: Axis,
+    /// A y or z zone's extent along x; by default the open water between the buffers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_range: Option<[f64; 2]>,
     /// What the velocity is blended towards.
     #[serde(default)]
     pub target: RelaxTarget,
@@ -448,11 +464,68 @@ fn d_beta() -> f64 {
     6.0
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Axis {
+    #[default]
     X,
     Y,
+    Z,
+}
+
+impl Axis {
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::X => "x",
+            Axis::Y => "y",
+            Axis::Z => "z",
+        }
+    }
+}
+
+/// `[near_field]`: the near-field flume's distances, each a multiple of a length of the scene:
+/// the hull's waterline length L_WL and its beam B at rest, and the decay depth 1/kappa of the
+/// longest wave of the cases sized together (docs/near_field.md says why each default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NearField {
+    /// The upstream wave zone (peaked at the inlet's plane), in L_WL.
+    pub wave_zone: f64,
+    /// Free water from the wave zone's end to the bow, in L_WL.
+    pub ahead: f64,
+    /// The side's mirror plane's distance from the centre plane, in B.
+    pub beside: f64,
+    /// A wave zone along the side wall, its width in B (0: none, the wall alone, as the paper's
+    /// periodic sides are).
+    pub side_zone: f64,
+    /// The water's depth, in 1/kappa.
+    pub below: f64,
+    /// The bottom's wave zone, its thickness in 1/kappa (0: none, a bare free-slip bottom).
+    pub bottom_zone: f64,
+    /// Free water from the transom to the outlet's current zone, in L_WL.
+    pub behind: f64,
+    /// The outlet's current zone, in L_WL.
+    pub outlet_zone: f64,
+    /// The inlet's and the outlet's buffer [m]; by default the kernel support and one dp, at
+    /// least 0.15 m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub buffer: Option<f64>,
+}
+
+impl Default for NearField {
+    fn default() -> NearField {
+        NearField {
+            wave_zone: 0.25,
+            ahead: 0.25,
+            beside: 1.5,
+            side_zone: 0.0,
+            below: 1.0,
+            bottom_zone: 0.3,
+            behind: 0.35,
+            outlet_zone: 0.5,
+            buffer: None,
+        }
+    }
 }
 
 /// `[checks]`: invariants sph verifies every `interval` (checks.rs, docs/solver.md), on top of the
@@ -501,6 +574,8 @@ pub enum GaugeKind {
     Pressure,
     /// Surge front: distance along +x from `x` to the most advanced fluid particle.
     Front,
+    /// Fluid velocity (u, w) at (x, y, z).
+    Velocity,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -980,6 +1055,7 @@ impl Case {
             (!self.relaxation.is_empty(), "relaxation"),
             (self.periodic_y, "periodic_y"),
             (self.symmetry_y0, "symmetry_y0"),
+            (self.mirror_y_max, "mirror_y_max"),
         ] {
             if on {
                 e.push(name.to_string());
@@ -1104,6 +1180,7 @@ impl Case {
         self.check_open_boundaries()?;
         self.check_y_treatment()?;
         self.check_sponges()?;
+        self.check_near_field()?;
         self.check_gauges()?;
         self.check_body_fields()?;
         self.check_checks()?;
@@ -1237,6 +1314,9 @@ impl Case {
                     "y_min: the symmetry plane replaces the y_min wall",
                 ));
             }
+            if *s == Side::YMax && self.mirror_y_max {
+                return Err(issue(f, "y_max: the mirror plane replaces the y_max wall"));
+            }
             if *s == Side::XMin && self.inlet.is_some() {
                 return Err(issue(f, "x_min: the inlet is there"));
             }
@@ -1333,29 +1413,43 @@ impl Case {
         }
         // The open water between the buffers (a zone may touch a buffer, not reach into it:
         // the buffer's velocity is imposed, the zone's blending would fight it).
-        let x = self.domain.x;
-        let open = [
-            self.inlet.as_ref().map_or(x[0], |i| x[0] + i.length),
-            self.outlet.as_ref().map_or(x[1], |o| x[1] - o.length),
-        ];
+        let open = self.open_water();
         let tol = 1e-9 * len;
         for (k, r) in self.relaxation.iter().enumerate() {
             let f = |name: &str| format!("relaxation[{k}].{name}");
-            if !(r.from < r.to) || r.from < x[0] - tol || r.to > x[1] + tol {
+            let range = self.axis_range(r.axis, &f("axis"))?;
+            let a = r.axis.name();
+            if !(r.from < r.to) || r.from < range[0] - tol || r.to > range[1] + tol {
                 return Err(issue(
                     f("to"),
                     format!(
-                        "zone [{}, {}] must satisfy from < to inside the domain x = {x:?}",
+                        "zone [{}, {}] must satisfy from < to inside the domain {a} = {range:?}",
                         r.from, r.to
                     ),
                 ));
             }
-            if r.from < open[0] - tol || r.to > open[1] + tol {
+            let along = match (r.axis, r.x_range) {
+                (Axis::X, None) => [r.from, r.to],
+                (Axis::X, Some(_)) => {
+                    return Err(issue(
+                        f("x_range"),
+                        "an x zone's extent along x is [from, to]: remove x_range",
+                    ));
+                }
+                (_, Some(xr)) => {
+                    if !(xr[0] < xr[1]) {
+                        return Err(issue(f("x_range"), format!("= {xr:?}: must be increasing")));
+                    }
+                    xr
+                }
+                (_, None) => open,
+            };
+            if along[0] < open[0] - tol || along[1] > open[1] + tol {
                 return Err(issue(
-                    f("to"),
+                    f(if r.axis == Axis::X { "to" } else { "x_range" }),
                     format!(
-                        "zone [{}, {}] reaches into a buffer: the open water between the inlet and the outlet is [{}, {}] m",
-                        r.from, r.to, open[0], open[1]
+                        "zone x = [{}, {}] reaches into a buffer: the open water between the inlet and the outlet is [{}, {}] m",
+                        along[0], along[1], open[0], open[1]
                     ),
                 ));
             }
@@ -1365,10 +1459,12 @@ impl Case {
                     "= \"wave\": the case has no [wave] to relax to",
                 ));
             }
+            // Zones along one axis may not overlap; a y or z zone may cross an x zone (a
+            // particle in both is blended by each in turn, in the case's order).
             if let Some((j, o)) = self.relaxation[..k]
                 .iter()
                 .enumerate()
-                .find(|(_, o)| r.from < o.to - tol && o.from < r.to - tol)
+                .find(|(_, o)| o.axis == r.axis && r.from < o.to - tol && o.from < r.to - tol)
             {
                 return Err(issue(
                     f("from"),
@@ -1385,12 +1481,43 @@ impl Case {
         Ok(())
     }
 
+    /// The open water along x between the inlet's and the outlet's buffers (the domain's x
+    /// where there is neither).
+    pub fn open_water(&self) -> [f64; 2] {
+        let x = self.domain.x;
+        [
+            self.inlet.as_ref().map_or(x[0], |i| x[0] + i.length),
+            self.outlet.as_ref().map_or(x[1], |o| x[1] - o.length),
+        ]
+    }
+
     fn check_y_treatment(&self) -> Check {
         if self.dimension == 2 && self.periodic_y {
             return Err(issue("periodic_y", "a 2D case has no y direction"));
         }
         if self.dimension == 2 && self.symmetry_y0 {
             return Err(issue("symmetry_y0", "a 2D case has no y direction"));
+        }
+        if self.dimension == 2 && self.mirror_y_max {
+            return Err(issue("mirror_y_max", "a 2D case has no y direction"));
+        }
+        if self.mirror_y_max && self.periodic_y {
+            return Err(issue(
+                "mirror_y_max",
+                "cannot combine a mirror plane at y_max with periodic_y",
+            ));
+        }
+        if self.mirror_y_max {
+            let y = self.domain.y.expect("3D");
+            if !(y[1] - y[0] >= 2.0 * self.support()) {
+                return Err(issue(
+                    "domain.y",
+                    format!(
+                        "= {y:?}: a mirror plane at y_max needs the domain at least two kernel supports wide ({:.4} m), so no particle sees two images",
+                        2.0 * self.support()
+                    ),
+                ));
+            }
         }
         if self.symmetry_y0 {
             let y = self.domain.y.expect("3D");
@@ -1470,16 +1597,67 @@ impl Case {
         Ok(())
     }
 
+    /// The domain's extent along an axis (a 2D case has no y).
+    fn axis_range(&self, axis: Axis, field: &str) -> Result<[f64; 2], Issue> {
+        Ok(match axis {
+            Axis::X => self.domain.x,
+            Axis::Y => match self.domain.y {
+                Some(y) => y,
+                None => return Err(issue(field, "a 2D case has no y axis")),
+            },
+            Axis::Z => self.domain.z,
+        })
+    }
+
+    fn check_near_field(&self) -> Check {
+        let Some(n) = &self.near_field else {
+            return Ok(());
+        };
+        let f = |name: &str| format!("near_field.{name}");
+        for (name, v) in [
+            ("wave_zone", n.wave_zone),
+            ("ahead", n.ahead),
+            ("side_zone", n.side_zone),
+            ("bottom_zone", n.bottom_zone),
+            ("behind", n.behind),
+        ] {
+            in_range(&f(name), v, 0.0, 100.0)?;
+        }
+        for (name, v) in [
+            ("beside", n.beside),
+            ("below", n.below),
+            ("outlet_zone", n.outlet_zone),
+        ] {
+            finite_positive(&f(name), v)?;
+        }
+        if let Some(b) = n.buffer {
+            finite_positive(&f("buffer"), b)?;
+        }
+        if n.side_zone >= n.beside - 0.5 {
+            return Err(issue(
+                f("side_zone"),
+                format!(
+                    "= {}: the side zone must leave water beside the hull (beside = {} B, the hull's half-beam 0.5 B)",
+                    n.side_zone, n.beside
+                ),
+            ));
+        }
+        if n.bottom_zone >= n.below {
+            return Err(issue(
+                f("bottom_zone"),
+                format!(
+                    "= {}: thicker than the water (below = {})",
+                    n.bottom_zone, n.below
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn check_sponges(&self) -> Check {
         for (i, s) in self.sponge.iter().enumerate() {
             let f = format!("sponge[{i}]");
-            let range = match s.axis {
-                Axis::X => self.domain.x,
-                Axis::Y => match self.domain.y {
-                    Some(y) => y,
-                    None => return Err(issue(format!("{f}.axis"), "a 2D case has no y axis")),
-                },
-            };
+            let range = self.axis_range(s.axis, &format!("{f}.axis"))?;
             let (lo, hi) = (s.from.min(s.to), s.from.max(s.to));
             if s.from == s.to || lo < range[0] - 1e-12 || hi > range[1] + 1e-12 {
                 return Err(issue(
@@ -1519,8 +1697,10 @@ impl Case {
                 ));
             }
             match (g.kind, g.z) {
-                (GaugeKind::Pressure, None) => return Err(issue(f, "a pressure gauge needs z")),
-                (GaugeKind::Pressure, Some(z))
+                (GaugeKind::Pressure | GaugeKind::Velocity, None) => {
+                    return Err(issue(f, "a pressure or velocity gauge needs z"));
+                }
+                (GaugeKind::Pressure | GaugeKind::Velocity, Some(z))
                     if !(z >= self.domain.z[0] && z <= self.domain.z[1]) =>
                 {
                     return Err(issue(
@@ -1729,6 +1909,11 @@ impl Case {
             }
         }
         Ok((mesh, merged))
+    }
+
+    /// The case as TOML (every field, defaults included), to be read back by `from_str_at`.
+    pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
+        toml::to_string(self)
     }
 
     pub fn body_stl(&self, i: usize) -> PathBuf {

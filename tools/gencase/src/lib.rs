@@ -7,6 +7,7 @@ pub mod geom;
 pub mod hull;
 pub mod hydrostatics;
 pub mod inside;
+pub mod near_field;
 pub mod scene;
 pub mod section;
 pub mod surface;
@@ -35,7 +36,8 @@ use surface::Surface;
 /// dropped, with counts.
 ///
 /// gencase hull -o FILE.stl writes the default hull (docs/default_hull.md) and reports how it
-/// floats. gencase --dump FILE prints a particle file as CSV.
+/// floats. gencase near-field CASE... -o DIR writes the near-field flume of seakeeping cases
+/// (docs/near_field.md). gencase --dump FILE prints a particle file as CSV.
 #[derive(Debug, clap::Parser)]
 #[command(
     version,
@@ -94,6 +96,34 @@ pub enum Command {
         /// export's size, for the inside test's cost; docs/performance.md).
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=40))]
         subdivide: u32,
+    },
+    /// Write the near-field flume of seakeeping cases: one box around the hull at rest, sized
+    /// by each source case's [near_field] multiples (docs/near_field.md) for all the cases
+    /// given (the longest wave sets the depth), as DIR/<case>.toml, ordinary cases for gencase,
+    /// wavegen and sph. The hull keeps its attitude; its STL path is made relative to DIR.
+    #[command(verbatim_doc_comment)]
+    NearField {
+        /// The source cases (the paper's flume: their hull, wave, current and fluid).
+        #[arg(required = true)]
+        cases: Vec<PathBuf>,
+        /// Output folder for the near-field cases (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Particle spacing of the near field [m] (default: the first case's).
+        #[arg(long)]
+        dp: Option<f64>,
+        /// coefh of the near field (default: the first case's).
+        #[arg(long)]
+        coefh: Option<f64>,
+        /// The flume without its hull (the undisturbed-flume check), as DIR/<case>_nohull.toml:
+        /// gauges at the bow's, the CG's and the transom's x on the centre plane and the
+        /// current under the CG at the keel's depth.
+        #[arg(long)]
+        no_hull: bool,
+        /// Simulated time [s] (default: the source's; without the hull, the wave front's
+        /// passage over the gauges and 10 encounter periods).
+        #[arg(long)]
+        end: Option<f64>,
     },
 }
 
@@ -201,6 +231,59 @@ pub fn write_stl(path: &Path, mesh: &Mesh) -> Result<()> {
         stl_io::write_stl(&mut w, tris.iter())
     })
     .with_context(|| format!("writing {}", path.display()))
+}
+
+/// `gencase near-field`: sizes one near field for `paths` and writes each case's into `out`.
+fn near_field_cases(
+    paths: &[PathBuf],
+    out: &Path,
+    dp: Option<f64>,
+    coefh: Option<f64>,
+    opts: &near_field::Options,
+) -> Result<()> {
+    let cases: Vec<Case> = paths
+        .iter()
+        .map(|p| Case::load(p))
+        .collect::<Result<_, _>>()?;
+    let dp = dp.unwrap_or(cases[0].resolution.dp);
+    let coefh = coefh.unwrap_or(cases[0].resolution.coefh);
+    if !(dp > 0.0 && dp.is_finite() && coefh > 0.0 && coefh.is_finite()) {
+        bail!("--dp {dp} --coefh {coefh}: both must be positive");
+    }
+    let lay = near_field::size(&cases, dp, coefh)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    for src in &cases {
+        let c = near_field::near_case(src, &lay, opts, out)?;
+        let text = near_field::to_toml(&c, src, &lay)?;
+        let stem = src
+            .path
+            .file_stem()
+            .context("a case file has a name")?
+            .to_string_lossy();
+        let suffix = if opts.no_hull { "_nohull" } else { "" };
+        let path = out.join(format!("{stem}{suffix}.toml"));
+        // What is written must read back as a valid case, hull and all.
+        let back = Case::from_str_at(&text, &path)
+            .map_err(anyhow::Error::from)
+            .and_then(|b| Ok(b.check_bodies().map(|_| b)?))
+            .with_context(|| format!("the near-field case for {} does not check", stem))?;
+        write_atomic(&path, |w| w.write_all(text.as_bytes()))
+            .with_context(|| format!("writing {}", path.display()))?;
+        let fluid = lay.length * lay.width * lay.depth / dp.powi(3);
+        eprintln!(
+            "gencase: {}: x [0, {:.3}] y [0, {:.3}] z [{:.3}, {:.3}] m, about {:.0} fluid particles at dp {dp}, {} s, {} zones -> {}",
+            back.name,
+            lay.length,
+            lay.width,
+            -lay.depth,
+            lay.top,
+            fluid,
+            back.time.end,
+            back.relaxation.len(),
+            path.display()
+        );
+    }
+    Ok(())
 }
 
 fn hull(output: &Path, subdivide: u32) -> Result<()> {
@@ -313,8 +396,23 @@ pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(Str
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(Command::Hull { output, subdivide }) = &args.command {
-        return hull(output, *subdivide);
+    match &args.command {
+        Some(Command::Hull { output, subdivide }) => return hull(output, *subdivide),
+        Some(Command::NearField {
+            cases,
+            output,
+            dp,
+            coefh,
+            no_hull,
+            end,
+        }) => {
+            let opts = near_field::Options {
+                no_hull: *no_hull,
+                end: *end,
+            };
+            return near_field_cases(cases, output, *dp, *coefh, &opts);
+        }
+        None => {}
     }
     if let Some(p) = &args.dump {
         return dump(p);

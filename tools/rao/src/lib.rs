@@ -1,10 +1,12 @@
 //! rao: heave and pitch RAO of one or many runs against the experiment (Table 4 of the paper).
 
 pub mod decay;
+pub mod flume_check;
 pub mod front;
 pub mod mass;
 pub mod plot;
 pub mod rest;
+pub mod savitsky;
 pub mod stability;
 pub mod sweep;
 pub mod table;
@@ -88,6 +90,12 @@ pub enum Command {
     /// The stability suite's runs in one table: status, checks, loads: stability.csv (make
     /// stability).
     Stability(stability::StabilityArgs),
+    /// The undisturbed near-field flume at the hull's CG against the wave and current it was
+    /// given: flume_check.csv (make flume-check).
+    FlumeCheck(flume_check::FlumeCheckArgs),
+    /// A planing hull's calm-water trim, wetted length and sinkage by Savitsky (1964), the
+    /// reference of the calm-water run.
+    Savitsky(savitsky::SavitskyArgs),
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -99,6 +107,8 @@ pub fn run(args: &Args) -> Result<()> {
         Some(Command::Sweep(s)) => return sweep::run(s),
         Some(Command::Mass(m)) => return mass::run(m),
         Some(Command::Stability(s)) => return stability::run(s),
+        Some(Command::FlumeCheck(f)) => return flume_check::run(f),
+        Some(Command::Savitsky(s)) => return savitsky::run(s),
         None => {}
     }
     let mut runs = Vec::new();

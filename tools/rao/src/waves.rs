@@ -60,6 +60,8 @@ pub struct GaugeWave {
     pub amplitude: f64,
     /// Phase [rad] of the first harmonic: eta = mean + A cos(omega_e t - phase) + ...
     pub phase: f64,
+    /// The same of the given wave's linear theory at the gauge, over the same samples.
+    pub theory_phase: f64,
     /// Mean time between zero up-crossings [s].
     pub period: f64,
     pub mean: f64,
@@ -80,6 +82,16 @@ pub struct FlumeWaves {
     /// Relative loss of the first harmonic per wavelength (None with under two gauges).
     pub decay_per_wavelength: Option<f64>,
     pub reflection: Reflection,
+    /// The velocity gauges' mean (u, w) over the window [m/s].
+    pub currents: Vec<(String, f64, f64)>,
+    /// The current the flume was given [m/s].
+    pub u0: f64,
+}
+
+/// `a - b` wrapped into (-pi, pi].
+pub fn phase_difference(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(2.0 * PI);
+    if d > PI { d - 2.0 * PI } else { d }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -250,6 +262,12 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let sel: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from).collect();
     let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
     let zeros = vec![0.0; ts.len()];
+    let theory = wavegen::theory::LinearWave::new(
+        &case
+            .resolved_wave()
+            .with_context(|| format!("{}: the case has no [wave]", args.case.display()))?,
+        case.current_u0(),
+    );
     for g in &gauges {
         let column = format!("{}_eta_m", g.name);
         let eta = t
@@ -274,6 +292,15 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
             Transient::Time(from),
         )?;
         (window, periods) = (a.window, a.periods);
+        let ys_theory: Vec<f64> = ts.iter().map(|&t| theory.eta(g.x, t)).collect();
+        let th = analyse(
+            "the linear theory",
+            &ts,
+            &ys_theory,
+            &zeros,
+            wp.f_enc,
+            Transient::Time(from),
+        )?;
         let half = a.window.0 + (a.periods / 2) as f64 * period;
         let mean_of = |lo: f64, hi: f64| {
             let v: Vec<f64> = ts
@@ -296,6 +323,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
             from_inlet: g.x - x_in,
             amplitude: a.heave.amplitude[0],
             phase: a.heave.phase[0],
+            theory_phase: th.heave.phase[0],
             period: upcrossing_period(&tw, &yw, a.heave.mean).unwrap_or(f64::NAN),
             mean: a.heave.mean,
             drift,
@@ -335,7 +363,30 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
             }
         }
     };
+    // The velocity gauges' means over the window.
+    let mut currents = Vec::new();
+    for g in case.gauge.iter().filter(|g| g.kind == GaugeKind::Velocity) {
+        let mean = |suffix: &str| -> Result<f64> {
+            let column = format!("{}_{suffix}", g.name);
+            let v = t.f64_column_nan(&column)?;
+            let inside: Vec<f64> = (0..time.len())
+                .filter(|&i| time[i] >= window.0 - 1e-9 && time[i] <= window.1 + 1e-9)
+                .map(|i| v[i])
+                .collect();
+            if let Some(k) = inside.iter().position(|u| !u.is_finite()) {
+                bail!(
+                    "{}: velocity gauge {:?} has no fluid at sample {k} of the window",
+                    path.display(),
+                    g.name
+                );
+            }
+            Ok(inside.iter().sum::<f64>() / inside.len().max(1) as f64)
+        };
+        currents.push((g.name.clone(), mean("u_m_s")?, mean("w_m_s")?));
+    }
     Ok(FlumeWaves {
+        currents,
+        u0: case.current_u0(),
         series,
         f_enc: wp.f_enc,
         height: wp.height,
@@ -443,12 +494,12 @@ pub fn run(args: &WavesArgs) -> Result<()> {
     flume_schema::atomic::write_atomic(&table, |o| {
         writeln!(
             o,
-            "gauge,x_m,from_inlet_m,from_inlet_lambda,first_harmonic_m,ratio_to_h2,amplitude_error_pct,phase_rad,period_s,period_error_pct,mean_m,drift_m,drift_pct_of_h"
+            "gauge,x_m,from_inlet_m,from_inlet_lambda,first_harmonic_m,ratio_to_h2,amplitude_error_pct,phase_rad,theory_phase_rad,phase_error_deg,period_s,period_error_pct,mean_m,drift_m,drift_pct_of_h"
         )?;
         for g in &w.gauges {
             writeln!(
                 o,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 g.name,
                 f(g.x),
                 f(g.from_inlet),
@@ -457,6 +508,8 @@ pub fn run(args: &WavesArgs) -> Result<()> {
                 f(g.amplitude / h2),
                 f(100.0 * (g.amplitude / h2 - 1.0)),
                 f(g.phase),
+                f(g.theory_phase),
+                f(phase_difference(g.phase, g.theory_phase).to_degrees()),
                 f(g.period),
                 f(100.0 * (g.period / t_enc - 1.0)),
                 f(g.mean),
@@ -494,6 +547,12 @@ pub fn run(args: &WavesArgs) -> Result<()> {
             f(100.0 * worst(&|g| g.amplitude / h2 - 1.0)),
         ),
         (
+            "worst_phase_error_deg",
+            f(worst(&|g| {
+                phase_difference(g.phase, g.theory_phase).to_degrees()
+            })),
+        ),
+        (
             "worst_period_error_pct",
             f(100.0 * worst(&|g| g.period / t_enc - 1.0)),
         ),
@@ -510,6 +569,21 @@ pub fn run(args: &WavesArgs) -> Result<()> {
         ("reflection_coefficient", refl),
         ("reflection_note", note.clone()),
     ];
+    let keys: Vec<(String, String)> = w
+        .currents
+        .iter()
+        .flat_map(|(name, u, wz)| {
+            [
+                (format!("current_{name}_u_m_s"), f(*u)),
+                (format!("current_{name}_w_m_s"), f(*wz)),
+                (
+                    format!("current_{name}_error_pct"),
+                    f(100.0 * (u / w.u0 - 1.0)),
+                ),
+            ]
+        })
+        .collect();
+    rows.extend(keys.iter().map(|(k, v)| (k.as_str(), v.clone())));
     // The run's cost, so a table of runs shows what accuracy costs.
     if let Ok(r) = Table::read(&args.run.join("run.csv")) {
         for c in ["particles", "steps", "wall_time_s", "particle_steps_per_s"] {

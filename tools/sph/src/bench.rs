@@ -23,6 +23,11 @@ pub struct BenchArgs {
     /// The walls' boundary condition: dbc, or mdbc (ghost nodes, mdbc.rs).
     #[arg(long, default_value = "dbc", value_parser = ["dbc", "mdbc"])]
     pub walls: String,
+    /// Keep the measured speeds in this CSV for `sph plan` (this walls' rows replaced, the
+    /// others kept): walls, coefh, particles, particle_steps_per_s, bytes_per_particle (peak
+    /// resident memory over the particles), date.
+    #[arg(long, value_name = "FILE")]
+    pub save: Option<std::path::PathBuf>,
 }
 
 /// The benchmark scene: a 1.0 x 0.5 x 0.5 m box with a 0.5 x 0.5 x 0.4 m column at x = 0.
@@ -57,6 +62,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "integr_%",
         "checks_%"
     );
+    let mut measured: Vec<Vec<String>> = Vec::new();
     for &coefh in &args.coefh {
         let case = case(args.dp, coefh, &args.walls)?;
         let scene = gencase::scene::build(&case, &[])?;
@@ -97,6 +103,55 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             share("integration"),
             share("checks")
         );
+        let rss = crate::timing::peak_rss_bytes().unwrap_or(f64::NAN);
+        measured.push(vec![
+            args.walls.clone(),
+            format!("{coefh}"),
+            n.to_string(),
+            format!("{:.1}", n as f64 * args.steps as f64 / wall),
+            format!("{:.1}", rss / n as f64),
+            crate::timing::today(),
+        ]);
+    }
+    if let Some(path) = &args.save {
+        save(path, &args.walls, measured)?;
+        println!("sph bench: speeds kept in {}", path.display());
     }
     Ok(())
+}
+
+const SAVE_HEADER: &str = "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date";
+
+/// Rewrites the speed file with this walls' rows replaced.
+fn save(path: &Path, walls: &str, rows: Vec<Vec<String>>) -> Result<()> {
+    use anyhow::Context;
+    let mut kept: Vec<String> = Vec::new();
+    if path.exists() {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut lines = text.lines();
+        if lines.next() != Some(SAVE_HEADER) {
+            anyhow::bail!(
+                "{}: not a speed file of sph bench (its header is not {SAVE_HEADER:?}); move it away",
+                path.display()
+            );
+        }
+        kept.extend(
+            lines
+                .filter(|l| l.split(',').next() != Some(walls))
+                .map(str::to_string),
+        );
+    }
+    kept.extend(rows.iter().map(|r| r.join(",")));
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    flume_schema::atomic::write_atomic(path, |w| {
+        writeln!(w, "{SAVE_HEADER}")?;
+        for l in &kept {
+            writeln!(w, "{l}")?;
+        }
+        Ok(())
+    })
+    .with_context(|| format!("writing {}", path.display()))
 }

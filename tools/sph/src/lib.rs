@@ -11,6 +11,7 @@ pub mod kernel;
 pub mod lock;
 pub mod mdbc;
 pub mod output;
+pub mod plan;
 pub mod roles;
 pub mod solver;
 pub mod state;
@@ -100,6 +101,9 @@ pub struct Args {
 pub enum Command {
     /// The solver benchmark: a 3D dam break at coefh 1.0, 1.2 and 1.5.
     Bench(bench::BenchArgs),
+    /// What a case will cost before it runs: particles, memory, steps, wall time at this
+    /// machine's measured speed, H/dp and the hull's draft and beam in dp, with warnings.
+    Plan(plan::PlanArgs),
 }
 
 /// How a run ended.

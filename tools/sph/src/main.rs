@@ -7,6 +7,7 @@ fn main() -> ExitCode {
     sph::init_threads(args.threads);
     let result = sph::on_pool(|| match &args.command {
         Some(Command::Bench(b)) => sph::bench::run(b).map(|()| Outcome::Completed),
+        Some(Command::Plan(p)) => sph::plan::run(p).map(|()| Outcome::Completed),
         None => sph::simulate(&args, sph::stop_flag()),
     });
     match result {

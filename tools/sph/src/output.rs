@@ -259,6 +259,14 @@ pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
         ),
         ("force_evaluations".into(), s.timers.evaluations.to_string()),
     ];
+    // Peak resident memory of the process so far, and per particle (docs/performance.md).
+    if let Some(rss) = crate::timing::peak_rss_bytes() {
+        f.push(("peak_rss_bytes".into(), format!("{rss:.0}")));
+        f.push((
+            "bytes_per_particle".into(),
+            format!("{:.1}", rss / s.state.len().max(1) as f64),
+        ));
+    }
     for (name, secs, share) in s.timers.breakdown() {
         f.push((format!("time_{name}_s"), format!("{secs:.4}")));
         f.push((format!("share_{name}"), format!("{share:.4}")));

@@ -1,12 +1,14 @@
-//! Periodic y (the paper's flume: the water beyond one side is the water inside the other) and
-//! the symmetry plane y = 0 (the case holds the y >= 0 half of a symmetric scene). Both are
+//! Periodic y (the paper's flume: the water beyond one side is the water inside the other), the
+//! symmetry plane y = 0 (the case holds the y >= 0 half of a symmetric scene) and a mirror plane
+//! at the domain's y_max (`mirror_y_max`: with the symmetry plane, a channel between two mirrors,
+//! which is the paper's periodic flume for a scene symmetric about its centre plane). All are
 //! images of the particles seen by the neighbour search, not particles: a block whose support
 //! reaches past a side also searches the image of its bounding box there, and each candidate
 //! found through it is seen transformed,
 //!
 //! ```text
 //! periodic, past y1:   y' = y + L      (L = y1 - y0; past y0: y - L), v' = v
-//! symmetry at y = 0:   y' = -y,        vy' = -vy (x, z and their velocities kept)
+//! mirror at y = p:     y' = 2p - y,    vy' = -vy (x, z and their velocities kept)
 //! ```
 //!
 //! so a pair across the seam or the plane gets exactly the terms it would get with the image
@@ -43,8 +45,8 @@ pub enum YImages {
     None,
     /// Period [y0, y0 + length).
     Periodic { y0: f32, length: f32 },
-    /// The mirror plane y = plane.
-    Mirror { plane: f32 },
+    /// Mirror planes at y = lo and y = hi (an absent one at -inf or +inf).
+    Mirror { lo: f32, hi: f32 },
 }
 
 /// Absolute y bounds of the same (the state's coordinates), for the wrap after each step.
@@ -56,17 +58,26 @@ pub enum YBoundary {
         y0: f64,
         y1: f64,
     },
+    /// Mirror planes at y = lo and y = hi (an absent one at -inf or +inf).
     Mirror {
-        plane: f64,
+        lo: f64,
+        hi: f64,
     },
 }
 
 impl YBoundary {
-    /// The case's: periodic over its domain's y, or the plane y = 0; none in 2D.
+    /// The case's: periodic over its domain's y, or the plane y = 0 and or y_max; none in 2D.
     pub fn of(case: &Case, dim3: bool) -> YBoundary {
         match case.domain.y {
             Some([y0, y1]) if dim3 && case.periodic_y => YBoundary::Periodic { y0, y1 },
-            Some(_) if dim3 && case.symmetry_y0 => YBoundary::Mirror { plane: 0.0 },
+            Some([_, y1]) if dim3 && (case.symmetry_y0 || case.mirror_y_max) => YBoundary::Mirror {
+                lo: if case.symmetry_y0 {
+                    0.0
+                } else {
+                    f64::NEG_INFINITY
+                },
+                hi: if case.mirror_y_max { y1 } else { f64::INFINITY },
+            },
             _ => YBoundary::None,
         }
     }
@@ -79,8 +90,9 @@ impl YBoundary {
                 y0: (y0 - lo) as f32,
                 length: (y1 - y0) as f32,
             },
-            YBoundary::Mirror { plane } => YImages::Mirror {
-                plane: (plane - lo) as f32,
+            YBoundary::Mirror { lo: a, hi: b } => YImages::Mirror {
+                lo: (a - lo) as f32,
+                hi: (b - lo) as f32,
             },
         }
     }
@@ -92,7 +104,17 @@ impl YBoundary {
         match self {
             YBoundary::None => ([y; 3], 1),
             YBoundary::Periodic { y0, y1 } => ([y, y - (y1 - y0), y + (y1 - y0)], 3),
-            YBoundary::Mirror { plane } => ([y, 2.0 * plane - y, y], 2),
+            YBoundary::Mirror { lo, hi } => {
+                let mut out = [y; 3];
+                let mut n = 1;
+                for p in [lo, hi] {
+                    if p.is_finite() {
+                        out[n] = 2.0 * p - y;
+                        n += 1;
+                    }
+                }
+                (out, n)
+            }
         }
     }
 
@@ -111,9 +133,12 @@ impl YBoundary {
                     }
                 }
             }
-            YBoundary::Mirror { plane } => {
-                if *y < plane {
-                    *y = 2.0 * plane - *y;
+            YBoundary::Mirror { lo, hi } => {
+                if *y < lo {
+                    *y = 2.0 * lo - *y;
+                    *vy = -*vy;
+                } else if *y > hi {
+                    *y = 2.0 * hi - *y;
                     *vy = -*vy;
                 }
             }
@@ -163,20 +188,24 @@ impl YImages {
                     n += 1;
                 }
             }
-            YImages::Mirror { plane } => {
-                if lo[1] - support < plane {
-                    let (mut a, mut b) = (lo, hi);
-                    a[1] = 2.0 * plane - hi[1];
-                    b[1] = 2.0 * plane - lo[1];
-                    out[n] = (
-                        a,
-                        b,
-                        Image {
-                            sy: -1.0,
-                            oy: 2.0 * plane,
-                        },
-                    );
-                    n += 1;
+            YImages::Mirror { lo: p0, hi: p1 } => {
+                // Past a plane p, the candidates are seen mirrored, y' = 2p - y: search the
+                // box's mirror image.
+                for (near, p) in [(lo[1] - support < p0, p0), (hi[1] + support > p1, p1)] {
+                    if near {
+                        let (mut a, mut b) = (lo, hi);
+                        a[1] = 2.0 * p - hi[1];
+                        b[1] = 2.0 * p - lo[1];
+                        out[n] = (
+                            a,
+                            b,
+                            Image {
+                                sy: -1.0,
+                                oy: 2.0 * p,
+                            },
+                        );
+                        n += 1;
+                    }
                 }
             }
         }

@@ -425,7 +425,7 @@ fn a_sponge_damps_the_velocity_at_its_rate() {
     );
     // The ramp: nothing before `from`, half the rate halfway, the rate from `to` on.
     let sp = sph::effects::sponge::Sponges::new(&case);
-    assert_eq!(sp.rate(0.9, 0.0), 0.0);
-    assert!((sp.rate(1.25, 0.0) - 2.5).abs() < 1e-12);
-    assert_eq!(sp.rate(2.5, 0.0), 5.0);
+    assert_eq!(sp.rate(0.9, 0.0, 0.0), 0.0);
+    assert!((sp.rate(1.25, 0.0, 0.0) - 2.5).abs() < 1e-12);
+    assert_eq!(sp.rate(2.5, 0.0, 0.0), 5.0);
 }

@@ -1,4 +1,5 @@
-//! The elevation gauge against a still tank and a linear standing wave.
+//! The elevation gauge against a still tank and a linear standing wave; the velocity gauge
+//! against the standing wave's velocity field.
 
 mod common;
 
@@ -9,11 +10,16 @@ use sph::solver::Solver;
 const G: f64 = 9.81;
 
 fn tank(width: f64, depth: f64, dp: f64, c0: f64) -> flume_schema::Case {
+    tank_with(width, depth, dp, c0, "")
+}
+
+/// The tank with more gauges (TOML tables).
+fn tank_with(width: f64, depth: f64, dp: f64, c0: f64, gauges: &str) -> flume_schema::Case {
     case(&format!(
         "version = 1\nname = \"tank\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = 1.2\n\
          [fluid]\nc0 = {c0}\nalpha = 0.01\n[domain]\nx = [0.0, {width}]\nz = [-{depth}, 0.06]\n\
          [time]\nend = 1.0\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
-         [[gauge]]\nname = \"mid\"\nkind = \"elevation\"\nx = {}\n",
+         [[gauge]]\nname = \"mid\"\nkind = \"elevation\"\nx = {}\n{gauges}",
         0.5 * width
     ))
 }
@@ -70,7 +76,16 @@ fn a_linear_standing_wave_rises_and_falls_as_theory_says() {
     let k = 2.0 * std::f64::consts::PI / l;
     let omega = (G * k * (k * d).tanh()).sqrt();
     let period = 2.0 * std::f64::consts::PI / omega;
-    let case = tank(l, d, dp, 16.0);
+    // Velocity gauges where u peaks (x = L/8: sin kx = 0.71, cos kx = 0.71) at two depths.
+    let probes = [(0.0625, -0.05), (0.0625, -0.15)];
+    let extra: String = probes
+        .iter()
+        .enumerate()
+        .map(|(k, (x, z))| {
+            format!("[[gauge]]\nname = \"v{k}\"\nkind = \"velocity\"\nx = {x}\nz = {z}\n")
+        })
+        .collect();
+    let case = tank_with(l, d, dp, 16.0, &extra);
     let mut p = particles(&case);
     for i in 0..p.len() {
         if p.kind[i] != flume_schema::particles::ParticleKind::Fluid {
@@ -86,6 +101,25 @@ fn a_linear_standing_wave_rises_and_falls_as_theory_says() {
     }
     let mut s = Solver::new(&case, &p).unwrap();
     let gauges = Gauges::new(&case, dp);
+    // The velocity gauges at the start read the field they were given: the Shepard sum of a
+    // smooth field is within O(h^2 k^2) of it (kh = 0.1: about 1 %); bound 3 % of the orbital
+    // speed a omega.
+    let f = a * omega / (k * d).sinh();
+    let row = gauges.sample(&s);
+    assert_eq!(gauges.header.len(), row.len());
+    for (j, (x, z)) in probes.iter().enumerate() {
+        let col = |name: &str| gauges.header.iter().position(|h| h == name).unwrap();
+        let u = row[col(&format!("v{j}_u_m_s"))];
+        let w = row[col(&format!("v{j}_w_m_s"))];
+        let (ut, wt) = (
+            -f * (k * x).sin() * (k * (z + d)).cosh(),
+            f * (k * x).cos() * (k * (z + d)).sinh(),
+        );
+        assert!(
+            (u - ut).abs() < 0.03 * a * omega && (w - wt).abs() < 0.03 * a * omega,
+            "probe {j}: (u, w) = ({u:.5}, {w:.5}) m/s, theory ({ut:.5}, {wt:.5})"
+        );
+    }
     let (mut worst, mut next) = (0.0f64, 0.0);
     let (mut low, mut low_t) = (f64::INFINITY, 0.0);
     run_until(&mut s, period, |s| {

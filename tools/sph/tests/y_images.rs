@@ -230,6 +230,72 @@ fn the_symmetry_plane_sums_as_the_mirrored_whole() {
     same_sums(&a, &b, "symmetry, after a step");
 }
 
+#[test]
+fn a_channel_between_two_mirrors_sums_as_the_mirrored_periodic_whole() {
+    // The y >= 0 half with mirrors at y = 0 and y = W (symmetry_y0 + mirror_y_max, the near
+    // field's sides) is the scene made of it and its mirror image, periodic over [-W, W].
+    let y = [0.0, 0.08];
+    let half = tank(
+        y,
+        "\"bottom\", \"x_min\", \"x_max\"",
+        "symmetry_y0 = true\nmirror_y_max = true\n",
+    );
+    let mut p = particles(&half);
+    scramble(&mut p, y, false);
+    // Keep the fluid below y = W too, and send one particle over it.
+    for i in 0..p.len() {
+        if p.kind[i] == ParticleKind::Fluid {
+            p.position[i][1] = p.position[i][1].min(y[1] - 0.05 * DP);
+        }
+    }
+    let k = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .max_by(|&a, &b| p.position[a][1].total_cmp(&p.position[b][1]))
+        .unwrap();
+    p.position[k][1] = y[1] - 1e-6;
+    p.velocity[k] = [0.0, 1.0, 0.0];
+    let whole = tank(
+        [-y[1], y[1]],
+        "\"bottom\", \"x_min\", \"x_max\"",
+        "periodic_y = true\n",
+    );
+    let q = with_copies(&p, &[(-1.0, 0.0)]);
+    let mut a = Solver::new(&half, &p).unwrap();
+    let mut b = Solver::new(&whole, &q).unwrap();
+    a.evaluate();
+    b.evaluate();
+    same_sums(&a, &b, "two mirrors, start");
+    a.advance(&mut []).unwrap();
+    b.advance(&mut []).unwrap();
+    // The particle that crossed y = W is back inside, its vy turned, as its image came in.
+    let (ka, kb) = (by_id(&a), by_id(&b));
+    let (i, j) = (ka[k], kb[k]);
+    assert!(a.state.y[i] <= y[1], "put back to {}", a.state.y[i]);
+    // In the reference the particle went over y = W and came in at -W as its mirror copy
+    // went the other way: the half sees the reference's particle mirrored into y >= 0.
+    let yb = b.state.y[j];
+    let (seen, vb) = if yb < 0.0 {
+        (-yb, -b.state.vy[j])
+    } else {
+        (yb, b.state.vy[j])
+    };
+    assert!(
+        (a.state.y[i] - seen).abs() < 1e-9,
+        "{} vs {seen}",
+        a.state.y[i]
+    );
+    assert!((a.state.vy[i] - vb).abs() < 1e-5);
+    // The reference's particle and its mirror copy changed sides: swap their ids, so that the
+    // sums compare the one in y >= 0 with the half's.
+    if yb < 0.0 {
+        let j2 = kb[p.len() + k];
+        b.state.id.swap(j, j2);
+    }
+    a.evaluate();
+    b.evaluate();
+    same_sums(&a, &b, "two mirrors, after a step");
+}
+
 /// A 3D dam break, column [0, 0.08] x [-0.05, 0.05] x [0, 0.12] m in a tank 0.25 x 0.1 x 0.15 m
 /// (mDBC walls), whole or as its y >= 0 half on the symmetry plane; a pressure gauge on the far
 /// wall at y = 0 (on the plane), and the front.

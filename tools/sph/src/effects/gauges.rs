@@ -7,6 +7,7 @@
 //!   it; empty if S < 1/2 already at the start (a dry gauge);
 //! - pressure: Shepard interpolation sum p_b W_ab V_b / sum W_ab V_b over fluid particles
 //!   within 2h of the probe point; empty if none is there;
+//! - velocity: the fluid's (u, w) at the probe point by the same interpolation (two columns);
 //! - front: the largest x of any fluid particle plus dp/2, minus the gauge's x.
 //!
 //! Elevation and pressure sum over the periodic or mirror images of the particles too
@@ -37,11 +38,15 @@ impl Gauges {
     pub fn new(case: &Case, dp: f64) -> Gauges {
         let mut header = vec!["time_s".to_string()];
         for g in &case.gauge {
-            header.push(match g.kind {
-                GaugeKind::Elevation => format!("{}_eta_m", g.name),
-                GaugeKind::Pressure => format!("{}_p_pa", g.name),
-                GaugeKind::Front => format!("{}_front_m", g.name),
-            });
+            match g.kind {
+                GaugeKind::Elevation => header.push(format!("{}_eta_m", g.name)),
+                GaugeKind::Pressure => header.push(format!("{}_p_pa", g.name)),
+                GaugeKind::Front => header.push(format!("{}_front_m", g.name)),
+                GaugeKind::Velocity => {
+                    header.push(format!("{}_u_m_s", g.name));
+                    header.push(format!("{}_w_m_s", g.name));
+                }
+            }
         }
         Gauges {
             gauges: case.gauge.clone(),
@@ -60,32 +65,23 @@ impl Gauges {
         let half = 0.5 * self.dp;
         let mut row = vec![s.time];
         for g in &self.gauges {
-            let v = match g.kind {
-                GaugeKind::Elevation => self.elevation(s, g.x, g.y),
-                GaugeKind::Front => (0..n)
-                    .filter(|&i| st.is_fluid(i))
-                    .map(|i| st.x[i] + half - g.x)
-                    .fold(f64::NAN, f64::max),
+            match g.kind {
+                GaugeKind::Elevation => row.push(self.elevation(s, g.x, g.y)),
+                GaugeKind::Front => row.push(
+                    (0..n)
+                        .filter(|&i| st.is_fluid(i))
+                        .map(|i| st.x[i] + half - g.x)
+                        .fold(f64::NAN, f64::max),
+                ),
                 GaugeKind::Pressure => {
-                    let z = g.z.expect("validated");
-                    let (mut num, mut den) = (0.0, 0.0);
-                    for i in (0..n).filter(|&i| st.is_fluid(i)) {
-                        let (ys, m) = s.y_boundary.copies(st.y[i]);
-                        for &yc in &ys[..m] {
-                            let dy = if s.dim3 { yc - g.y } else { 0.0 };
-                            let d2 = (st.x[i] - g.x).powi(2) + dy * dy + (st.z[i] - z).powi(2);
-                            let w = s.kernel.w(d2.sqrt());
-                            if w > 0.0 {
-                                let vol = st.mass[i] as f64 / st.rho[i];
-                                num += s.pressure(st.rho[i]) as f64 * w * vol;
-                                den += w * vol;
-                            }
-                        }
-                    }
-                    if den > 0.0 { num / den } else { f64::NAN }
+                    let [p] = shepard(s, g, |i| [s.pressure(st.rho[i]) as f64]);
+                    row.push(p);
                 }
-            };
-            row.push(v);
+                GaugeKind::Velocity => {
+                    // A mirror image's vy is turned, its vx and vz are not: no sign to mind.
+                    row.extend(shepard(s, g, |i| [st.vx[i] as f64, st.vz[i] as f64]));
+                }
+            }
         }
         row
     }
@@ -133,6 +129,34 @@ impl Gauges {
             z += dz;
         }
         top
+    }
+}
+
+/// The Shepard interpolation sum q_b W_ab V_b / sum W_ab V_b of the fluid's quantities q at a
+/// probe (x, y, z), over the particles and their images; NaN where no fluid is within 2h.
+fn shepard<const N: usize>(s: &Solver, g: &Gauge, q: impl Fn(usize) -> [f64; N]) -> [f64; N] {
+    let st = &s.state;
+    let z = g.z.expect("validated");
+    let (mut num, mut den) = ([0.0; N], 0.0);
+    for i in (0..st.len()).filter(|&i| st.is_fluid(i)) {
+        let (ys, m) = s.y_boundary.copies(st.y[i]);
+        for &yc in &ys[..m] {
+            let dy = if s.dim3 { yc - g.y } else { 0.0 };
+            let d2 = (st.x[i] - g.x).powi(2) + dy * dy + (st.z[i] - z).powi(2);
+            let w = s.kernel.w(d2.sqrt());
+            if w > 0.0 {
+                let wv = w * st.mass[i] as f64 / st.rho[i];
+                for (n, v) in num.iter_mut().zip(q(i)) {
+                    *n += v * wv;
+                }
+                den += wv;
+            }
+        }
+    }
+    if den > 0.0 {
+        num.map(|n| n / den)
+    } else {
+        [f64::NAN; N]
     }
 }
 

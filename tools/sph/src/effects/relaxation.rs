@@ -1,6 +1,11 @@
 //! Relaxation zones (the case's `[[relaxation]]`; Altomare et al. 2018, the paper's ref. 66):
 //! before each step the fluid's velocity in each zone [from, to] is blended towards the zone's
-//! target, v <- v + c (v_T - v) with c = C(x) min(1, rate dt). The target (effects/field.rs):
+//! target, v <- v + c (v_T - v) with c = C(s) min(1, rate dt), s the particle's coordinate along
+//! the zone's axis: x for a zone across the flume (the paper's), y for one beside a near field
+//! (at its side wall), z for one under it (at its bottom, where it makes the water move as the
+//! deep water below it would). A y or z zone acts over its `x_range` (by default the open water
+//! between the buffers). A particle in two zones is blended by each in turn, in the case's
+//! order. The target (effects/field.rs):
 //!
 //! - `current`: v_T = (U0, 0, 0), the paper's outlet zone: the wave's orbital motion and the
 //!   hull's wake are turned back into the current before the outlet, which imposes U0 and would
@@ -32,13 +37,15 @@ use crate::hooks::StepView;
 use crate::roles::Role;
 use anyhow::Result;
 use flume_schema::Case;
-use flume_schema::case::{RelaxTarget, Relaxation, ZoneEnd};
+use flume_schema::case::{Axis, RelaxTarget, Relaxation, ZoneEnd};
 use std::path::Path;
 
 /// One zone: its weight's constants and its target field.
 pub struct Zone {
     zone: Relaxation,
     field: Field,
+    /// The x the zone acts over ([from, to] for an x zone).
+    x_range: [f64; 2],
     /// b(1) and b(0) - b(1).
     sub: f64,
     div: f64,
@@ -50,27 +57,45 @@ fn bell(z: &Relaxation, s: f64) -> f64 {
 }
 
 impl Zone {
-    fn of(zone: Relaxation, field: Field) -> Zone {
+    fn of(zone: Relaxation, field: Field, open: [f64; 2]) -> Zone {
         let sub = bell(&zone, 1.0);
+        let x_range = match zone.axis {
+            Axis::X => [zone.from, zone.to],
+            _ => zone.x_range.unwrap_or(open),
+        };
         Zone {
             field,
+            x_range,
             sub,
             div: bell(&zone, 0.0) - sub,
             zone,
         }
     }
 
-    /// The weight C at x: 0 outside the zone, 1 at its peak end.
-    pub fn weight(&self, x: f64) -> f64 {
+    /// The weight C at the coordinate c along the zone's axis: 0 outside the zone, 1 at its
+    /// peak end.
+    pub fn weight(&self, c: f64) -> f64 {
         let z = &self.zone;
-        if x < z.from || x > z.to {
+        if c < z.from || c > z.to {
             return 0.0;
         }
         let s = match z.peak {
-            ZoneEnd::To => (x - z.to) / (z.to - z.from),
-            ZoneEnd::From => (z.from - x) / (z.to - z.from),
+            ZoneEnd::To => (c - z.to) / (z.to - z.from),
+            ZoneEnd::From => (z.from - c) / (z.to - z.from),
         };
         ((bell(z, s) - self.sub) / self.div).clamp(0.0, 1.0)
+    }
+
+    /// The weight at a point: 0 outside the zone's x range.
+    pub fn weight_at(&self, x: f64, y: f64, z: f64) -> f64 {
+        if x < self.x_range[0] || x > self.x_range[1] {
+            return 0.0;
+        }
+        self.weight(match self.zone.axis {
+            Axis::X => x,
+            Axis::Y => y,
+            Axis::Z => z,
+        })
     }
 }
 
@@ -82,15 +107,20 @@ pub struct RelaxationZones {
 impl RelaxationZones {
     /// The case's zones, each with its field (`dir`: the run folder, for a wave's grid).
     pub fn new(case: &Case, dir: &Path) -> Result<RelaxationZones> {
+        let open = case.open_water();
         let zones = case
             .relaxation
             .iter()
             .map(|z| {
+                let [x0, x1] = match z.axis {
+                    Axis::X => [z.from, z.to],
+                    _ => z.x_range.unwrap_or(open),
+                };
                 let field = match z.target {
                     RelaxTarget::Current => Field::Current(case.current_u0()),
-                    RelaxTarget::Wave => Field::for_zone(case, dir, z.from, z.to)?,
+                    RelaxTarget::Wave => Field::for_zone(case, dir, x0, x1)?,
                 };
-                Ok(Zone::of(z.clone(), field))
+                Ok(Zone::of(z.clone(), field, open))
             })
             .collect::<Result<_>>()?;
         Ok(RelaxationZones { zones })
@@ -99,7 +129,14 @@ impl RelaxationZones {
 
 impl Effect for RelaxationZones {
     fn name(&self) -> String {
-        let targets: Vec<&str> = self.zones.iter().map(|z| z.field.describe()).collect();
+        let targets: Vec<String> = self
+            .zones
+            .iter()
+            .map(|z| match z.zone.axis {
+                Axis::X => z.field.describe().to_string(),
+                a => format!("{}:{}", a.name(), z.field.describe()),
+            })
+            .collect();
         format!("relaxation({})", targets.join(";"))
     }
 
@@ -108,10 +145,14 @@ impl Effect for RelaxationZones {
         for z in &self.zones {
             let k = (z.zone.rate * v.dt).min(1.0);
             for i in 0..v.len() {
-                if v.role[i] != Role::Fluid || v.x[i] < z.zone.from || v.x[i] > z.zone.to {
+                if v.role[i] != Role::Fluid {
                     continue;
                 }
-                let c = (z.weight(v.x[i]) * k) as f32;
+                let c = z.weight_at(v.x[i], v.y[i], v.z[i]) * k;
+                if c == 0.0 {
+                    continue;
+                }
+                let c = c as f32;
                 let (u, w) = z.field.velocity(v.x[i], v.z[i], t);
                 v.vx[i] += c * (u as f32 - v.vx[i]);
                 v.vy[i] -= c * v.vy[i];
@@ -129,13 +170,49 @@ mod tests {
         let zone = Relaxation {
             from: 1.0,
             to: 3.0,
+            axis: Axis::X,
+            x_range: None,
             target: RelaxTarget::Current,
             peak,
             psi,
             beta,
             rate: 1000.0,
         };
-        Zone::of(zone, Field::Current(1.0))
+        Zone::of(zone, Field::Current(1.0), [0.0, 4.0])
+    }
+
+    #[test]
+    fn a_bottom_zone_weighs_by_height_over_its_x_range_only() {
+        let zone = Relaxation {
+            from: -1.0,
+            to: -0.7,
+            axis: Axis::Z,
+            x_range: Some([0.5, 2.5]),
+            target: RelaxTarget::Current,
+            peak: ZoneEnd::From,
+            psi: 0.1,
+            beta: 6.0,
+            rate: 1000.0,
+        };
+        let z = Zone::of(zone, Field::Current(1.0), [0.0, 4.0]);
+        // The same bell as an x zone's, along z, peaked at the bottom.
+        let x_zone = zone_at(0.1, 6.0, ZoneEnd::From);
+        for k in 0..=30 {
+            let c = -1.0 + 0.01 * k as f64;
+            let along_x = x_zone.weight(1.0 + (c + 1.0) * 2.0 / 0.3);
+            assert!(
+                (z.weight_at(1.0, 0.3, c) - along_x).abs() < 1e-12,
+                "z = {c}"
+            );
+        }
+        assert!((z.weight_at(1.0, 0.0, -1.0) - 1.0).abs() < 1e-12);
+        assert_eq!(z.weight_at(1.0, 0.0, -0.5), 0.0);
+        // Outside its x range, nothing; y plays no part.
+        assert_eq!(z.weight_at(0.4, 0.0, -1.0), 0.0);
+        assert_eq!(z.weight_at(2.6, 0.0, -1.0), 0.0);
+        assert_eq!(z.weight_at(2.0, 9.0, -1.0), z.weight_at(2.0, 0.0, -1.0));
+        // An x zone ignores y and z.
+        assert_eq!(x_zone.weight_at(2.0, 5.0, -3.0), x_zone.weight(2.0));
     }
 
     fn zone(psi: f64, beta: f64) -> Zone {

@@ -22,14 +22,15 @@ impl Sponges {
         }
     }
 
-    /// The damping rate [1/s] at (x, y): the largest of the layers'.
-    pub fn rate(&self, x: f64, y: f64) -> f64 {
+    /// The damping rate [1/s] at (x, y, z): the largest of the layers'.
+    pub fn rate(&self, x: f64, y: f64, z: f64) -> f64 {
         self.layers
             .iter()
             .map(|l| {
                 let s = match l.axis {
                     Axis::X => x,
                     Axis::Y => y,
+                    Axis::Z => z,
                 };
                 let f = ((s - l.from) / (l.to - l.from)).clamp(0.0, 1.0);
                 l.rate * f
@@ -42,7 +43,7 @@ impl Sponges {
             if v.role[i] != Role::Fluid {
                 continue;
             }
-            let k = self.rate(v.x[i], v.y[i]) as f32;
+            let k = self.rate(v.x[i], v.y[i], v.z[i]) as f32;
             if k > 0.0 {
                 let a = v.acceleration(i);
                 v.set_acceleration(

@@ -1,0 +1,223 @@
+//! `gencase near-field` on the paper's cases: the flume laid out as docs/near_field.md says, the
+//! written cases valid and particleised, and the refusals of a flume that cannot hold its hull.
+
+use flume_schema::Case;
+use gencase::near_field::HullAtRest;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn gencase(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gencase"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn the_near_field_of_two_paper_cases_is_one_flume_laid_out_as_documented() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("near");
+    let (c1, c3) = (
+        root().join("cases/case1.toml"),
+        root().join("cases/case3.toml"),
+    );
+    let dp = 0.035;
+    let (ok, err) = gencase(&["near-field", s(&c1), s(&c3), "-o", s(&out), "--dp", "0.035"]);
+    assert!(ok, "{err}");
+    let n1 = Case::load(&out.join("case1.toml")).unwrap();
+    let n3 = Case::load(&out.join("case3.toml")).unwrap();
+    // One flume for both: the same box and zones.
+    assert_eq!(n1.domain.x, n3.domain.x);
+    assert_eq!(n1.domain.y, n3.domain.y);
+    assert_eq!(n1.domain.z, n3.domain.z);
+    let src = Case::load(&c1).unwrap();
+    let hull = HullAtRest::of(&src).unwrap();
+    let near = HullAtRest::of(&n1).unwrap();
+    // The hull keeps its shape, its height and its attitude; it only moves along x.
+    assert!((near.x_transom - near.x_bow - (hull.x_transom - hull.x_bow)).abs() < 1e-9);
+    assert!((near.draft - hull.draft).abs() < 1e-12 && (near.top - hull.top).abs() < 1e-12);
+    assert_eq!(n1.body[0].rotation, src.body[0].rotation);
+    assert_eq!(n1.body[0].position[1..], src.body[0].position[1..]);
+    // The defaults of docs/near_field.md, each rounded to 0.1 mm or up to a whole dp.
+    let l = hull.l_wl;
+    let buffer = n1.inlet.as_ref().unwrap().length;
+    assert!(buffer >= 2.0 * n1.h() && buffer >= 0.15);
+    let zones = &n1.relaxation;
+    let wave = &zones[0];
+    assert_eq!(
+        (wave.from, wave.peak),
+        (buffer, flume_schema::case::ZoneEnd::From)
+    );
+    assert!((wave.to - buffer - 0.25 * l).abs() < 1e-4);
+    assert!(
+        (near.x_bow - wave.to - 0.25 * l).abs() < 2e-4,
+        "bow at {}",
+        near.x_bow
+    );
+    let current = &zones[1];
+    assert!((current.from - near.x_transom - 0.35 * l).abs() < 2e-4);
+    assert!((current.to - current.from - 0.5 * l).abs() < 2e-4);
+    let x1 = n1.domain.x[1];
+    assert!(x1 >= current.to + buffer - 1e-9 && x1 < current.to + buffer + dp);
+    // Depth: the longest wave's 1/kappa (case 1), up to a whole dp; its lowest 0.3 / kappa a
+    // wave zone under the open water between the inlet and the current zone.
+    let kappa = src.resolved_wave().unwrap().kappa;
+    let depth = -n1.domain.z[0];
+    assert!(
+        depth >= 1.0 / kappa - 1e-9 && depth < 1.0 / kappa + dp,
+        "{depth}"
+    );
+    let bottom = &zones[2];
+    assert_eq!(bottom.axis, flume_schema::case::Axis::Z);
+    assert!((bottom.to - bottom.from - 0.3 / kappa).abs() < 1e-4);
+    assert_eq!(bottom.x_range, Some([buffer, current.from]));
+    // The sides: the centre plane and a mirror 1.5 beams out, in whole dp.
+    let w = n1.domain.y.unwrap()[1];
+    assert!(n1.symmetry_y0 && n1.mirror_y_max && !n1.periodic_y);
+    assert!(w >= 1.5 * hull.beam - 1e-9 && w < 1.5 * hull.beam + dp);
+    for v in [x1, w, depth, n1.domain.z[1] - n1.domain.z[0]] {
+        assert!(
+            ((v / dp).round() - v / dp).abs() < 1e-6,
+            "{v} is not whole dp"
+        );
+    }
+    // What was written makes particles, the hull's half among them.
+    let (ok, err) = gencase(&[
+        s(&out.join("case3.toml")),
+        "-o",
+        s(&dir.path().join("p3")),
+        "--no-vtk",
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("body hull:"), "{err}");
+}
+
+#[test]
+fn the_flume_without_its_hull_gauges_the_cg_and_runs_for_its_periods() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("near");
+    let c3 = root().join("cases/case3.toml");
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&c3),
+        "-o",
+        s(&out),
+        "--dp",
+        "0.03",
+        "--no-hull",
+    ]);
+    assert!(ok, "{err}");
+    let n = Case::load(&out.join("case3_nohull.toml")).unwrap();
+    assert!(n.body.is_empty());
+    let with_hull = {
+        let (ok, err) = gencase(&["near-field", s(&c3), "-o", s(&out), "--dp", "0.03"]);
+        assert!(ok, "{err}");
+        Case::load(&out.join("case3.toml")).unwrap()
+    };
+    let hull = HullAtRest::of(&with_hull).unwrap();
+    let g = |name: &str| n.gauge.iter().find(|g| g.name == name).unwrap();
+    assert!((g("cg").x - hull.x_cg).abs() < 1e-4 && g("cg").y == 0.0);
+    let v = g("cg_current");
+    assert_eq!(v.kind, flume_schema::case::GaugeKind::Velocity);
+    assert!((v.z.unwrap() + hull.draft).abs() < 1e-12);
+    // The wave's front past the transom gauge, then ten encounter periods.
+    let w = n.resolved_wave().unwrap();
+    let t_enc = 2.0 * std::f64::consts::PI / w.omega_enc(3.5);
+    let front =
+        (g("transom").x - n.inlet.as_ref().unwrap().length) / (3.5 + 0.5 * w.omega_gen / w.kappa);
+    assert!(
+        (n.time.end - front - 10.0 * t_enc).abs() < 0.011,
+        "{}",
+        n.time.end
+    );
+}
+
+#[test]
+fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("cases/case3.toml"))
+        .unwrap()
+        .replace(
+            "hull/c2s_parametric.stl",
+            s(&root().join("cases/hull/c2s_parametric.stl")),
+        );
+    // Too shallow: the bottom zone's top within two supports of the keel.
+    let shallow = dir.path().join("shallow.toml");
+    std::fs::write(
+        &shallow,
+        format!("{text}\n[near_field]\nbelow = 0.3\nbottom_zone = 0.2\n"),
+    )
+    .unwrap();
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&shallow),
+        "-o",
+        s(&dir.path().join("o")),
+        "--dp",
+        "0.03",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("within two kernel supports") && err.contains("keel"),
+        "{err}"
+    );
+    // Too narrow for its hull.
+    let narrow = dir.path().join("narrow.toml");
+    std::fs::write(&narrow, format!("{text}\n[near_field]\nbeside = 0.6\n")).unwrap();
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&narrow),
+        "-o",
+        s(&dir.path().join("o")),
+        "--dp",
+        "0.03",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("raise near_field.beside"), "{err}");
+    // Two cases with different hulls share no flume.
+    let other = dir.path().join("other.toml");
+    std::fs::write(
+        &other,
+        text.replace(
+            "position = [4.6956, 0.0, 0.12301]",
+            "position = [4.6956, 0.0, 0.10301]",
+        ),
+    )
+    .unwrap();
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&root().join("cases/case3.toml")),
+        s(&other),
+        "-o",
+        s(&dir.path().join("o")),
+        "--dp",
+        "0.03",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("hulls differ"), "{err}");
+    // A resolution the wave cannot take is the schema's refusal, named for the written case
+    // (case 3 sized with case 1, whose longer wave makes the flume deep enough for dp 0.04).
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&root().join("cases/case1.toml")),
+        s(&root().join("cases/case3.toml")),
+        "-o",
+        s(&dir.path().join("o")),
+        "--dp",
+        "0.04",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("particles per wave height"), "{err}");
+}

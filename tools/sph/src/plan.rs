@@ -1,0 +1,289 @@
+//! `sph plan`: what a run will cost, before it starts: the particles (built as gencase builds
+//! them), the memory, the steps and the wall time at this machine's measured speed, and the
+//! rules of thumb a resolution should keep (docs/performance.md, "Planning a run").
+//!
+//! The speed comes from `sph bench --save` (make bench writes `runs/machine.csv`): particle-steps
+//! per second of the benchmark scene for each wall method and coefh, interpolated linearly in
+//! coefh. A case's own effects (open boundaries, relaxation zones, gauges, a body) cost more than
+//! the bench's bare dam break: the measured ratio of real runs to the bench (`RUN_OVER_BENCH`)
+//! is applied, and `--calibrate RUN` measures it again from a finished run.
+//! Steps: dt = cfl h / c0 (the acoustic bound the solver's step is set by in these scenes, see
+//! solver.rs), so steps = end / dt.
+
+use anyhow::{Context, Result, bail};
+use flume_schema::Case;
+use flume_schema::case::BoundaryMethod;
+use flume_schema::csvio::{Quantities, Table};
+use flume_schema::particles::ParticleKind;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Real 3D runs' particle-steps/s over the bench's at the same coefh and walls: measured on the
+/// near-field flume checks (docs/performance.md, "Planning a run").
+pub const RUN_OVER_BENCH: f64 = 0.75;
+
+/// sph plan: particles, memory, steps and wall time of a case before it runs.
+///
+/// Builds the case's particles as gencase would (bodies included), takes the time step from
+/// cfl h / c0 and the speed from this machine's benchmark (--speed, written by make bench), and
+/// prints the particles by kind, the bytes they will take, the steps, the expected wall time, H/dp
+/// of the wave and the particles across the hull's draft and beam; it warns where a rule of thumb
+/// is broken (H/dp under 4, a draft under 5 dp). --calibrate RUN compares the estimate with a
+/// finished run's run.csv.
+///
+/// Example:
+///   sph plan runs/flume_check/cases/case3_nohull.toml
+#[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct PlanArgs {
+    /// Case file (TOML).
+    pub case: PathBuf,
+    /// Override the case's dp [m].
+    #[arg(long)]
+    pub dp: Option<f64>,
+    /// Override the case's coefh.
+    #[arg(long)]
+    pub coefh: Option<f64>,
+    /// This machine's measured speed (sph bench --save; make bench).
+    #[arg(long, default_value = "runs/machine.csv")]
+    pub speed: PathBuf,
+    /// A finished run of this case: print its cost beside the estimate.
+    #[arg(long)]
+    pub calibrate: Option<PathBuf>,
+}
+
+/// One row of machine.csv.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Speed {
+    pub walls: String,
+    pub coefh: f64,
+    pub particle_steps_per_s: f64,
+    pub bytes_per_particle: f64,
+}
+
+pub fn read_speeds(path: &Path) -> Result<Vec<Speed>> {
+    let t = Table::read(path)?;
+    let walls = t.str_column("walls")?;
+    let coefh = t.f64_column("coefh")?;
+    let ps = t.f64_column("particle_steps_per_s")?;
+    let bytes = t.f64_column("bytes_per_particle")?;
+    Ok((0..walls.len())
+        .map(|i| Speed {
+            walls: walls[i].clone(),
+            coefh: coefh[i],
+            particle_steps_per_s: ps[i],
+            bytes_per_particle: bytes[i],
+        })
+        .collect())
+}
+
+/// The bench's speed (and bytes per particle) for `walls` at `coefh`: linear between the
+/// measured coefh, the nearest end outside them.
+pub fn speed_at(speeds: &[Speed], walls: &str, coefh: f64) -> Option<(f64, f64)> {
+    let mut v: Vec<&Speed> = speeds.iter().filter(|s| s.walls == walls).collect();
+    v.sort_by(|a, b| a.coefh.total_cmp(&b.coefh));
+    let (first, last) = (v.first()?, v.last()?);
+    if coefh <= first.coefh {
+        return Some((first.particle_steps_per_s, first.bytes_per_particle));
+    }
+    if coefh >= last.coefh {
+        return Some((last.particle_steps_per_s, last.bytes_per_particle));
+    }
+    let k = v.windows(2).position(|w| coefh <= w[1].coefh)?;
+    let (a, b) = (v[k], v[k + 1]);
+    let s = (coefh - a.coefh) / (b.coefh - a.coefh);
+    Some((
+        a.particle_steps_per_s + s * (b.particle_steps_per_s - a.particle_steps_per_s),
+        a.bytes_per_particle + s * (b.bytes_per_particle - a.bytes_per_particle),
+    ))
+}
+
+/// What a run will cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub rows: Vec<(String, String)>,
+    pub warnings: Vec<String>,
+    pub particles: usize,
+    pub steps: f64,
+    /// Expected wall time [s], where the machine's speed is known.
+    pub wall_time: Option<f64>,
+}
+
+pub fn plan(case: &Case, speeds: Option<&[Speed]>) -> Result<Plan> {
+    case.check_bodies()?;
+    let surfaces = (0..case.body.len())
+        .map(|i| gencase::load_body(case, i, false, None, None))
+        .collect::<Result<Vec<_>>>()?;
+    let scene = gencase::scene::build(case, &surfaces)?;
+    let set = &scene.particles;
+    let n = set.len();
+    let dp = case.resolution.dp;
+    let h = case.h();
+    let dt = case.time.cfl * h / case.c0();
+    let steps = (case.time.end / dt).ceil();
+    let mut rows: Vec<(String, String)> = vec![
+        ("case".into(), case.name.clone()),
+        ("dimension".into(), case.dimension.to_string()),
+        ("dp_m".into(), format!("{dp}")),
+        ("coefh".into(), format!("{}", case.resolution.coefh)),
+        ("h_m".into(), format!("{h:.5}")),
+        ("particles".into(), n.to_string()),
+    ];
+    for (kind, name) in [
+        (ParticleKind::Fluid, "fluid"),
+        (ParticleKind::Wall, "wall"),
+        (ParticleKind::Body, "body"),
+        (ParticleKind::InletBuffer, "inlet"),
+        (ParticleKind::OutletBuffer, "outlet"),
+    ] {
+        rows.push((format!("particles_{name}"), set.count(kind).to_string()));
+    }
+    rows.push(("dt_s".into(), format!("{dt:.4e}")));
+    rows.push(("simulated_time_s".into(), format!("{}", case.time.end)));
+    rows.push(("steps".into(), format!("{steps:.0}")));
+    rows.push(("particle_steps".into(), format!("{:.3e}", n as f64 * steps)));
+    let mut warnings = Vec::new();
+    let walls = match case.walls.as_ref().map(|w| w.method) {
+        Some(BoundaryMethod::Mdbc) => "mdbc",
+        _ => "dbc",
+    };
+    let mut wall_time = None;
+    match speeds {
+        _ if case.dimension != 3 => warnings.push(
+            "the machine's speed is measured in 3D (sph bench): no wall time for a 2D case".into(),
+        ),
+        None => warnings.push(
+            "no measured speed of this machine (run make bench, which writes runs/machine.csv): no wall time".into(),
+        ),
+        Some(s) => match speed_at(s, walls, case.resolution.coefh) {
+            None => warnings.push(format!(
+                "the machine's speed file has no {walls} rows (make bench measures dbc and mdbc)"
+            )),
+            Some((ps, bytes)) => {
+                let rate = ps * RUN_OVER_BENCH;
+                let secs = n as f64 * steps / rate;
+                wall_time = Some(secs);
+                rows.push(("bench_particle_steps_per_s".into(), format!("{ps:.4e}")));
+                rows.push(("expected_particle_steps_per_s".into(), format!("{rate:.4e}")));
+                rows.push(("expected_wall_time_s".into(), format!("{secs:.0}")));
+                rows.push(("expected_wall_time".into(), human(secs)));
+                rows.push((
+                    "expected_memory_bytes".into(),
+                    format!("{:.3e}", bytes * n as f64),
+                ));
+            }
+        },
+    }
+    if let Some(w) = case.resolved_wave() {
+        let r = w.height / dp;
+        rows.push(("wave_height_over_dp".into(), format!("{r:.2}")));
+        rows.push((
+            "wavelength_over_dp".into(),
+            format!("{:.1}", w.lambda() / dp),
+        ));
+        if r < 4.0 {
+            warnings.push(format!(
+                "H/dp = {r:.2}: under 4 particles per wave height the wave loses height on its way (docs/validation.md)"
+            ));
+        }
+    }
+    if !case.body.is_empty() && case.dimension == 3 {
+        let hull = gencase::near_field::HullAtRest::of(case)?;
+        let d = hull.draft / dp;
+        rows.push(("draft_over_dp".into(), format!("{d:.2}")));
+        rows.push(("beam_over_dp".into(), format!("{:.1}", hull.beam / dp)));
+        rows.push(("waterline_over_dp".into(), format!("{:.1}", hull.l_wl / dp)));
+        if d < 5.0 {
+            warnings.push(format!(
+                "draft / dp = {d:.2}: under 5 particles across the draft the hull's wetted surface and its pressure are coarse"
+            ));
+        }
+    }
+    Ok(Plan {
+        rows,
+        warnings,
+        particles: n,
+        steps,
+        wall_time,
+    })
+}
+
+fn human(secs: f64) -> String {
+    if secs < 120.0 {
+        format!("{secs:.0} s")
+    } else if secs < 7200.0 {
+        format!("{:.0} min", secs / 60.0)
+    } else {
+        format!("{:.1} h", secs / 3600.0)
+    }
+}
+
+pub fn run(args: &PlanArgs) -> Result<()> {
+    let case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
+    let speeds = if args.speed.exists() {
+        Some(read_speeds(&args.speed)?)
+    } else {
+        None
+    };
+    let mut p = plan(&case, speeds.as_deref())?;
+    if let Some(run) = &args.calibrate {
+        let q = Quantities::read(&run.join("run.csv"))?;
+        let get =
+            |k: &str| -> Result<f64> { q.f64(k)?.with_context(|| format!("{}: no {k}", q.path)) };
+        let (wall, ps, steps) = (
+            get("wall_time_s")?,
+            get("particle_steps_per_s")?,
+            get("steps")?,
+        );
+        p.rows
+            .push(("run_wall_time_s".into(), format!("{wall:.0}")));
+        p.rows
+            .push(("run_particle_steps_per_s".into(), format!("{ps:.4e}")));
+        p.rows.push(("run_steps".into(), format!("{steps:.0}")));
+        if let Some(e) = p.wall_time {
+            // The run's wall time scaled to the whole case (a run stopped early, or resumed).
+            let whole = wall * p.steps / steps.max(1.0);
+            p.rows.push((
+                "estimate_error_pct".into(),
+                format!("{:.1}", 100.0 * (e / whole - 1.0)),
+            ));
+        }
+    }
+    if p.particles == 0 {
+        bail!("{}: the case makes no particles", args.case.display());
+    }
+    let mut out = std::io::stdout().lock();
+    let width = p.rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
+    for (k, v) in &p.rows {
+        writeln!(out, "{k:<width$}  {v}")?;
+    }
+    for w in &p.warnings {
+        writeln!(out, "warning: {w}")?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_speed_is_interpolated_in_coefh_and_held_outside() {
+        let row = |walls: &str, coefh: f64, ps: f64| Speed {
+            walls: walls.into(),
+            coefh,
+            particle_steps_per_s: ps,
+            bytes_per_particle: 100.0 * coefh,
+        };
+        let s = vec![
+            row("mdbc", 1.5, 4.0e5),
+            row("mdbc", 1.0, 8.0e5),
+            row("dbc", 1.0, 1.0e6),
+        ];
+        assert_eq!(speed_at(&s, "mdbc", 1.25), Some((6.0e5, 125.0)));
+        assert_eq!(speed_at(&s, "mdbc", 2.0), Some((4.0e5, 150.0)));
+        assert_eq!(speed_at(&s, "mdbc", 0.8), Some((8.0e5, 100.0)));
+        assert_eq!(speed_at(&s, "dbc", 1.5), Some((1.0e6, 100.0)));
+        assert_eq!(speed_at(&s, "other", 1.0), None);
+    }
+}

@@ -1,0 +1,99 @@
+//! `sph plan` on a near-field hull case: the particles gencase makes, the steps of the case's
+//! time step, the wall time at a given machine speed, and the rules of thumb it warns about.
+
+use flume_schema::Case;
+use flume_schema::csvio::Quantities;
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+
+fn plan(case: &Path, speed: &Path) -> (bool, HashMap<String, String>, Vec<String>) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args([
+            "plan",
+            case.to_str().unwrap(),
+            "--speed",
+            speed.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let mut rows = HashMap::new();
+    let mut warnings = Vec::new();
+    for l in text.lines() {
+        if let Some(w) = l.strip_prefix("warning: ") {
+            warnings.push(w.to_string());
+        } else if let Some((k, v)) = l.split_once(char::is_whitespace) {
+            rows.insert(k.to_string(), v.trim().to_string());
+        }
+    }
+    (out.status.success(), rows, warnings)
+}
+
+#[test]
+fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_draft() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = tempfile::tempdir().unwrap();
+    let near = dir.path().join("near");
+    // gencase as its command line runs it (the library behind the binary).
+    let gencase = |args: &[&str]| {
+        use clap::Parser;
+        let mut all = vec!["gencase"];
+        all.extend_from_slice(args);
+        gencase::run(&gencase::Args::parse_from(all)).unwrap();
+    };
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    gencase(&[
+        "near-field",
+        &s(&root.join("cases/case3.toml")),
+        "-o",
+        &s(&near),
+        "--dp",
+        "0.03",
+        "--coefh",
+        "1.0",
+    ]);
+    let case_path = near.join("case3.toml");
+    let speed = dir.path().join("machine.csv");
+    std::fs::write(
+        &speed,
+        "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date\n\
+         mdbc,1,100000,500000,400,2026-12-17\nmdbc,1.5,100000,200000,500,2026-12-17\n",
+    )
+    .unwrap();
+    let (ok, rows, warnings) = plan(&case_path, &speed);
+    assert!(ok, "{rows:?}");
+    // The particles gencase itself makes.
+    let run = dir.path().join("run");
+    gencase(&[&s(&case_path), "-o", &s(&run), "--no-vtk"]);
+    let summary = Quantities::read(&run.join("summary.csv")).unwrap();
+    let n = summary.f64("particles_total").unwrap().unwrap();
+    let planned: f64 = rows["particles"].parse().unwrap();
+    assert_eq!(planned, n);
+    // Steps of dt = cfl h / c0 to the case's end.
+    let case = Case::load(&case_path).unwrap();
+    let dt = case.time.cfl * case.h() / case.c0();
+    let steps: f64 = rows["steps"].parse().unwrap();
+    assert_eq!(steps, (case.time.end / dt).ceil());
+    // The wall time at the file's coefh-1.0 mDBC speed and the runs' measured share of it.
+    let wall: f64 = rows["expected_wall_time_s"].parse().unwrap();
+    let expected = n * steps / (5.0e5 * sph::plan::RUN_OVER_BENCH);
+    assert!((wall - expected).abs() <= 0.5, "{wall} vs {expected}");
+    // dp 0.03 m: H/dp 2.5 and the 0.079 m draft 2.6 dp, both warned of.
+    assert!(
+        warnings.iter().any(|w| w.starts_with("H/dp = 2.47")),
+        "{warnings:?}"
+    );
+    assert!(
+        warnings.iter().any(|w| w.starts_with("draft / dp = 2.62")),
+        "{warnings:?}"
+    );
+    // Without a speed file, no wall time, and it says how to get one.
+    let (ok, rows, warnings) = plan(&case_path, &dir.path().join("none.csv"));
+    assert!(ok);
+    assert!(!rows.contains_key("expected_wall_time_s"));
+    assert!(
+        warnings.iter().any(|w| w.contains("make bench")),
+        "{warnings:?}"
+    );
+}
