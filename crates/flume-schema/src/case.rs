@@ -295,6 +295,15 @@ pub struct Wave {
     pub depth: Option<f64>,
     #[serde(default = "d_dispersion")]
     pub dispersion: Dispersion,
+    /// When the wave starts [s]: before it the inlet and the zones impose the bare current, so
+    /// a run's checkpoint from before `start` can start any wave on the same flume (a calm-water
+    /// start, `sph --start-from`).
+    #[serde(default)]
+    pub start: f64,
+    /// Over how long the wave's amplitude rises from 0 at `start` to its full height [s]
+    /// (a half cosine; 0: at once).
+    #[serde(default)]
+    pub ramp: f64,
 }
 impl Dispersion {
     pub fn name(self) -> &'static str {
@@ -319,9 +328,29 @@ pub struct ResolvedWave {
     pub depth: f64,
     pub dispersion: Dispersion,
     pub gravity: f64,
+    /// The wave's start and ramp [s] (`Wave::start`, `Wave::ramp`).
+    pub start: f64,
+    pub ramp: f64,
 }
 
 impl ResolvedWave {
+    /// The share of the wave's amplitude imposed at time t: 0 before `start`, then
+    /// (1 - cos(pi (t - start) / ramp)) / 2 over the ramp, then 1.
+    pub fn ramp_factor(&self, t: f64) -> f64 {
+        if t < self.start {
+            0.0
+        } else if t >= self.start + self.ramp {
+            1.0
+        } else {
+            0.5 * (1.0 - (std::f64::consts::PI * (t - self.start) / self.ramp).cos())
+        }
+    }
+
+    /// When the wave reaches its full height [s].
+    pub fn full_from(&self) -> f64 {
+        self.start + self.ramp
+    }
+
     pub fn lambda(&self) -> f64 {
         2.0 * std::f64::consts::PI / self.kappa
     }
@@ -978,6 +1007,8 @@ impl Case {
             depth,
             dispersion: w.dispersion,
             gravity: g,
+            start: w.start,
+            ramp: w.ramp,
         })
     }
 
@@ -1245,6 +1276,8 @@ impl Case {
     fn check_wave(&self) -> Check {
         let Some(w) = &self.wave else { return Ok(()) };
         finite_positive("wave.height", w.height)?;
+        in_range("wave.start", w.start, 0.0, f64::MAX)?;
+        in_range("wave.ramp", w.ramp, 0.0, f64::MAX)?;
         let rw = self.resolve(w)?;
         if self.domain.still_water
             && w.dispersion == Dispersion::Finite

@@ -377,3 +377,38 @@ fn free_slip_walls_must_be_mdbc_walls_the_case_has() {
         vec![flume_schema::case::Side::Bottom]
     );
 }
+
+#[test]
+fn a_wave_that_starts_late_ramps_in_by_half_a_cosine() {
+    let t = base_text();
+    let start = t.find("[wave]").unwrap();
+    let end = t[start..].find("\n\n").unwrap() + start;
+    let with = |extra: &str| {
+        try_text(&format!(
+            "{}[wave]\nperiod = 1.5\nheight = 0.05\n{extra}{}",
+            &t[..start],
+            &t[end..]
+        ))
+    };
+    let w = with("start = 2.0\nramp = 1.0\n")
+        .unwrap()
+        .resolved_wave()
+        .unwrap();
+    assert_eq!(w.ramp_factor(0.0), 0.0);
+    assert_eq!(w.ramp_factor(2.0), 0.0);
+    assert!((w.ramp_factor(2.5) - 0.5).abs() < 1e-15);
+    assert!(
+        (w.ramp_factor(2.25) - 0.5 * (1.0 - (0.25 * std::f64::consts::PI).cos())).abs() < 1e-15
+    );
+    assert_eq!(w.ramp_factor(3.0), 1.0);
+    assert_eq!(w.full_from(), 3.0);
+    // No ramp: full height from the start on; by default from t = 0.
+    let w = with("start = 1.0\n").unwrap().resolved_wave().unwrap();
+    assert_eq!((w.ramp_factor(0.999), w.ramp_factor(1.0)), (0.0, 1.0));
+    assert_eq!(
+        with("").unwrap().resolved_wave().unwrap().ramp_factor(0.0),
+        1.0
+    );
+    let err = with("ramp = -1.0\n").unwrap_err().to_string();
+    assert!(err.contains("wave.ramp"), "{err}");
+}

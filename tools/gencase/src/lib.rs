@@ -121,9 +121,16 @@ pub enum Command {
         #[arg(long)]
         no_hull: bool,
         /// Simulated time [s] (default: the source's; without the hull, the wave front's
-        /// passage over the gauges and 10 encounter periods).
+        /// passage over the gauges and 10 encounter periods after the ramp).
         #[arg(long)]
         end: Option<f64>,
+        /// When the wave starts [s]: a calm-water start runs the flume with sph --end a step
+        /// or more before it, and each case's wave from that checkpoint (sph --start-from).
+        #[arg(long, default_value_t = 0.0)]
+        wave_start: f64,
+        /// Over how long the wave's height rises to full [s] (a half cosine).
+        #[arg(long, default_value_t = 0.0)]
+        ramp: f64,
     },
 }
 
@@ -405,10 +412,14 @@ pub fn run(args: &Args) -> Result<()> {
             coefh,
             no_hull,
             end,
+            wave_start,
+            ramp,
         }) => {
             let opts = near_field::Options {
                 no_hull: *no_hull,
                 end: *end,
+                wave_start: *wave_start,
+                ramp: *ramp,
             };
             return near_field_cases(cases, output, *dp, *coefh, &opts);
         }

@@ -270,8 +270,12 @@ pub struct Options {
     /// The flume without its hull: the undisturbed-flume check (`make flume-check`).
     pub no_hull: bool,
     /// Simulated time [s]; by default the source case's, or for a flume without its hull the
-    /// wave front's passage over the gauges and 10 encounter periods.
+    /// wave front's passage over the gauges and 10 encounter periods (after the wave's ramp).
     pub end: Option<f64>,
+    /// The wave's start and ramp [s] ([wave] start, ramp): a calm-water start runs the flume
+    /// to just before `wave_start` once, and each case's wave from its checkpoint.
+    pub wave_start: f64,
+    pub ramp: f64,
 }
 
 fn gauge(name: &str, kind: GaugeKind, x: f64, y: f64, z: Option<f64>) -> Gauge {
@@ -361,7 +365,11 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
         zones.push(zone(Axis::Y, y, across, RelaxTarget::Wave, ZoneEnd::To));
     }
     c.relaxation = zones;
-    let wave = src.resolved_wave().expect("sized with a wave");
+    if let Some(w) = c.wave.as_mut() {
+        w.start = opts.wave_start;
+        w.ramp = opts.ramp;
+    }
+    let wave = c.resolved_wave().expect("sized with a wave");
     let t_enc = 2.0 * std::f64::consts::PI / wave.omega_enc(src.current_u0());
     let upstream = lay.wave_zone[1];
     if opts.no_hull {
@@ -390,7 +398,7 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
         let front = (lay.x_transom - lay.buffer) / (src.current_u0() + cg);
         c.time.end = opts
             .end
-            .unwrap_or(((front + 10.0 * t_enc) * 100.0).ceil() / 100.0);
+            .unwrap_or(((wave.full_from() + front + 10.0 * t_enc) * 100.0).ceil() / 100.0);
         c.output.snapshot_interval = 0.25;
         c.checks = Some(Checks {
             interval: 0.1,

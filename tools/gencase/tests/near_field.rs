@@ -142,6 +142,30 @@ fn the_flume_without_its_hull_gauges_the_cg_and_runs_for_its_periods() {
         "{}",
         n.time.end
     );
+    // A wave that starts late (a calm-water start) and ramps in: the end moves with it.
+    let late = dir.path().join("late");
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&c3),
+        "-o",
+        s(&late),
+        "--dp",
+        "0.03",
+        "--no-hull",
+        "--wave-start",
+        "3.0",
+        "--ramp",
+        "1.0",
+    ]);
+    assert!(ok, "{err}");
+    let m = Case::load(&late.join("case3_nohull.toml")).unwrap();
+    let w = m.resolved_wave().unwrap();
+    assert_eq!((w.start, w.ramp), (3.0, 1.0));
+    assert!(
+        (m.time.end - n.time.end - 4.0).abs() < 0.011,
+        "{}",
+        m.time.end
+    );
 }
 
 #[test]

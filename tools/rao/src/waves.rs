@@ -240,7 +240,9 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let time = t.f64_column("time_s")?;
     let period = 1.0 / wp.f_enc;
     let far = gauges.iter().map(|g| g.x - x_in).fold(0.0, f64::max);
-    let from = far / wp.front_speed() + args.settle_periods * period;
+    // The wave enters at full height from its start and ramp on ([wave] start, ramp).
+    let full = case.resolved_wave().map_or(0.0, |w| w.full_from());
+    let from = full + far / wp.front_speed() + args.settle_periods * period;
     let end = *time
         .last()
         .with_context(|| format!("{}: no rows", path.display()))?;

@@ -83,6 +83,11 @@ pub struct Args {
     /// Continue from DIR/checkpoint.bin.
     #[arg(long)]
     pub resume: bool,
+    /// Start from another run's checkpoint: a copy of this case's own, or a calm-water start,
+    /// the checkpoint of a case on the same flume (the same case but for its [wave], name,
+    /// description and end) taken before either wave started (docs/near_field.md).
+    #[arg(long, value_name = "CHECKPOINT", conflicts_with = "resume")]
+    pub start_from: Option<PathBuf>,
     /// Stop at this simulated time instead of the case's time.end [s].
     #[arg(long)]
     pub end: Option<f64>,
@@ -189,8 +194,13 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     // The last checkpoint written or resumed from (time, step): a failed write (a full disk)
     // names it, since it stays whole (output is atomic) and the run can go on from it.
     let mut last_chk: Option<(f64, u64)> = None;
-    if args.resume {
-        let c = Checkpoint::read(&chk_path)?;
+    let source = match (&args.start_from, args.resume) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => Some(chk_path.clone()),
+        (None, false) => None,
+    };
+    if let Some(source) = &source {
+        let c = Checkpoint::read(source)?;
         let mut differs = c.fingerprint.differences(&fingerprint);
         if c.case != case.name {
             differs.insert(
@@ -205,10 +215,37 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 effects.len()
             ));
         }
+        // Another case's checkpoint on the same flume, before either wave: a calm-water start.
+        let calm = !differs.is_empty()
+            && args.start_from.is_some()
+            && c.effects.len() == effects.len()
+            && c.state.consistent();
+        if calm {
+            match c.fingerprint.calm_start(&fingerprint, c.time) {
+                Ok(()) => {
+                    eprintln!(
+                        "sph: {}: a calm-water start from {} (case {:?}, t = {:.6} s, step {}, {:.0} s of wall time, counted in this run's totals)",
+                        case.name,
+                        source.display(),
+                        c.case,
+                        c.time,
+                        c.step,
+                        c.wall_before
+                    );
+                    differs.clear();
+                }
+                Err(why) => differs = vec![format!("not a calm-water start either: {why}")],
+            }
+        }
         if !differs.is_empty() {
+            let again = if args.start_from.is_some() {
+                "start without --start-from"
+            } else {
+                "start again without --resume"
+            };
             bail!(
-                "{}: refusing to resume: {}; start again without --resume",
-                chk_path.display(),
+                "{}: refusing to resume: {}; {again}",
+                source.display(),
                 differs.join("; ")
             );
         }

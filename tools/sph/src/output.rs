@@ -12,15 +12,16 @@ use std::path::Path;
 
 /// Version 2: density in f64, static particle data and the id counter in the state, the
 /// fingerprint of the case, the particles and the layout. Version 3: the core's ledger (mass
-/// created and removed, fluid lost) and the stability checks' state.
+/// created and removed, fluid lost) and the stability checks' state. Version 4: the calm-water
+/// fingerprint (the case without its wave) and the wave's start.
 pub const CHECKPOINT: Kind = Kind {
     magic: *b"FLUMECHK",
-    version: 3,
+    version: 4,
     what: "sph checkpoint",
 };
 
 /// What a checkpoint was made from: a resume with anything else is refused.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Fingerprint {
     /// The case after defaults and resolution overrides.
     pub case: u64,
@@ -28,6 +29,26 @@ pub struct Fingerprint {
     pub particles: u64,
     /// The state's layout (state::LAYOUT).
     pub layout: u64,
+    /// The case without its wave, name, description and end (`calm_case`): what a run must
+    /// share with another to start its wave from the other's calm-water checkpoint.
+    pub calm: u64,
+    /// When the case's wave starts [s] (infinity without a wave).
+    pub wave_start: f64,
+}
+
+/// The case as far as its calm water goes: before its wave starts a run is the same whatever
+/// the wave, the name, the description or the end (the field is the bare current exactly:
+/// effects/field.rs).
+pub fn calm_case(case: &flume_schema::Case) -> flume_schema::Case {
+    let mut c = case.clone();
+    // The speed of sound a case leaves to its default depends on the wave's orbital speed:
+    // the calm flume is the one with the speed the run uses.
+    c.fluid.c0 = Some(case.c0());
+    c.wave = None;
+    c.name.clear();
+    c.description.clear();
+    c.time.end = 0.0;
+    c
 }
 
 impl Fingerprint {
@@ -36,6 +57,47 @@ impl Fingerprint {
             case: binfile::fingerprint(case),
             particles: binfile::fingerprint(particles),
             layout: binfile::fnv1a(crate::state::LAYOUT.as_bytes()),
+            calm: binfile::fingerprint(&calm_case(case)),
+            wave_start: case.resolved_wave().map_or(f64::INFINITY, |w| w.start),
+        }
+    }
+
+    /// Whether a run of this fingerprint (`run`) may start from the checkpoint's (`self`) at
+    /// time t as from calm water: the same flume, particles and layout, and neither wave
+    /// started by t.
+    pub fn calm_start(&self, run: &Fingerprint, t: f64) -> Result<(), String> {
+        let mut d = Vec::new();
+        if self.calm != run.calm {
+            d.push(format!(
+                "the flume differs from the one the checkpoint was made in, wave aside (fingerprint {:016x}, now {:016x})",
+                self.calm, run.calm
+            ));
+        }
+        if self.particles != run.particles {
+            d.push(
+                "the particle file differs from the one the checkpoint's run started from".into(),
+            );
+        }
+        if self.layout != run.layout {
+            d.push("the particle state has another layout".into());
+        }
+        let eps = 1e-9 * t.abs().max(1.0);
+        if t > self.wave_start + eps {
+            d.push(format!(
+                "its own wave had started (at {} s) before the checkpoint's t = {t} s (run the calm water with --end a step or more before the wave's start: a run stops at its first step past --end)",
+                self.wave_start
+            ));
+        }
+        if t > run.wave_start + eps {
+            d.push(format!(
+                "this case's wave starts at {} s, before the checkpoint's t = {t} s: set [wave] start to {t} or later",
+                run.wave_start
+            ));
+        }
+        if d.is_empty() {
+            Ok(())
+        } else {
+            Err(d.join("; "))
         }
     }
 

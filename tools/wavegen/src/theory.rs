@@ -124,6 +124,8 @@ mod tests {
                 depth,
                 dispersion: disp,
                 gravity: 9.81,
+                start: 0.0,
+                ramp: 0.0,
             };
             out.push(LinearWave::new(&rw, 3.5));
         }

@@ -20,9 +20,43 @@ pub enum Field {
     /// A steady uniform current U0 towards +x under a flat surface at z = 0.
     Current(f64),
     /// A sampled grid: the wave plus the current over its box.
-    Grid(InletGrid),
+    Grid(InletGrid, Ramp),
     /// The wave's linear theory on the current.
-    Theory(LinearWave),
+    Theory(LinearWave, Ramp),
+}
+
+/// The wave's start and ramp (`[wave] start`, `ramp`): the wave part of the field (its velocity
+/// less the current, its surface) times the ramp's factor; before the start the field is the
+/// bare current, exactly, whatever the wave.
+#[derive(Debug, Clone, Copy)]
+pub struct Ramp {
+    wave: flume_schema::case::ResolvedWave,
+    u0: f64,
+}
+
+impl Ramp {
+    fn of(case: &Case) -> Ramp {
+        Ramp {
+            wave: case.resolved_wave().expect("a wave field has a wave"),
+            u0: case.current_u0(),
+        }
+    }
+
+    /// (u, w) and eta of the full wave, ramped at t.
+    #[inline]
+    fn velocity(&self, (u, w): (f64, f64), t: f64) -> (f64, f64) {
+        let r = self.wave.ramp_factor(t);
+        if r == 1.0 {
+            (u, w)
+        } else {
+            (self.u0 + r * (u - self.u0), r * w)
+        }
+    }
+
+    #[inline]
+    fn eta(&self, eta: f64, t: f64) -> f64 {
+        self.wave.ramp_factor(t) * eta
+    }
 }
 
 /// The run folder's grid: inlet.bin, or inlet.csv where there is no inlet.bin; and whether it is
@@ -64,7 +98,7 @@ impl Field {
                 case.domain.x[0]
             );
         }
-        Ok(Field::Grid(grid))
+        Ok(Field::Grid(grid, Ramp::of(case)))
     }
 
     /// A wave zone's field over [from, to]: the run folder's grid where it covers the zone, else
@@ -76,7 +110,7 @@ impl Field {
         if dir.join("inlet.bin").exists() || dir.join("inlet.csv").exists() {
             let (grid, path, user) = read_grid(case, dir)?;
             if covers(&grid, from, to) {
-                return Ok(Field::Grid(grid));
+                return Ok(Field::Grid(grid, Ramp::of(case)));
             }
             if user {
                 bail!(
@@ -87,7 +121,10 @@ impl Field {
                 );
             }
         }
-        Ok(Field::Theory(LinearWave::new(&w, case.current_u0())))
+        Ok(Field::Theory(
+            LinearWave::new(&w, case.current_u0()),
+            Ramp::of(case),
+        ))
     }
 
     /// (u, w) at (x, z, t). A grid's lookups are clamped to its box: an inlet buffer particle
@@ -96,22 +133,22 @@ impl Field {
     pub fn velocity(&self, x: f64, z: f64, t: f64) -> (f64, f64) {
         match self {
             Field::Current(u0) => (*u0, 0.0),
-            Field::Grid(g) => {
+            Field::Grid(g, r) => {
                 let (x, z) = clamp_to(g, x, z);
-                g.velocity_at(x, z, t).expect("clamped into the grid")
+                r.velocity(g.velocity_at(x, z, t).expect("clamped into the grid"), t)
             }
-            Field::Theory(w) => (w.u(x, z, t), w.w(x, z, t)),
+            Field::Theory(w, r) => r.velocity((w.u(x, z, t), w.w(x, z, t)), t),
         }
     }
 
     pub fn eta(&self, x: f64, t: f64) -> f64 {
         match self {
             Field::Current(_) => 0.0,
-            Field::Grid(g) => {
+            Field::Grid(g, r) => {
                 let (x, _) = clamp_to(g, x, 0.0);
-                g.eta_at(x, t).expect("clamped into the grid")
+                r.eta(g.eta_at(x, t).expect("clamped into the grid"), t)
             }
-            Field::Theory(w) => w.eta(x, t),
+            Field::Theory(w, r) => r.eta(w.eta(x, t), t),
         }
     }
 
@@ -119,8 +156,8 @@ impl Field {
     pub fn crest(&self) -> f64 {
         match self {
             Field::Current(_) => 0.0,
-            Field::Grid(g) => g.eta.iter().copied().fold(f64::MIN, f64::max),
-            Field::Theory(w) => w.amplitude,
+            Field::Grid(g, _) => g.eta.iter().copied().fold(f64::MIN, f64::max),
+            Field::Theory(w, _) => w.amplitude,
         }
     }
 
@@ -128,8 +165,8 @@ impl Field {
     pub fn describe(&self) -> &'static str {
         match self {
             Field::Current(_) => "current",
-            Field::Grid(_) => "wave+current(grid)",
-            Field::Theory(_) => "wave+current(theory)",
+            Field::Grid(..) => "wave+current(grid)",
+            Field::Theory(..) => "wave+current(theory)",
         }
     }
 }

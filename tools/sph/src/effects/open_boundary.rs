@@ -380,7 +380,22 @@ impl Effect for OpenBoundaries {
         self.next_sample = s.scalars[Tally::LEN + 1];
         self.last_time = s.scalars[Tally::LEN + 2];
         if let Some(e) = &mut self.emitter {
-            e.s.copy_from_slice(&s.scalars[Tally::LEN + 3..]);
+            let old = &s.scalars[Tally::LEN + 3..];
+            if old.len() == e.s.len() {
+                e.s.copy_from_slice(old);
+            } else {
+                // A calm-water start from a case whose wave had another crest: its rows per
+                // column differ. Rows above the still level never took any inflow (they stayed
+                // at their start), so each column's common rows carry over and the rest start
+                // afresh.
+                let ny = e.y.len().max(1);
+                let nz_old = old.len() / ny;
+                for j in 0..ny {
+                    for k in 0..e.nz.min(nz_old) {
+                        e.s[j * e.nz + k] = old[j * nz_old + k];
+                    }
+                }
+            }
         }
         self.rows = s.rows;
     }
