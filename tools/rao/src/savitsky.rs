@@ -58,9 +58,47 @@ pub struct SavitskyArgs {
     /// Kinematic viscosity [m^2/s] (fresh water at 20 C).
     #[arg(long, default_value_t = 1.0e-6)]
     pub nu: f64,
+    /// A calm-water run of the case (its body_<name>.csv): its mean trim, CG rise and
+    /// resistance over the last --window seconds beside Savitsky's, with their drift (the
+    /// window's second half's mean less its first's) to show whether it had settled.
+    #[arg(long)]
+    pub run: Option<PathBuf>,
+    #[arg(long, default_value_t = 1.0)]
+    pub window: f64,
     /// Output CSV (quantity,value).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+}
+
+/// A run's mean over [t1 - window, t1] and its drift, of body_<name>.csv columns.
+fn run_means(path: &std::path::Path, window: f64, columns: &[&str]) -> Result<Vec<(f64, f64)>> {
+    let t = flume_schema::csvio::Table::read(path)?;
+    let time = t.f64_column("time_s")?;
+    let end = *time
+        .last()
+        .with_context(|| format!("{}: no rows", path.display()))?;
+    if end - time[0] < window {
+        bail!(
+            "{}: the run spans {:.3} s, less than the --window of {window} s",
+            path.display(),
+            end - time[0]
+        );
+    }
+    let (from, mid) = (end - window, end - 0.5 * window);
+    columns
+        .iter()
+        .map(|c| {
+            let v = t.f64_column(c)?;
+            let mean = |lo: f64, hi: f64| {
+                let s: Vec<f64> = (0..time.len())
+                    .filter(|&i| time[i] >= lo && time[i] <= hi)
+                    .map(|i| v[i])
+                    .collect();
+                s.iter().sum::<f64>() / s.len().max(1) as f64
+            };
+            Ok((mean(from, end), mean(mid, end) - mean(from, mid)))
+        })
+        .collect()
 }
 
 /// A prismatic planing hull at speed.
@@ -263,9 +301,35 @@ pub fn run(args: &SavitskyArgs) -> Result<()> {
         ("resistance_n", format!("{:.3}", a.resistance)),
         ("in_savitsky_range", a.in_range.to_string()),
     ];
+    let mut rows: Vec<(String, String)> =
+        rows.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    if let Some(run) = &args.run {
+        let path = run.join(format!("body_{}.csv", b.name));
+        let m = run_means(&path, args.window, &["pitch_rad", "z_m", "fx_n"])?;
+        let (trim, rise, drag) = (m[0].0.to_degrees(), m[1].0 - b.position[2], m[2].0);
+        for (k, v) in [
+            ("run_trim_deg", format!("{trim:.3}")),
+            ("run_trim_drift_deg", format!("{:.3}", m[0].1.to_degrees())),
+            ("run_cg_rise_from_rest_m", format!("{rise:.4}")),
+            ("run_cg_drift_m", format!("{:.4}", m[1].1)),
+            ("run_resistance_n", format!("{drag:.3}")),
+            ("trim_difference_deg", format!("{:.3}", trim - a.tau)),
+            (
+                "cg_rise_difference_m",
+                format!("{:.4}", rise - (a.z_cg - b.position[2])),
+            ),
+            (
+                "resistance_difference_pct",
+                format!("{:.1}", 100.0 * (drag / a.resistance - 1.0)),
+            ),
+        ] {
+            rows.push((k.to_string(), v));
+        }
+    }
     for (k, v) in &rows {
         println!("{k:<34} {v}");
     }
+    let rows: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     if !a.in_range {
         eprintln!(
             "rao savitsky: warning: C_V {:.3}, lambda {:.3}, tau {:.3} deg: outside Savitsky's range (0.6-13, 1-4, 2-15 deg)",

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 /// Real 3D runs' particle-steps/s over the bench's at the same coefh and walls: measured on the
 /// near-field flume checks (docs/performance.md, "Planning a run").
-pub const RUN_OVER_BENCH: f64 = 0.75;
+pub const RUN_OVER_BENCH: f64 = 0.64;
 
 /// sph plan: particles, memory, steps and wall time of a case before it runs.
 ///
