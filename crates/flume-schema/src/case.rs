@@ -2003,6 +2003,33 @@ impl Case {
                     )));
                 }
             }
+            // A relaxation zone's forcing would act on the hull's own flow (and hold the hull's
+            // water to a field the hull disturbs): the zones keep clear of the body at rest.
+            let open = self.open_water();
+            for (k, z) in self.relaxation.iter().enumerate() {
+                let (axis, xr) = match z.axis {
+                    Axis::X => (0, [z.from, z.to]),
+                    Axis::Y => (1, z.x_range.unwrap_or(open)),
+                    Axis::Z => (2, z.x_range.unwrap_or(open)),
+                };
+                let across = z.from < hi[axis] && lo[axis] < z.to;
+                let along = xr[0] < hi[0] && lo[0] < xr[1];
+                if across && along {
+                    return Err(self.error(issue(
+                        format!("relaxation[{k}]"),
+                        format!(
+                            "the zone {} = [{}, {}] reaches the body {:?} at rest ({} = [{:.4}, {:.4}]): its forcing would act on the hull's own flow; move the zone clear of it",
+                            z.axis.name(),
+                            z.from,
+                            z.to,
+                            b.name,
+                            z.axis.name(),
+                            lo[axis],
+                            hi[axis]
+                        ),
+                    )));
+                }
+            }
         }
         Ok(())
     }

@@ -412,3 +412,33 @@ fn a_wave_that_starts_late_ramps_in_by_half_a_cosine() {
     let err = with("ramp = -1.0\n").unwrap_err().to_string();
     assert!(err.contains("wave.ramp"), "{err}");
 }
+
+#[test]
+fn a_relaxation_zone_that_reaches_the_hull_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // case4's outlet zone is [4.507, 5.73]; the 0.4 m box put in it.
+    let err = case_with_body(dir.path(), "[5.0, 0.0, 0.0]")
+        .check_bodies()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("relaxation[0]") && err.contains("reaches the body"),
+        "{err}"
+    );
+    // Clear of it, accepted; and every shipped hull case keeps its zones clear.
+    case_with_body(dir.path(), "[3.0, 0.0, 0.0]")
+        .check_bodies()
+        .unwrap();
+    for c in [
+        "case1.toml",
+        "case2.toml",
+        "case3.toml",
+        "case4.toml",
+        "case5.toml",
+    ] {
+        let case = load(c);
+        if case.body_stl(0).exists() {
+            case.check_bodies().unwrap_or_else(|e| panic!("{c}: {e}"));
+        }
+    }
+}
