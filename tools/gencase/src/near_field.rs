@@ -399,7 +399,6 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
         c.time.end = opts
             .end
             .unwrap_or(((wave.full_from() + front + 10.0 * t_enc) * 100.0).ceil() / 100.0);
-        c.output.snapshot_interval = 0.25;
         c.checks = Some(Checks {
             interval: 0.1,
             energy: false,
@@ -437,6 +436,9 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
             c.time.end = e;
         }
     }
+    // A 3D snapshot with its VTK is about 180 bytes a particle: every 0.25 s keeps a 17 s run
+    // of 50 000 particles under 1 GB.
+    c.output.snapshot_interval = c.output.snapshot_interval.max(0.25);
     c.output.checkpoint_interval = 0.5;
     Ok(c)
 }
