@@ -196,6 +196,37 @@ fn a_fast_current_runs_through_the_open_3d_flume_with_its_count() {
 }
 
 #[test]
+fn the_hull_at_5_m_s_in_calm_water_runs_in_its_near_field_with_its_checks() {
+    // The 3D near field at dp 0.055 m (its buffers take dp up to 0.057 m at coefh 1.0; make
+    // stability: 0.04 m, 2 s): 0.3 s from the impulsive start with the case's checks (count,
+    // mass, nothing lost, count band 5 %). The hull, held at its rest attitude by nothing, is
+    // lifted by the flow: within 0.3 s it may not leave a band of 0.1 m in heave and 10 deg in
+    // pitch (a blow-up or a lost hull would), and the fluid's vertical force stays finite.
+    let dir = tempfile::tempdir().unwrap();
+    passes("hull5", dir.path(), 0.055, 0.3, &[]);
+    let b = Table::read(&dir.path().join("body_hull.csv")).unwrap();
+    let (z, pitch, fz) = (
+        column(&b, "z_m"),
+        column(&b, "pitch_rad"),
+        column(&b, "fz_n"),
+    );
+    let (z0, p0) = (z[0], pitch[0]);
+    for i in 0..z.len() {
+        assert!(
+            (z[i] - z0).abs() < 0.1,
+            "heave {} m at sample {i}",
+            z[i] - z0
+        );
+        assert!(
+            (pitch[i] - p0).abs() < 10f64.to_radians(),
+            "pitch {} rad",
+            pitch[i]
+        );
+        assert!(fz[i].is_finite());
+    }
+}
+
+#[test]
 fn a_leaking_tank_fails_its_check_with_the_particle_a_snapshot_and_exit_code_3() {
     // The dam break's box without its far wall: the water runs out at x = 1.2 m.
     let root = tempfile::tempdir().unwrap();
