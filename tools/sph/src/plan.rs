@@ -13,7 +13,7 @@
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::case::BoundaryMethod;
-use flume_schema::csvio::{Quantities, Table};
+use flume_schema::csvio::Table;
 use flume_schema::particles::ParticleKind;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -232,22 +232,31 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     };
     let mut p = plan(&case, speeds.as_deref())?;
     if let Some(run) = &args.calibrate {
-        let q = Quantities::read(&run.join("run.csv"))?;
-        let get =
-            |k: &str| -> Result<f64> { q.f64(k)?.with_context(|| format!("{}: no {k}", q.path)) };
-        let (wall, ps, steps) = (
+        // run.csv is one row under its header (output.rs).
+        let q = Table::read(&run.join("run.csv"))?;
+        let get = |k: &str| -> Result<f64> {
+            q.f64_column(k)?
+                .first()
+                .copied()
+                .with_context(|| format!("{}: no row", q.path))
+        };
+        let (wall, ps, steps, simulated) = (
             get("wall_time_s")?,
             get("particle_steps_per_s")?,
             get("steps")?,
+            get("simulated_time_s")?,
         );
         p.rows
             .push(("run_wall_time_s".into(), format!("{wall:.0}")));
         p.rows
             .push(("run_particle_steps_per_s".into(), format!("{ps:.4e}")));
         p.rows.push(("run_steps".into(), format!("{steps:.0}")));
+        p.rows
+            .push(("run_simulated_time_s".into(), format!("{simulated}")));
         if let Some(e) = p.wall_time {
-            // The run's wall time scaled to the whole case (a run stopped early, or resumed).
-            let whole = wall * p.steps / steps.max(1.0);
+            // The run's wall time scaled to the case's end by simulated time (a run stopped
+            // early): the plan's step count is on trial too, not only its speed.
+            let whole = wall * case.time.end / simulated.max(1e-12);
             p.rows.push((
                 "estimate_error_pct".into(),
                 format!("{:.1}", 100.0 * (e / whole - 1.0)),

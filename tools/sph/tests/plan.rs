@@ -88,6 +88,45 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
         warnings.iter().any(|w| w.starts_with("draft / dp = 2.62")),
         "{warnings:?}"
     );
+    // Beside a finished run (its run.csv as sph writes it: one row under the header), the
+    // estimate's error against its wall time scaled to the case's steps.
+    let done = dir.path().join("done");
+    std::fs::create_dir_all(&done).unwrap();
+    flume_schema::csvio::write_record(
+        &done.join("run.csv"),
+        &[
+            ("wall_time_s", format!("{}", 0.5 * wall)),
+            ("particle_steps_per_s", "1".into()),
+            ("steps", format!("{}", 0.5 * steps)),
+            ("simulated_time_s", format!("{}", 0.5 * case.time.end)),
+        ],
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args([
+            "plan",
+            case_path.to_str().unwrap(),
+            "--speed",
+            speed.to_str().unwrap(),
+        ])
+        .arg("--calibrate")
+        .arg(&done)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("estimate_error_pct"))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!(err.abs() < 0.1, "{text}");
     // Without a speed file, no wall time, and it says how to get one.
     let (ok, rows, warnings) = plan(&case_path, &dir.path().join("none.csv"));
     assert!(ok);
