@@ -463,6 +463,17 @@ pub struct Relaxation {
     #[serde(default = "d_relax_rate")]
     pub rate: f64,
 }
+impl Relaxation {
+    /// The x the zone acts over: [from, to] for an x zone, else its `x_range` or, without one,
+    /// `open` (the case's open water between the buffers, `Case::open_water`).
+    pub fn x_extent(&self, open: [f64; 2]) -> [f64; 2] {
+        match self.axis {
+            Axis::X => [self.from, self.to],
+            _ => self.x_range.unwrap_or(open),
+        }
+    }
+}
+
 /// A relaxation zone's target field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -503,6 +514,15 @@ pub enum Axis {
 }
 
 impl Axis {
+    /// The coordinate's index in [x, y, z].
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Axis::X => "x",
@@ -1461,22 +1481,19 @@ impl Case {
                     ),
                 ));
             }
-            let along = match (r.axis, r.x_range) {
-                (Axis::X, None) => [r.from, r.to],
+            match (r.axis, r.x_range) {
                 (Axis::X, Some(_)) => {
                     return Err(issue(
                         f("x_range"),
                         "an x zone's extent along x is [from, to]: remove x_range",
                     ));
                 }
-                (_, Some(xr)) => {
-                    if !(xr[0] < xr[1]) {
-                        return Err(issue(f("x_range"), format!("= {xr:?}: must be increasing")));
-                    }
-                    xr
+                (_, Some(xr)) if !(xr[0] < xr[1]) => {
+                    return Err(issue(f("x_range"), format!("= {xr:?}: must be increasing")));
                 }
-                (_, None) => open,
-            };
+                _ => {}
+            }
+            let along = r.x_extent(open);
             if along[0] < open[0] - tol || along[1] > open[1] + tol {
                 return Err(issue(
                     f(if r.axis == Axis::X { "to" } else { "x_range" }),
@@ -2007,11 +2024,7 @@ impl Case {
             // water to a field the hull disturbs): the zones keep clear of the body at rest.
             let open = self.open_water();
             for (k, z) in self.relaxation.iter().enumerate() {
-                let (axis, xr) = match z.axis {
-                    Axis::X => (0, [z.from, z.to]),
-                    Axis::Y => (1, z.x_range.unwrap_or(open)),
-                    Axis::Z => (2, z.x_range.unwrap_or(open)),
-                };
+                let (axis, xr) = (z.axis.index(), z.x_extent(open));
                 let across = z.from < hi[axis] && lo[axis] < z.to;
                 let along = xr[0] < hi[0] && lo[0] < xr[1];
                 if across && along {

@@ -141,7 +141,7 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
     let spec = first.near_field.clone().unwrap_or_default();
     let hull = HullAtRest::of(first)?;
     let mut kappa_min = f64::INFINITY;
-    for c in cases {
+    for (k, c) in cases.iter().enumerate() {
         if c.near_field.clone().unwrap_or_default() != spec {
             bail!(
                 "{} and {}: their [near_field] sections differ; cases sized together share one flume",
@@ -149,7 +149,7 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
                 c.path.display()
             );
         }
-        if !HullAtRest::of(c)?.same_as(&hull) {
+        if k > 0 && !HullAtRest::of(c)?.same_as(&hull) {
             bail!(
                 "{} and {}: their hulls differ at rest; cases sized together share one flume and one hull",
                 first.path.display(),

@@ -59,10 +59,7 @@ fn bell(z: &Relaxation, s: f64) -> f64 {
 impl Zone {
     fn of(zone: Relaxation, field: Field, open: [f64; 2]) -> Zone {
         let sub = bell(&zone, 1.0);
-        let x_range = match zone.axis {
-            Axis::X => [zone.from, zone.to],
-            _ => zone.x_range.unwrap_or(open),
-        };
+        let x_range = zone.x_extent(open);
         Zone {
             field,
             x_range,
@@ -91,11 +88,7 @@ impl Zone {
         if x < self.x_range[0] || x > self.x_range[1] {
             return 0.0;
         }
-        self.weight(match self.zone.axis {
-            Axis::X => x,
-            Axis::Y => y,
-            Axis::Z => z,
-        })
+        self.weight([x, y, z][self.zone.axis.index()])
     }
 }
 
@@ -112,10 +105,7 @@ impl RelaxationZones {
             .relaxation
             .iter()
             .map(|z| {
-                let [x0, x1] = match z.axis {
-                    Axis::X => [z.from, z.to],
-                    _ => z.x_range.unwrap_or(open),
-                };
+                let [x0, x1] = z.x_extent(open);
                 let field = match z.target {
                     RelaxTarget::Current => Field::Current(case.current_u0()),
                     RelaxTarget::Wave => Field::for_zone(case, dir, x0, x1)?,
