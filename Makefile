@@ -1,12 +1,15 @@
 # flume: the staged pipeline, one folder per case under $(RUNS)/<case>/.
 #
-#   make runs/case4/rao.csv        build just what is missing for case 4 (sph: not yet for the hull)
-#   make run                       the main job: the 2D dam break, end to end, against the experiment
+#   make run                       the main job: case 1 end to end at the preview resolution (30 min)
+#   make RES=default rao-all       the five seakeeping cases to the RAO table (RES=preview|default|fine)
+#   make dambreak                  the 2D dam break against Martin and Moyce (2 minutes)
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
 #   make hull-rest                 the hull settling in still water against hydrostatics (35 min)
 #   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
+#   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
+#   make plan                      what rao-all will cost at RES, before it runs (sph plan)
 #   make current60                 60 s of uniform current through the open 2D flume (minutes)
 #   make stability                 the hard scenes of cases/stability/ with their checks (2 hours)
 #   make fuzz                      every file reader fed mutated files (minutes)
@@ -20,7 +23,7 @@
 CARGO ?= cargo
 # Job launcher prefix for the heavy stages (e.g. RUN="srun -c 16" or RUN="sbatch --wait ...").
 RUN ?=
-# Resolution overrides; empty means the case's own default.
+# Resolution overrides of the cases/ rules; empty means the case's own default.
 DP ?=
 COEFH ?=
 RUNS ?= runs
@@ -30,9 +33,9 @@ CASES ?= cases
 SEAKEEPING := case1 case2 case3 case4 case5
 
 BIN := target/release
-RES := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
+OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check
+.PHONY: help build run test dambreak plan sweep lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -48,20 +51,23 @@ inlet_of = $(if $(shell grep -qs '^\[inlet\]' $(CASES)/$(1).toml && echo y),$(RU
 
 $(RUNS)/%/particles.bin: $(CASES)/%.toml | build
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/gencase $< -o $(@D) $(RES)
+	$(RUN) $(BIN)/gencase $< -o $(@D) $(OVERRIDE)
 
 $(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: $(CASES)/%.toml | build
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/wavegen $< -o $(@D) $(RES)
+	$(RUN) $(BIN)/wavegen $< -o $(@D) $(OVERRIDE)
 
 # A run stopped part-way (make's target deleted, its checkpoint kept) goes on from its
 # checkpoint, unless the particles were made again since (a changed case or resolution).
 resume_of = $(if $(shell test $(1)/checkpoint.bin -nt $(1)/particles.bin && echo y),--resume)
+# START_FROM: a calm-water checkpoint the run starts from (sph --start-from), unless it resumes.
+start_of = $(or $(call resume_of,$(1)),$(if $(START_FROM),--start-from $(START_FROM)))
 $(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
-	$(RUN) $(BIN)/sph $< -o $(@D) $(RES) $(call resume_of,$(@D))
+	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(call start_of,$(@D))
 
+# MOTION_ARGS: how motion cuts the transient (by default detected, from the wave's full height).
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
-	$(BIN)/motion $(@D)/body_hull.csv --wave $(@D)/wave.csv -o $@
+	$(BIN)/motion $(@D)/body_hull.csv --case $(CASES)/$*.toml -o $@ $(MOTION_ARGS)
 
 # Dam-break surge front against Martin and Moyce (1952).
 $(RUNS)/%/front.csv $(RUNS)/%/front.png: $(RUNS)/%/run.csv | build
@@ -70,10 +76,88 @@ $(RUNS)/%/front.csv $(RUNS)/%/front.png: $(RUNS)/%/run.csv | build
 $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 	$(BIN)/rao $(@D) -o $@ --cost
 
-# All five seakeeping cases in one table and plot.
-rao-all: $(RUNS)/rao.csv
-$(RUNS)/rao.csv: $(SEAKEEPING:%=$(RUNS)/%/motion.csv) | build
-	$(BIN)/rao $(SEAKEEPING:%=$(RUNS)/%) -o $@ --md $(RUNS)/rao.md --plot $(RUNS)/rao.png --cost
+# The mission (docs/mission.md): the seakeeping cases of MISSION in their near field (gencase
+# near-field) at the resolution RES names, the calm water run once a flume (the cases of one dp
+# share it), each case's wave from its checkpoint, motion past the wave's ramp, and the RAO
+# table and plot against Table 4, all in $(RUNS)/$(RES)/: dp<dp>/cases/*.toml, dp<dp>/calm/,
+# dp<dp>/<case>/ and rao.csv, rao.md, rao.png. make -j runs the cases of a flume side by side.
+# Per resolution: coefh; the calm water [s] (the hull settles in about 0.7 s at dp 0.04 m);
+# the wave's ramp [s]; the encounter periods run after its front has passed the transom and
+# those of them motion cuts; each case's dp: H/dp about 2, 2.5 and 4 (cases 2 and 4 share one).
+RES ?= default
+MISSION ?= $(SEAKEEPING)
+COEFH_preview ?= 1.0
+CALM_preview ?= 2.0
+RAMP_preview ?= 0.5
+PERIODS_preview ?= 5
+CUT_preview ?= 2
+DP_preview_case1 ?= 0.05
+DP_preview_case2 ?= 0.022
+DP_preview_case3 ?= 0.037
+DP_preview_case4 ?= 0.022
+DP_preview_case5 ?= 0.0155
+COEFH_default ?= 1.5
+CALM_default ?= 2.0
+RAMP_default ?= 1.0
+PERIODS_default ?= 8
+CUT_default ?= 3
+DP_default_case1 ?= 0.04
+DP_default_case2 ?= 0.0175
+DP_default_case3 ?= 0.0295
+DP_default_case4 ?= 0.0175
+DP_default_case5 ?= 0.0125
+COEFH_fine ?= 1.5
+CALM_fine ?= 2.0
+RAMP_fine ?= 1.0
+PERIODS_fine ?= 10
+CUT_fine ?= 3
+DP_fine_case1 ?= 0.025
+DP_fine_case2 ?= 0.011
+DP_fine_case3 ?= 0.0185
+DP_fine_case4 ?= 0.011
+DP_fine_case5 ?= 0.0078
+$(if $(filter $(RES),preview default fine),,$(error RES=$(RES): give preview, default or fine))
+MDIR := $(RUNS)/$(RES)
+dp_of = $(DP_$(RES)_$(1))
+flume_of = $(MDIR)/dp$(call dp_of,$(1))
+# The cases of one dp, of all five whatever MISSION holds: a flume does not change with it.
+group_of = $(foreach c,$(SEAKEEPING),$(if $(filter $(1),$(call dp_of,$(c))),$(c)))
+# One near-field flume in folder $(1) for cases $(2) at dp $(3), coefh $(4): calm water to $(5) s,
+# the ramp $(6) s, $(7) periods after the wave's front, $(8) of them cut by motion.
+define NEAR_RULES
+$(1)/cases/calm.toml: $(2:%=cases/%.toml) | build
+	$(BIN)/gencase near-field $$^ --dp $(3) --coefh $(4) --wave-start $(5) --ramp $(6) --periods $(7) -o $$(@D)
+$(1)/calm/run.csv: $(1)/cases/calm.toml | build
+	$(MAKE) --no-print-directory CASES=$$(<D) RUNS=$(1) $$@
+$(2:%=$(1)/%/motion.csv): $(1)/%/motion.csv: $(1)/calm/run.csv | build
+	$(MAKE) --no-print-directory CASES=$(1)/cases RUNS=$(1) START_FROM=$(1)/calm/checkpoint.bin \
+	  MOTION_ARGS="--cut-periods $(8)" $$@
+endef
+near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES))))
+$(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(COEFH_$(RES))))
+MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
+rao-all: $(MDIR)/rao.csv
+$(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
+	$(BIN)/rao $(MISSION_DIRS) -o $@ --md $(MDIR)/rao.md --plot $(MDIR)/rao.png --cost
+	@cat $(MDIR)/rao.md
+
+# What accuracy costs (docs/mission.md): CASE at each dp:coefh of SWEEP_<case>, each its own
+# near field and calm water (RES's ramp and periods) in $(RUNS)/sweep/<case>/dp<dp>_c<coefh>/;
+# rao sweep tabulates heave and pitch RAO error against wall time.
+CASE ?= case3
+SWEEP_case1 ?= 0.05:1.0 0.04:1.0 0.04:1.5 0.03:1.5
+SWEEP_case3 ?= 0.037:1.0 0.0295:1.0 0.0295:1.5 0.025:1.5
+SWEEP_POINTS = $(SWEEP_$(CASE))
+point_dir = $(RUNS)/sweep/$(CASE)/dp$(word 1,$(subst :, ,$(1)))_c$(word 2,$(subst :, ,$(1)))
+$(foreach p,$(SWEEP_POINTS),$(call near_rules,$(call point_dir,$(p)),$(CASE),$(word 1,$(subst :, ,$(p))),$(word 2,$(subst :, ,$(p)))))
+sweep: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv) | build
+	$(BIN)/rao sweep $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)) \
+	  -o $(RUNS)/sweep/$(CASE)/sweep.csv --plot $(RUNS)/sweep/$(CASE)/sweep.png
+
+# What the mission will cost before it runs: sph plan of each flume's calm water and each case.
+plan: $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml)) | build
+	@for f in $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml $(call flume_of,$(c))/cases/$(c).toml)); do \
+	  $(BIN)/sph plan $$f --speed $(RUNS)/machine.csv --from-calm | grep -E '^(case|particles |simulated_time_s|expected_wall_time |warning)'; done
 
 # Free decay of a body's roll (or another DOF): damping ratio and period, against the experiment.
 $(RUNS)/%/decay_roll.csv $(RUNS)/%/decay_roll.png: $(RUNS)/%/run.csv | build
@@ -161,15 +245,20 @@ stability: build
 $(RUNS)/stability/%_half_dt/run.csv: cases/stability/%.toml $(RUNS)/stability/%/particles.bin | build
 	@mkdir -p $(@D)
 	cp $(RUNS)/stability/$*/particles.bin $(@D)/
-	$(RUN) $(BIN)/sph $< -o $(@D) --cfl 0.1 $(RES)
+	$(RUN) $(BIN)/sph $< -o $(@D) --cfl 0.1 $(OVERRIDE)
 
 # 60 s of a uniform 1 m/s current through the open 2D flume (no wave): count, blow-up, balance.
 current60: $(RUNS)/current60/mass_check.csv
 $(RUNS)/current60/mass_check.csv: $(RUNS)/current60/run.csv | build
 	$(BIN)/rao mass $(@D) -o $@
 
-# Until the hull runs (open boundaries, bodies), the main job is the solver's validation.
-run: $(RUNS)/dambreak2d/front.png
+# The main job: one seakeeping case end to end at the preview resolution.
+RUN_CASE ?= case1
+run: build
+	$(MAKE) --no-print-directory RES=preview MISSION=$(RUN_CASE) rao-all
+
+# The solver's first validation: the 2D dam break's surge front.
+dambreak: $(RUNS)/dambreak2d/front.png
 
 # Regenerate the default hull (a test checks the shipped STL is what the code makes).
 hull: build

@@ -120,12 +120,18 @@ pub enum Command {
         /// current under the CG at the keel's depth.
         #[arg(long)]
         no_hull: bool,
-        /// Simulated time [s] (default: the source's; without the hull, the wave front's
-        /// passage over the gauges and 10 encounter periods after the ramp).
+        /// Simulated time [s] (default: the wave's full height, its front's passage over the
+        /// transom, then --periods encounter periods).
         #[arg(long)]
         end: Option<f64>,
-        /// When the wave starts [s]: a calm-water start runs the flume with sph --end a step
-        /// or more before it, and each case's wave from that checkpoint (sph --start-from).
+        /// Encounter periods simulated after the wave's front has passed the transom at full
+        /// height (the hull's transient and the periods motion measures; without the hull, the
+        /// 3 rao waves waits and the 6 it fits, and one more).
+        #[arg(long, default_value_t = 10.0)]
+        periods: f64,
+        /// When the wave starts [s]: a calm-water start. With the hull, DIR/calm.toml is the
+        /// first case stopped 0.01 s before it: run it once, and each case's wave from its
+        /// checkpoint (sph --start-from DIR/calm/checkpoint.bin).
         #[arg(long, default_value_t = 0.0)]
         wave_start: f64,
         /// Over how long the wave's height rises to full [s] (a half cosine).
@@ -258,15 +264,40 @@ fn near_field_cases(
         bail!("--dp {dp} --coefh {coefh}: both must be positive");
     }
     let lay = near_field::size(&cases, dp, coefh)?;
+    // The calm water the cases share: the first case, stopped 0.01 s (tens of steps) before the
+    // waves start, since a run stops at its first step past its end.
+    let calm = opts.wave_start > 0.0 && !opts.no_hull;
+    if calm && opts.wave_start < 0.1 {
+        bail!(
+            "--wave-start {}: a calm-water start needs at least 0.1 s of calm water",
+            opts.wave_start
+        );
+    }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    for src in &cases {
-        let c = near_field::near_case(src, &lay, opts, out)?;
+    let first = calm.then_some(&cases[0]);
+    for (src, is_calm) in first
+        .into_iter()
+        .map(|c| (c, true))
+        .chain(cases.iter().map(|c| (c, false)))
+    {
+        let mut c = near_field::near_case(src, &lay, opts, out)?;
+        if is_calm {
+            c.name = "calm".into();
+            c.description = format!(
+                "{}'s near field in calm water, stopped before the waves start at {} s: its checkpoint starts every case of this folder (sph --start-from)",
+                src.name, opts.wave_start
+            );
+            c.time.end = ((opts.wave_start - 0.01) * 1e6).round() / 1e6;
+        }
         let text = near_field::to_toml(&c, src, &lay)?;
-        let stem = src
-            .path
-            .file_stem()
-            .context("a case file has a name")?
-            .to_string_lossy();
+        let stem = if is_calm {
+            "calm".into()
+        } else {
+            src.path
+                .file_stem()
+                .context("a case file has a name")?
+                .to_string_lossy()
+        };
         let suffix = if opts.no_hull { "_nohull" } else { "" };
         let path = out.join(format!("{stem}{suffix}.toml"));
         // What is written must read back as a valid case, hull and all.
@@ -412,12 +443,14 @@ pub fn run(args: &Args) -> Result<()> {
             coefh,
             no_hull,
             end,
+            periods,
             wave_start,
             ramp,
         }) => {
             let opts = near_field::Options {
                 no_hull: *no_hull,
                 end: *end,
+                periods: *periods,
                 wave_start: *wave_start,
                 ramp: *ramp,
             };

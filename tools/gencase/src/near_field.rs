@@ -269,9 +269,11 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
 pub struct Options {
     /// The flume without its hull: the undisturbed-flume check (`make flume-check`).
     pub no_hull: bool,
-    /// Simulated time [s]; by default the source case's, or for a flume without its hull the
-    /// wave front's passage over the gauges and 10 encounter periods (after the wave's ramp).
+    /// Simulated time [s]; by default the wave's full height, its front's passage over the
+    /// transom, then `periods` encounter periods.
     pub end: Option<f64>,
+    /// Encounter periods after the front has passed the transom at full height.
+    pub periods: f64,
     /// The wave's start and ramp [s] ([wave] start, ramp): a calm-water start runs the flume
     /// to just before `wave_start` once, and each case's wave from its checkpoint.
     pub wave_start: f64,
@@ -372,6 +374,20 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
     let wave = c.resolved_wave().expect("sized with a wave");
     let t_enc = 2.0 * std::f64::consts::PI / wave.omega_enc(src.current_u0());
     let upstream = lay.wave_zone[1];
+    if !(opts.periods.is_finite() && opts.periods >= 2.0) {
+        bail!(
+            "--periods {}: at least 2 encounter periods after the wave's front",
+            opts.periods
+        );
+    }
+    // The wave's front moves at U0 plus its group velocity (deep water: half the phase speed);
+    // once it has passed the transom (the last gauge without the hull) at full height, the
+    // periods the hull settles in and motion measures (rao waves waits 3 and fits 6).
+    let cg = 0.5 * wave.omega_gen / wave.kappa;
+    let front = (lay.x_transom - lay.buffer) / (src.current_u0() + cg);
+    c.time.end = opts
+        .end
+        .unwrap_or(((wave.full_from() + front + opts.periods * t_enc) * 100.0).ceil() / 100.0);
     if opts.no_hull {
         c.name = format!("{}_nohull", src.name);
         c.description = format!(
@@ -392,13 +408,6 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
                 Some(-lay.hull.draft),
             ),
         ];
-        // The wave's front moves at U0 plus its group velocity (deep water: half the phase
-        // speed); after it has passed the last gauge, rao waves waits 3 periods and fits 6.
-        let cg = 0.5 * wave.omega_gen / wave.kappa;
-        let front = (lay.x_transom - lay.buffer) / (src.current_u0() + cg);
-        c.time.end = opts
-            .end
-            .unwrap_or(((wave.full_from() + front + 10.0 * t_enc) * 100.0).ceil() / 100.0);
         c.checks = Some(Checks {
             interval: 0.1,
             energy: false,
@@ -432,9 +441,6 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
                 None,
             ),
         ];
-        if let Some(e) = opts.end {
-            c.time.end = e;
-        }
     }
     // A 3D snapshot with its VTK is about 180 bytes a particle: every 0.25 s keeps a 17 s run
     // of 50 000 particles under 1 GB.

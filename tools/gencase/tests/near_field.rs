@@ -105,6 +105,73 @@ fn the_near_field_of_two_paper_cases_is_one_flume_laid_out_as_documented() {
 }
 
 #[test]
+fn a_calm_water_start_writes_the_calm_case_and_each_case_ends_after_its_periods() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("near");
+    let (c1, c3) = (
+        root().join("cases/case1.toml"),
+        root().join("cases/case3.toml"),
+    );
+    let args = |start: &str| {
+        vec![
+            "near-field".to_string(),
+            s(&c1).into(),
+            s(&c3).into(),
+            "-o".into(),
+            s(&out).into(),
+            "--dp".into(),
+            "0.035".into(),
+            "--wave-start".into(),
+            start.into(),
+            "--ramp".into(),
+            "0.5".into(),
+            "--periods".into(),
+            "5".into(),
+        ]
+    };
+    fn strs(v: &[String]) -> Vec<&str> {
+        v.iter().map(|a| a.as_str()).collect()
+    }
+    let a = args("2.0");
+    let (ok, err) = gencase(&strs(&a));
+    assert!(ok, "{err}");
+    let calm = Case::load(&out.join("calm.toml")).unwrap();
+    let n1 = Case::load(&out.join("case1.toml")).unwrap();
+    let n3 = Case::load(&out.join("case3.toml")).unwrap();
+    // The calm water is case 1's flume, wave and all, stopped 0.01 s before the waves start.
+    assert_eq!(calm.name, "calm");
+    assert!((calm.time.end - 1.99).abs() < 1e-9, "{}", calm.time.end);
+    assert_eq!(calm.resolved_wave(), n1.resolved_wave());
+    let same =
+        |a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| format!("{a:?}") == format!("{b:?}");
+    assert!(same(&calm.body, &n1.body) && same(&calm.relaxation, &n1.relaxation));
+    assert!(same(&calm.domain, &n1.domain) && same(&calm.inlet, &n1.inlet));
+    // Each case: full height at 2.5 s, its front past the transom, then 5 of its periods.
+    for n in [&n1, &n3] {
+        let w = n.resolved_wave().unwrap();
+        assert_eq!((w.start, w.ramp), (2.0, 0.5));
+        let hull = HullAtRest::of(n).unwrap();
+        let t_enc = 2.0 * std::f64::consts::PI / w.omega_enc(3.5);
+        let front = (hull.x_transom - n.inlet.as_ref().unwrap().length)
+            / (3.5 + 0.5 * w.omega_gen / w.kappa);
+        let want = 2.5 + front + 5.0 * t_enc;
+        assert!(
+            n.time.end >= want - 1e-9 && n.time.end < want + 0.011,
+            "{}: end {} for {want}",
+            n.name,
+            n.time.end
+        );
+    }
+    // Too little calm water, or too few periods, is refused with the reason.
+    let (ok, err) = gencase(&strs(&args("0.05")));
+    assert!(!ok && err.contains("--wave-start 0.05"), "{err}");
+    let mut few = args("2.0");
+    few[12] = "1".into();
+    let (ok, err) = gencase(&strs(&few));
+    assert!(!ok && err.contains("--periods 1"), "{err}");
+}
+
+#[test]
 fn the_flume_without_its_hull_gauges_the_cg_and_runs_for_its_periods() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("near");

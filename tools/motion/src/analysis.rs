@@ -46,8 +46,9 @@ pub enum Transient {
     Time(f64),
     /// Drop this many encounter periods from the start of the series.
     Periods(f64),
-    /// Drop periods until the period-to-period amplitude settles within the tolerance.
-    Auto { tolerance: f64 },
+    /// Drop periods until the period-to-period amplitude settles within the tolerance, the
+    /// periods counted from `after` [s] (the wave's full height; before the series: its start).
+    Auto { tolerance: f64, after: f64 },
 }
 
 impl Transient {
@@ -55,8 +56,11 @@ impl Transient {
         match self {
             Transient::Time(t) => format!("time({t} s)"),
             Transient::Periods(n) => format!("periods({n})"),
-            Transient::Auto { tolerance } => {
-                format!("auto(settled within {} %)", 100.0 * tolerance)
+            Transient::Auto { tolerance, after } => {
+                format!(
+                    "auto(settled within {} % after {after} s)",
+                    100.0 * tolerance
+                )
             }
         }
     }
@@ -252,11 +256,18 @@ pub fn analyse(
         // A cut before the first sample cuts nothing: the series starts at t0.
         Transient::Time(t) => t.max(t0),
         Transient::Periods(n) => t0 + n * period,
-        Transient::Auto { tolerance } => {
-            let n = ((t_last - t0) / period + 1e-9).floor() as usize;
-            let kh = settled_from(&half_ptt_per_period(time, heave, t0, period, n), tolerance);
-            let kp = settled_from(&half_ptt_per_period(time, pitch, t0, period, n), tolerance);
-            t0 + kh.max(kp) as f64 * period
+        Transient::Auto { tolerance, after } => {
+            let from = t0.max(after);
+            let n = ((t_last - from) / period + 1e-9).floor().max(0.0) as usize;
+            let kh = settled_from(
+                &half_ptt_per_period(time, heave, from, period, n),
+                tolerance,
+            );
+            let kp = settled_from(
+                &half_ptt_per_period(time, pitch, from, period, n),
+                tolerance,
+            );
+            from + kh.max(kp) as f64 * period
         }
     };
     let available = (t_last - transient_end) / period;

@@ -21,7 +21,9 @@ use std::path::PathBuf;
 ///
 /// The encounter frequency comes from --wave (wavegen's wave.csv), --case, or --f-enc.
 /// The transient: --cut-time, --cut-periods, or by default detected as the first period from
-/// which every period's half peak-to-trough lies within --settle-tol of their mean.
+/// which every period's half peak-to-trough lies within --settle-tol of their mean. A case
+/// whose wave starts late (a calm-water start: [wave] start and ramp) counts the periods of
+/// either from the wave's full height.
 ///
 /// Example:
 ///   motion runs/case4/body_hull.csv --wave runs/case4/wave.csv -o runs/case4/motion.csv
@@ -45,7 +47,8 @@ pub struct Args {
     /// Cut the transient at this time [s].
     #[arg(long, conflicts_with = "cut_periods")]
     pub cut_time: Option<f64>,
-    /// Cut this many encounter periods from the start.
+    /// Cut this many encounter periods from the start (from the wave's full height when --case
+    /// gives a wave that starts late).
     #[arg(long)]
     pub cut_periods: Option<f64>,
     /// Relative tolerance of the automatic transient detection.
@@ -56,8 +59,9 @@ pub struct Args {
     pub z_rest: Option<f64>,
 }
 
-/// The encounter frequency and the case name, from whichever source was given.
-fn encounter(args: &Args) -> Result<(f64, String)> {
+/// The encounter frequency, the case name and when the wave reaches its full height (0 unless
+/// --case gives a wave that starts late: a calm-water start), from whichever source was given.
+fn encounter(args: &Args) -> Result<(f64, String, f64)> {
     if let Some(p) = &args.wave {
         let t = Table::read(p)?;
         let f = *t
@@ -69,7 +73,7 @@ fn encounter(args: &Args) -> Result<(f64, String)> {
             .ok()
             .and_then(|c| c.first().cloned())
             .unwrap_or_default();
-        return Ok((f, name));
+        return Ok((f, name, 0.0));
     }
     if let Some(p) = &args.case {
         let case = Case::load(p)?;
@@ -82,23 +86,27 @@ fn encounter(args: &Args) -> Result<(f64, String)> {
         return Ok((
             w.omega_enc(case.current_u0()) / (2.0 * std::f64::consts::PI),
             case.name,
+            w.full_from(),
         ));
     }
     match args.f_enc {
-        Some(f) => Ok((f, String::new())),
+        Some(f) => Ok((f, String::new(), 0.0)),
         None => {
             bail!("give the encounter frequency: --wave wave.csv, --case CASE.toml or --f-enc HZ")
         }
     }
 }
 
-fn transient(args: &Args) -> Result<Transient> {
+/// The transient's cut; periods (given or detected) count from the wave's full height `full`.
+fn transient(args: &Args, full: f64, f_enc: f64) -> Result<Transient> {
     Ok(match (args.cut_time, args.cut_periods) {
         (Some(t), _) => Transient::Time(t),
+        (None, Some(n)) if n >= 0.0 && full > 0.0 => Transient::Time(full + n / f_enc),
         (None, Some(n)) if n >= 0.0 => Transient::Periods(n),
         (None, Some(n)) => bail!("--cut-periods {n}: must be >= 0"),
         (None, None) if args.settle_tol > 0.0 && args.settle_tol < 1.0 => Transient::Auto {
             tolerance: args.settle_tol,
+            after: full,
         },
         (None, None) => bail!("--settle-tol {}: must lie in (0, 1)", args.settle_tol),
     })
@@ -186,8 +194,8 @@ pub fn motion_rows(case: &str, a: &Analysis) -> Vec<(&'static str, String)> {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let (f_enc, case) = encounter(args)?;
-    let tr = transient(args)?;
+    let (f_enc, case, full) = encounter(args)?;
+    let tr = transient(args, full, f_enc)?;
     let series = HeavePitch::read(&args.body)?;
     let a = analyse_series(&series, f_enc, tr, args.z_rest)?;
     eprintln!(

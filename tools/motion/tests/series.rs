@@ -92,8 +92,16 @@ fn recovers_amplitudes_phases_means_and_harmonics() {
 #[test]
 fn automatic_transient_cut_finds_the_settled_part() {
     let s = series(&samples(10.0, 0.02));
-    let a =
-        motion::analyse_series(&s, F, Transient::Auto { tolerance: 0.05 }, Some(Z_REST)).unwrap();
+    let a = motion::analyse_series(
+        &s,
+        F,
+        Transient::Auto {
+            tolerance: 0.05,
+            after: 0.0,
+        },
+        Some(Z_REST),
+    )
+    .unwrap();
     // The transient 0.02 e^{-t/0.6} cos(2 pi 1.3 t) starts larger than the response (0.0125) and
     // decays to under 10 % of it after 1.2 s. The detector compares per-period half peak-to-trough
     // heights, which the transient moves by less than its own amplitude, so the cut must come after
@@ -115,9 +123,17 @@ fn automatic_transient_cut_finds_the_settled_part() {
 }
 
 fn refused(s: &HeavePitch, needle: &str) {
-    let e = motion::analyse_series(s, F, Transient::Auto { tolerance: 0.05 }, None)
-        .unwrap_err()
-        .to_string();
+    let e = motion::analyse_series(
+        s,
+        F,
+        Transient::Auto {
+            tolerance: 0.05,
+            after: 0.0,
+        },
+        None,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains(needle), "{e:?} should mention {needle:?}");
 }
 
@@ -218,4 +234,77 @@ fn cli_reads_stdin_and_writes_motion_csv() {
         "{err}"
     );
     assert!(Path::new(&out).exists(), "the earlier output is kept");
+}
+
+/// A calm-water start: the hull settles in calm water (its own decaying bob, larger than the
+/// wave's response), then the wave starts at 3 s and ramps in over 1 s. With --case, the
+/// automatic cut and --cut-periods count from the wave's full height, never from the calm part.
+#[test]
+fn a_wave_that_starts_late_is_measured_from_its_full_height() {
+    let (start, ramp) = (3.0, 1.0);
+    let mut s = samples(12.0, 0.0);
+    for b in &mut s {
+        let t = b.time;
+        let share = if t < start {
+            0.0
+        } else if t < start + ramp {
+            0.5 * (1.0 - (PI * (t - start) / ramp).cos())
+        } else {
+            1.0
+        };
+        let (h, p) = signal(t, 0.0);
+        let bob = 0.03 * (-t / 0.8).exp() * (2.0 * PI * 1.3 * t).cos();
+        b.position[2] = Z_REST + share * h + bob;
+        b.rotation[1] = share * p + 0.5 * bob;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let body_csv = dir.path().join("body_hull.csv");
+    body::write(&body_csv, &s).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("cases/case4.toml")).unwrap();
+    let text = text.replacen(
+        "[wave]\n",
+        &format!("[wave]\nstart = {start}\nramp = {ramp}\n"),
+        1,
+    );
+    let case = dir.path().join("case4.toml");
+    std::fs::write(&case, text).unwrap();
+    std::fs::create_dir(dir.path().join("hull")).unwrap();
+    std::fs::copy(
+        root.join("cases/hull/c2s_parametric.stl"),
+        dir.path().join("hull/c2s_parametric.stl"),
+    )
+    .unwrap();
+    for cut in [None, Some("1")] {
+        let out = dir.path().join("motion.csv");
+        let mut args = vec![
+            body_csv.as_os_str(),
+            "--case".as_ref(),
+            case.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ];
+        if let Some(n) = cut {
+            args.push(std::ffi::OsStr::new("--cut-periods"));
+            args.push(std::ffi::OsStr::new(n));
+        }
+        let run = Command::new(env!("CARGO_BIN_EXE_motion"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success(), "{err}");
+        let q = Quantities::read(&out).unwrap();
+        let end = q.f64("transient_end_s").unwrap().unwrap();
+        assert!(end >= start + ramp - 1e-9, "{cut:?}: cut at {end}");
+        // The case's own encounter frequency (Table 2's case 4: 2.234 Hz to 3 digits).
+        let f = q.f64("f_enc_hz").unwrap().unwrap();
+        assert!((f - F).abs() < 1e-3, "{f}");
+        if cut.is_some() {
+            assert!((end - (start + ramp + 1.0 / f)).abs() < 1e-9, "{end}");
+        }
+        let amp = q.f64("heave_amplitude_m").unwrap().unwrap();
+        // The bob is under 0.03 e^-5 = 2e-4 m at full height and decays on: within 1 %.
+        assert!((amp - 0.0125).abs() < 0.01 * 0.0125, "{cut:?}: {amp}");
+    }
 }

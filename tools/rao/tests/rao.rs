@@ -399,3 +399,81 @@ fn waves_of_a_flume_against_the_given_wave_and_a_sweep() {
     assert_eq!(t.f64_column("wall_time_s").unwrap(), vec![600.0, 2400.0]);
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
 }
+
+/// A seakeeping case at three resolutions (run_folder's case 3 with known errors): rao sweep
+/// tabulates each one's heave and pitch RAO error against its wall time; a flume run among them
+/// is refused.
+#[test]
+fn a_sweep_of_a_seakeeping_case_gives_its_rao_errors_against_wall_time() {
+    let root = tempfile::tempdir().unwrap();
+    let mut dirs = Vec::new();
+    for (k, (dp, coefh, e_h, e_p, wall)) in [
+        (0.037, 1.0, -0.30, 0.25, 900.0),
+        (0.0295, 1.0, -0.18, 0.12, 2400.0),
+        (0.0295, 1.5, -0.09, -0.05, 6000.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let point = root.path().join(format!("p{k}"));
+        run_folder(&point, 3, e_h, e_p, true);
+        let dir = point.join("case3");
+        // gencase's summary (dp, coefh) and the run's cost.
+        std::fs::write(
+            dir.join("summary.csv"),
+            format!("quantity,value\ndp_m,{dp}\ncoefh,{coefh}\n"),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join("run.csv"),
+            format!("particles,steps,wall_time_s,particle_steps_per_s\n80000,30000,{wall},3e5\n"),
+        )
+        .unwrap();
+        dirs.push((dir, dp, coefh, e_h, e_p, wall));
+    }
+    let csv = root.path().join("sweep.csv");
+    let png = root.path().join("sweep.png");
+    let mut args: Vec<std::ffi::OsString> = vec!["sweep".into()];
+    args.extend(dirs.iter().map(|d| d.0.clone().into_os_string()));
+    args.extend([
+        "-o".into(),
+        csv.clone().into(),
+        "--plot".into(),
+        png.clone().into(),
+    ]);
+    succeeded(&rao(&args));
+    let t = Table::read(&csv).unwrap();
+    let (he, pe) = (
+        t.f64_column("heave_err_pct").unwrap(),
+        t.f64_column("pitch_err_pct").unwrap(),
+    );
+    let w = &reference::wave_cases().unwrap()[2];
+    for (k, (_, dp, coefh, e_h, e_p, wall)) in dirs.iter().enumerate() {
+        assert!((he[k] - 100.0 * e_h).abs() < 1e-9, "{k}: {}", he[k]);
+        assert!((pe[k] - 100.0 * e_p).abs() < 1e-9, "{k}: {}", pe[k]);
+        assert_eq!(t.f64_column("wall_time_s").unwrap()[k], *wall);
+        assert_eq!(t.f64_column("dp_m").unwrap()[k], *dp);
+        assert_eq!(t.f64_column("coefh").unwrap()[k], *coefh);
+        let hdp = t.f64_column("particles_per_height").unwrap()[k];
+        assert!((hdp - w.height / dp).abs() < 1e-9);
+        assert_eq!(t.f64_column("particle_steps").unwrap()[k], 3e5 * wall);
+    }
+    assert_eq!(t.str_column("case").unwrap(), ["case3"; 3]);
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    // A flume run (no motion.csv) in a seakeeping sweep: refused, saying why.
+    let flume = root.path().join("flume");
+    std::fs::create_dir_all(&flume).unwrap();
+    let out = rao([
+        "sweep".as_ref(),
+        dirs[0].0.as_os_str(),
+        flume.as_os_str(),
+        "-o".as_ref(),
+        csv.as_os_str(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("one sweep is of one kind"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

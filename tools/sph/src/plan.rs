@@ -48,8 +48,14 @@ pub struct PlanArgs {
     #[arg(long, default_value = "runs/machine.csv")]
     pub speed: PathBuf,
     /// A finished run of this case: print its cost beside the estimate.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "from_calm")]
     pub calibrate: Option<PathBuf>,
+    /// The case runs from a calm-water checkpoint (sph --start-from, make rao-all): count only
+    /// the time from just before its wave starts ([wave] start less 0.01 s, gencase
+    /// near-field's calm.toml) to its end. A case that ends before its wave starts (the calm
+    /// water itself) is counted whole.
+    #[arg(long)]
+    pub from_calm: bool,
 }
 
 /// One row of machine.csv.
@@ -109,7 +115,8 @@ pub struct Plan {
     pub wall_time: Option<f64>,
 }
 
-pub fn plan(case: &Case, speeds: Option<&[Speed]>) -> Result<Plan> {
+/// The plan of `case` run from `from` [s] (0, or a calm-water checkpoint's time) to its end.
+pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
     case.check_bodies()?;
     let surfaces = (0..case.body.len())
         .map(|i| gencase::load_body(case, i, false, None, None))
@@ -120,7 +127,8 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>) -> Result<Plan> {
     let dp = case.resolution.dp;
     let h = case.h();
     let dt = case.time.cfl * h / case.c0();
-    let steps = (case.time.end / dt).ceil();
+    let simulated = ((case.time.end - from) * 1e9).round() / 1e9;
+    let steps = (simulated / dt).ceil();
     let mut rows: Vec<(String, String)> = vec![
         ("case".into(), case.name.clone()),
         ("dimension".into(), case.dimension.to_string()),
@@ -139,7 +147,10 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>) -> Result<Plan> {
         rows.push((format!("particles_{name}"), set.count(kind).to_string()));
     }
     rows.push(("dt_s".into(), format!("{dt:.4e}")));
-    rows.push(("simulated_time_s".into(), format!("{}", case.time.end)));
+    if from > 0.0 {
+        rows.push(("starts_at_s".into(), format!("{from}")));
+    }
+    rows.push(("simulated_time_s".into(), format!("{simulated}")));
     rows.push(("steps".into(), format!("{steps:.0}")));
     rows.push(("particle_steps".into(), format!("{:.3e}", n as f64 * steps)));
     let mut warnings = Vec::new();
@@ -230,7 +241,13 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     } else {
         None
     };
-    let mut p = plan(&case, speeds.as_deref())?;
+    let from = match case.resolved_wave() {
+        Some(w) if args.from_calm && w.start > 0.0 && case.time.end > w.start => {
+            ((w.start - 0.01) * 1e6).round() / 1e6
+        }
+        _ => 0.0,
+    };
+    let mut p = plan(&case, speeds.as_deref(), from)?;
     if let Some(run) = &args.calibrate {
         // run.csv is one row under its header (output.rs).
         let q = Table::read(&run.join("run.csv"))?;

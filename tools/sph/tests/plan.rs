@@ -8,6 +8,14 @@ use std::path::Path;
 use std::process::Command;
 
 fn plan(case: &Path, speed: &Path) -> (bool, HashMap<String, String>, Vec<String>) {
+    plan_with(case, speed, &[])
+}
+
+fn plan_with(
+    case: &Path,
+    speed: &Path,
+    more: &[&str],
+) -> (bool, HashMap<String, String>, Vec<String>) {
     let out = Command::new(env!("CARGO_BIN_EXE_sph"))
         .args([
             "plan",
@@ -15,6 +23,7 @@ fn plan(case: &Path, speed: &Path) -> (bool, HashMap<String, String>, Vec<String
             "--speed",
             speed.to_str().unwrap(),
         ])
+        .args(more)
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -127,6 +136,32 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
         .parse()
         .unwrap();
     assert!(err.abs() < 0.1, "{text}");
+    // A calm-water start (gencase near-field --wave-start): with --from-calm a case counts
+    // only its steps from the calm checkpoint (0.01 s before its wave), the calm water whole.
+    let late = dir.path().join("late");
+    gencase(&[
+        "near-field",
+        &s(&root.join("cases/case3.toml")),
+        "-o",
+        &s(&late),
+        "--dp",
+        "0.03",
+        "--coefh",
+        "1.0",
+        "--wave-start",
+        "2.0",
+        "--periods",
+        "4",
+    ]);
+    for (file, from) in [("calm.toml", 0.0), ("case3.toml", 1.99)] {
+        let path = late.join(file);
+        let case = Case::load(&path).unwrap();
+        let (ok, rows, _) = plan_with(&path, &speed, &["--from-calm"]);
+        assert!(ok, "{file}");
+        let steps: f64 = rows["steps"].parse().unwrap();
+        assert_eq!(steps, ((case.time.end - from) / dt).ceil(), "{file}");
+        assert_eq!(rows.contains_key("starts_at_s"), from > 0.0, "{file}");
+    }
     // Without a speed file, no wall time, and it says how to get one.
     let (ok, rows, warnings) = plan(&case_path, &dir.path().join("none.csv"));
     assert!(ok);
