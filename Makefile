@@ -66,8 +66,11 @@ $(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*)
 	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(call start_of,$(@D))
 
 # MOTION_ARGS: how motion cuts the transient (by default detected, from the wave's full height).
+# MOTION_POINTS: the points whose vertical acceleration motion reports beside the CG's: the
+# C2s bow at 0.9 L_WL from the transom, (0.9 - 0.394) L_WL ahead of the CG.
+MOTION_POINTS ?= --point bow:0.7286
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
-	$(BIN)/motion $(@D)/body_hull.csv --case $(CASES)/$*.toml -o $@ $(MOTION_ARGS)
+	$(BIN)/motion $(@D)/body_hull.csv --case $(CASES)/$*.toml -o $@ $(MOTION_POINTS) $(MOTION_ARGS)
 
 # Dam-break surge front against Martin and Moyce (1952).
 $(RUNS)/%/front.csv $(RUNS)/%/front.png: $(RUNS)/%/run.csv | build
@@ -138,7 +141,7 @@ $(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_ru
 MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
 rao-all: $(MDIR)/rao.csv
 $(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
-	$(BIN)/rao $(MISSION_DIRS) -o $@ --md $(MDIR)/rao.md --plot $(MDIR)/rao.png --cost
+	$(BIN)/rao $(MISSION_DIRS) -o $@ --md $(MDIR)/rao.md --plot $(MDIR)/rao.png --plot-loads $(MDIR)/loads.png --cost
 	@cat $(MDIR)/rao.md
 
 # What accuracy costs (docs/mission.md): CASE at each dp:coefh of SWEEP_<case>, each its own

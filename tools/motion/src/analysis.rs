@@ -151,7 +151,7 @@ pub fn check_series(
 
 /// Least-squares fit of mean + three harmonics of omega to (t, y); returns the statistics
 /// without the peak-to-trough (filled by the caller).
-fn fit(t: &[f64], y: &[f64], omega: f64) -> Stats {
+pub(crate) fn fit(t: &[f64], y: &[f64], omega: f64) -> Stats {
     const N: usize = 7;
     let basis = |t: f64| -> [f64; N] {
         let mut b = [1.0; N];

@@ -2,13 +2,14 @@
 
 pub mod analysis;
 pub mod decay;
+pub mod loads;
 
 use analysis::{Analysis, Stats, Transient};
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::body::HeavePitch;
 use flume_schema::csvio::{Quantities, Table};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// motion: heave and pitch amplitudes, phases and means from a body time series.
 ///
@@ -57,11 +58,49 @@ pub struct Args {
     /// Height of the CG at rest [m]; default: the first sample of the series.
     #[arg(long)]
     pub z_rest: Option<f64>,
+    /// A point whose vertical acceleration is reported beside the CG's, NAME:AHEAD with AHEAD
+    /// its distance ahead of the CG towards the bow [m], at the CG's height (repeatable; the
+    /// C2s bow at 0.9 L_WL from the transom: bow:0.7286).
+    #[arg(long = "point", value_name = "NAME:AHEAD")]
+    pub points: Vec<loads::Point>,
+    /// The calm-water run for the added resistance: its body series (or its run folder, where
+    /// the series of the same file name is read); the mean x force over its last half. Without
+    /// it, a case whose wave starts late (--case, [wave] start of 0.2 s or more) takes the calm
+    /// water of its own series, over the second half before the start.
+    #[arg(long)]
+    pub calm: Option<PathBuf>,
+    /// Beam B [m] of the added resistance's coefficient R_AW / (rho g (H/2)^2 B^2 / L);
+    /// default Table 1's.
+    #[arg(long)]
+    pub beam: Option<f64>,
+    /// Length L [m] of that coefficient; default Table 1's L_WL.
+    #[arg(long)]
+    pub length: Option<f64>,
 }
 
-/// The encounter frequency, the case name and when the wave reaches its full height (0 unless
-/// --case gives a wave that starts late: a calm-water start), from whichever source was given.
-fn encounter(args: &Args) -> Result<(f64, String, f64)> {
+/// What motion knows of the wave, from whichever source was given.
+struct Encounter {
+    f_enc: f64,
+    case: String,
+    /// When the wave starts and reaches its full height [s] (0 unless --case gives a wave that
+    /// starts late: a calm-water start).
+    start: f64,
+    full: f64,
+    kappa: Option<f64>,
+    height: Option<f64>,
+    rho: f64,
+}
+
+fn encounter(args: &Args) -> Result<Encounter> {
+    let bare = |f_enc, case| Encounter {
+        f_enc,
+        case,
+        start: 0.0,
+        full: 0.0,
+        kappa: None,
+        height: None,
+        rho: 1000.0,
+    };
     if let Some(p) = &args.wave {
         let t = Table::read(p)?;
         let f = *t
@@ -73,7 +112,12 @@ fn encounter(args: &Args) -> Result<(f64, String, f64)> {
             .ok()
             .and_then(|c| c.first().cloned())
             .unwrap_or_default();
-        return Ok((f, name, 0.0));
+        let first = |c: &str| t.f64_column(c).ok().and_then(|v| v.first().copied());
+        return Ok(Encounter {
+            kappa: first("kappa_1_m"),
+            height: first("wave_height_m"),
+            ..bare(f, name)
+        });
     }
     if let Some(p) = &args.case {
         let case = Case::load(p)?;
@@ -83,14 +127,20 @@ fn encounter(args: &Args) -> Result<(f64, String, f64)> {
                 p.display()
             )
         };
-        return Ok((
-            w.omega_enc(case.current_u0()) / (2.0 * std::f64::consts::PI),
-            case.name,
-            w.full_from(),
-        ));
+        return Ok(Encounter {
+            start: w.start,
+            full: w.full_from(),
+            kappa: Some(w.kappa),
+            height: Some(w.height),
+            rho: case.fluid.rho0,
+            ..bare(
+                w.omega_enc(case.current_u0()) / (2.0 * std::f64::consts::PI),
+                case.name.clone(),
+            )
+        });
     }
     match args.f_enc {
-        Some(f) => Ok((f, String::new(), 0.0)),
+        Some(f) => Ok(bare(f, String::new())),
         None => {
             bail!("give the encounter frequency: --wave wave.csv, --case CASE.toml or --f-enc HZ")
         }
@@ -193,10 +243,123 @@ pub fn motion_rows(case: &str, a: &Analysis) -> Vec<(&'static str, String)> {
     rows
 }
 
+/// The body series' optional columns (docs/formats.md), each checked like z and pitch.
+fn extra_columns(t: &Table) -> Result<loads::Extra> {
+    let col = |c: &'static str| -> Result<Option<Vec<f64>>> {
+        if !t.has_column(c) {
+            return Ok(None);
+        }
+        let v = t.f64_column(c)?;
+        let time = t.f64_column("time_s")?;
+        analysis::check_series(&t.path, &time, &[(c, &v)], 2)?;
+        Ok(Some(v))
+    };
+    Ok(loads::Extra {
+        x: col("x_m")?,
+        vz: col("vz_m_s")?,
+        wy: col("wy_rad_s")?,
+        fx: col("fx_n")?,
+    })
+}
+
+/// The mean x force of a calm-water series over its last half.
+fn calm_resistance(calm: &Path, body: &Path) -> Result<f64> {
+    let file = if calm.is_dir() {
+        let name = match body.file_name() {
+            Some(n) if body.as_os_str() != "-" => n.to_owned(),
+            _ => "body_hull.csv".into(),
+        };
+        calm.join(name)
+    } else {
+        calm.to_path_buf()
+    };
+    let t = Table::read(&file)?;
+    let (time, fx) = (t.f64_column("time_s")?, t.f64_column("fx_n")?);
+    analysis::check_series(&t.path, &time, &[("fx_n", &fx)], 2)?;
+    let (t0, t1) = (time[0], time[time.len() - 1]);
+    loads::time_mean(&time, &fx, 0.5 * (t0 + t1), t1)
+        .with_context(|| format!("{}: no time span", t.path))
+}
+
+/// The rows of motion.csv on the loads (loads.rs): phases against the wave at the CG,
+/// accelerations, resistance and added resistance; a quantity that cannot be had is empty.
+fn loads_rows(
+    args: &Args,
+    enc: &Encounter,
+    series: &HeavePitch,
+    extra: &loads::Extra,
+    a: &Analysis,
+) -> Result<Vec<(String, String)>> {
+    let num = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
+    let t = &series.time;
+    let sel: Vec<usize> = (0..t.len())
+        .filter(|&i| t[i] >= a.window.0 - 1e-12 / a.f_enc)
+        .collect();
+    let pick = |v: &[f64]| -> Vec<f64> { sel.iter().map(|&i| v[i]).collect() };
+    let ts = pick(t);
+    let x_cg = extra.x.as_ref().map(|x| {
+        let xs = pick(x);
+        xs.iter().sum::<f64>() / xs.len() as f64
+    });
+    let lag = |s: &Stats| Some(loads::lag_to_wave_deg(s.phase[0], enc.kappa?, x_cg?));
+    let mut rows: Vec<(String, String)> = vec![
+        ("x_cg_m".into(), num(x_cg)),
+        ("heave_phase_to_wave_deg".into(), num(lag(&a.heave))),
+        ("pitch_phase_to_wave_deg".into(), num(lag(&a.pitch))),
+    ];
+    let omega = 2.0 * std::f64::consts::PI * a.f_enc;
+    let cg = loads::Point {
+        name: "cg".into(),
+        ahead: 0.0,
+    };
+    for p in std::iter::once(&cg).chain(&args.points) {
+        let acc = loads::acceleration(t, &series.z, &series.pitch, extra, p.ahead);
+        let s = loads::accel_stats(&ts, &pick(&acc), omega);
+        let n = &p.name;
+        for (what, v) in [
+            ("amplitude", s.amplitude),
+            ("peak", s.peak),
+            ("a110", s.a110),
+        ] {
+            rows.push((format!("accel_{n}_{what}_m_s2"), format!("{v}")));
+            rows.push((format!("accel_{n}_{what}_g"), format!("{}", v / loads::G)));
+        }
+        rows.push((format!("accel_{n}_peaks"), s.peaks.to_string()));
+    }
+    let resistance = extra
+        .fx
+        .as_ref()
+        .and_then(|fx| loads::time_mean(t, fx, a.window.0, a.window.1));
+    let calm = match (&args.calm, &extra.fx) {
+        (Some(c), _) => Some(calm_resistance(c, &args.body)?),
+        (None, Some(fx)) if enc.start >= 0.2 && t[0] <= 0.5 * enc.start => {
+            loads::time_mean(t, fx, 0.5 * enc.start, enc.start)
+        }
+        _ => None,
+    };
+    let added = resistance.zip(calm).map(|(r, c)| r - c);
+    let table1 = |q: &str| flume_schema::reference::hull(q).expect("Table 1 is built in");
+    let beam = args.beam.unwrap_or_else(|| table1("beam"));
+    let length = args.length.unwrap_or_else(|| table1("length_waterline"));
+    let coefficient = added
+        .zip(enc.height)
+        .map(|(r, h)| loads::added_resistance_coefficient(r, enc.rho, h, beam, length));
+    rows.extend([
+        ("resistance_n".into(), num(resistance)),
+        ("resistance_calm_n".into(), num(calm)),
+        ("added_resistance_n".into(), num(added)),
+        ("added_resistance_coefficient".into(), num(coefficient)),
+    ]);
+    Ok(rows)
+}
+
 pub fn run(args: &Args) -> Result<()> {
-    let (f_enc, case, full) = encounter(args)?;
-    let tr = transient(args, full, f_enc)?;
-    let series = HeavePitch::read(&args.body)?;
+    let enc = encounter(args)?;
+    let (f_enc, case) = (enc.f_enc, enc.case.clone());
+    let tr = transient(args, enc.full, f_enc)?;
+    let table = Table::read(&args.body)?;
+    let series = HeavePitch::from_table(&table)?;
+    let extra = extra_columns(&table)?;
     let a = analyse_series(&series, f_enc, tr, args.z_rest)?;
     eprintln!(
         "motion: {}: transient {} ends at {:.4} s; {} encounter periods of {:.4} s in [{:.4}, {:.4}] s, {} samples",
@@ -217,7 +380,12 @@ pub fn run(args: &Args) -> Result<()> {
         a.pitch.amplitude[0].to_degrees(),
         a.pitch.mean
     );
-    let rows = motion_rows(&case, &a);
+    let mut rows: Vec<(String, String)> = motion_rows(&case, &a)
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    rows.extend(loads_rows(args, &enc, &series, &extra, &a)?);
+    let rows: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     if args.output.as_os_str() == "-" {
         let mut out = std::io::stdout().lock();
         Quantities::write(&rows, &mut out).context("writing to standard output")?;

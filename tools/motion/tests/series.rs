@@ -308,3 +308,171 @@ fn a_wave_that_starts_late_is_measured_from_its_full_height() {
         assert!((amp - 0.0125).abs() < 0.01 * 0.0125, "{cut:?}: {amp}");
     }
 }
+
+/// A hull in a regular wave, by hand: heave A cos(w t - kappa x - eps_h), pitch P cos(w t -
+/// kappa x - eps_p) about a CG at x, velocities their derivatives (as the solver writes them),
+/// the x force R_w plus harmonics; a calm series at R_c. Uneven steps throughout.
+fn loaded(t_end: f64, noise: f64) -> Vec<BodySample> {
+    let w = 2.0 * PI * F;
+    let (kx, a, p) = (1.7 * 2.1, 0.0125, 0.05);
+    let mut out = samples(t_end, 0.0);
+    for (i, b) in out.iter_mut().enumerate() {
+        let t = b.time;
+        let (th, tp) = (w * t - kx - 0.6, w * t - kx + 1.1);
+        // A deterministic, zero-mean jitter standing for the solver's noise in vz.
+        let jitter = noise * ((i as f64) * 2.9).sin();
+        b.position = [2.1, 0.0, Z_REST + a * th.cos()];
+        b.rotation = [0.0, p * tp.cos(), 0.0];
+        b.velocity = [0.0, 0.0, -a * w * th.sin() + jitter];
+        b.angular_velocity = [0.0, -p * w * tp.sin(), 0.0];
+        b.force = [31.0 + 6.0 * th.cos() + 2.0 * (2.0 * th).sin(), 0.0, 205.0];
+    }
+    out
+}
+
+#[test]
+fn accelerations_phases_and_added_resistance_of_a_hull_in_a_regular_wave() {
+    let dir = tempfile::tempdir().unwrap();
+    let w = 2.0 * PI * F;
+    let (a, p, ahead) = (0.0125, 0.05, 0.7286);
+    let wave = dir.path().join("wave.csv");
+    std::fs::write(
+        &wave,
+        format!("case,f_enc_hz,kappa_1_m,wave_height_m\ncase4,{F},1.7,0.0489\n"),
+    )
+    .unwrap();
+    let calm: Vec<BodySample> = samples(3.0, 0.0)
+        .into_iter()
+        .map(|mut b| {
+            b.force = [27.5 + 0.3 * (17.0 * b.time).sin(), 0.0, 205.0];
+            b
+        })
+        .collect();
+    let calm_csv = dir.path().join("calm.csv");
+    body::write(&calm_csv, &calm).unwrap();
+    // The bow's vertical acceleration by hand: the second derivative of z + ahead sin(pitch),
+    // whose first harmonic is -w^2 (A e^{-i eps_h} + ahead P e^{-i eps_p}) e^{i(w t - kappa x)}
+    // to O(P^3) (sin P = P (1 - P^2 / 6 ...): 0.04 % at P = 0.05 rad).
+    let bow = w * w * num_complex_abs(a, -0.6, ahead * p, 1.1);
+    for (label, series, tol) in [
+        ("with velocities", loaded(10.0, 0.0), 1e-3),
+        ("with velocities and noise", loaded(10.0, 1e-4), 1e-2),
+        ("positions only", loaded(10.0, 0.0), 2e-3),
+    ] {
+        let body_csv = dir.path().join("body_hull.csv");
+        if label == "positions only" {
+            write_positions_only(&body_csv, &series);
+        } else {
+            body::write(&body_csv, &series).unwrap();
+        }
+        let out = dir.path().join("motion.csv");
+        let run = Command::new(env!("CARGO_BIN_EXE_motion"))
+            .args([body_csv.as_os_str(), "--wave".as_ref(), wave.as_os_str()])
+            .args(["--cut-time", "1.0", "--point", &format!("bow:{ahead}")])
+            .args([
+                "--calm".as_ref(),
+                calm_csv.as_os_str(),
+                "-o".as_ref(),
+                out.as_os_str(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{label}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let q = Quantities::read(&out).unwrap();
+        let v = |k: &str| {
+            q.f64(k)
+                .unwrap()
+                .unwrap_or_else(|| panic!("{label}: no {k}"))
+        };
+        let rel = |got: f64, want: f64| ((got - want) / want).abs();
+        let cg = v("accel_cg_amplitude_m_s2");
+        assert!(
+            rel(cg, w * w * a) < tol,
+            "{label}: CG {cg} against {}",
+            w * w * a
+        );
+        assert!((v("accel_cg_amplitude_g") - cg / 9.80665).abs() < 1e-12);
+        let b = v("accel_bow_amplitude_m_s2");
+        assert!(rel(b, bow) < tol + 1e-3, "{label}: bow {b} against {bow}");
+        // A sinusoid's peaks are its amplitude (about the mean), one a period.
+        assert!(
+            rel(v("accel_cg_a110_m_s2"), w * w * a) < 5.0 * tol,
+            "{label}"
+        );
+        let periods = v("periods_used");
+        assert!((v("accel_cg_peaks") - periods).abs() <= 1.0, "{label}");
+        // The lags behind the wave's crest at the CG: 0.6 rad and -1.1 rad.
+        if label != "positions only" {
+            assert!((v("x_cg_m") - 2.1).abs() < 1e-12);
+            assert!(
+                (v("heave_phase_to_wave_deg") - 0.6f64.to_degrees()).abs() < 0.05,
+                "{label}"
+            );
+            assert!(
+                (v("pitch_phase_to_wave_deg") + 1.1f64.to_degrees()).abs() < 0.05,
+                "{label}"
+            );
+            // Resistance: the mean over whole periods, 31 N; calm 27.5 N (its jitter averages
+            // out over the last half to 1e-3 N): R_AW 3.5 N, and its coefficient by hand.
+            assert!((v("resistance_n") - 31.0).abs() < 1e-3, "{label}");
+            assert!((v("resistance_calm_n") - 27.5).abs() < 2e-2, "{label}");
+            let raw = v("added_resistance_n");
+            assert!((raw - 3.5).abs() < 2e-2, "{label}: {raw}");
+            let want = raw / (1000.0 * 9.81 * (0.5f64 * 0.0489).powi(2) * 0.435 * 0.435 / 1.44);
+            assert!((v("added_resistance_coefficient") - want).abs() < 1e-9 * want.abs());
+        }
+    }
+}
+
+/// |A e^{-i a} + B e^{-i b}|.
+fn num_complex_abs(a: f64, pa: f64, b: f64, pb: f64) -> f64 {
+    let (re, im) = (a * pa.cos() + b * pb.cos(), a * pa.sin() + b * pb.sin());
+    re.hypot(im)
+}
+
+/// A series from another program: time, z, pitch only.
+fn write_positions_only(path: &Path, s: &[BodySample]) {
+    let mut text = String::from("time_s,z_m,pitch_rad\n");
+    for b in s {
+        text.push_str(&format!("{},{},{}\n", b.time, b.position[2], b.rotation[1]));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// Impacts on a sinusoid: the highest tenth of the peaks and the highest, as constructed.
+#[test]
+fn the_highest_tenth_of_impact_peaks_is_their_mean() {
+    let w = 2.0 * PI * F;
+    let period = 1.0 / F;
+    let n_periods = 20;
+    let t: Vec<f64> = (0..(n_periods as f64 * period / 0.001) as usize)
+        .map(|i| i as f64 * 0.001)
+        .collect();
+    // A slam of height 0.5 k m/s^2 in period k, a 2 ms spike at the sinusoid's crest.
+    let a: Vec<f64> = t
+        .iter()
+        .map(|&t| {
+            let k = (t / period).floor();
+            let phase = t - k * period;
+            let slam = if (phase - 0.5 * period).abs() < 0.001 {
+                0.5 * k
+            } else {
+                0.0
+            };
+            -3.0 * (w * t).cos() + slam
+        })
+        .collect();
+    let s = motion::loads::accel_stats(&t, &a, w);
+    // Cycles between up-crossings (at a quarter period): 19 whole ones, the crests of periods
+    // 0 .. 18; period 19's is cut by the end.
+    assert_eq!(s.peaks, n_periods - 1);
+    let top = 0.5 * (n_periods - 2) as f64;
+    assert!((s.peak - (3.0 + top)).abs() < 1e-3, "{}", s.peak);
+    // The highest tenth of 19 peaks: the 2 highest, slams 9.0 and 8.5.
+    let want = 3.0 + 0.5 * (top + top - 0.5);
+    assert!((s.a110 - want).abs() < 1e-3, "{} against {want}", s.a110);
+}

@@ -24,8 +24,13 @@ use table::Amplitude;
 /// errors of STAR-CCM+ and of the paper's DualSPHysics (Table 4). Every case of Table 4 is listed;
 /// one without a result is shown as missing (empty cell, "—"), never as zero.
 ///
-/// Writes the CSV table (-o), and optionally a Markdown table (--md) and a PNG plot of RAO
-/// against lambda/L_WL (--plot). With --cost, adds each run's particles, steps, wall time and
+/// Beside them, what motion reports of the loads where its motion.csv has them: heave and
+/// pitch phases after the wave's crest at the CG, vertical accelerations at the CG and the bow
+/// (first harmonic, mean of the highest tenth of the peaks, in g), the resistance in waves and
+/// the added resistance with its coefficient (the experiment's are not in the paper).
+///
+/// Writes the CSV table (-o), and optionally a Markdown table (--md), a PNG plot of RAO
+/// against lambda/L_WL (--plot) and one of the loads (--plot-loads). With --cost, adds each run's particles, steps, wall time and
 /// particle-steps per second from its run.csv, so the table shows what accuracy costs in time.
 ///
 /// Example:
@@ -60,6 +65,10 @@ pub struct Args {
     /// Also draw RAO against lambda/L_WL as a PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Also draw the loads (accelerations at the CG and the bow, added resistance) against
+    /// lambda/L_WL as a PNG.
+    #[arg(long)]
+    pub plot_loads: Option<PathBuf>,
     /// Add each run's cost (particles, steps, wall time) from its run.csv.
     #[arg(long)]
     pub cost: bool,
@@ -140,6 +149,12 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(p) = &args.plot {
         flume_schema::atomic::write_path_atomic(p, |tmp| {
             plot::draw(tmp, &rows).map_err(anyhow::Error::msg)
+        })
+        .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.plot_loads {
+        flume_schema::atomic::write_path_atomic(p, |tmp| {
+            plot::draw_loads(tmp, &rows).map_err(anyhow::Error::msg)
         })
         .with_context(|| format!("writing {}", p.display()))?;
     }

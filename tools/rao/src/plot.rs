@@ -175,16 +175,35 @@ pub fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
         .draw()
 }
 
-/// Draws both panels into a PNG; cases without a result are listed under the plot.
-pub fn draw(path: &Path, rows: &[Row]) -> Result<(), String> {
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// A PNG of two panels side by side over a line of notes: `fill` draws into the left and right
+/// panels and returns the note.
+fn two_panels(
+    path: &Path,
+    fill: impl FnOnce(&Area, &Area) -> Result<String, String>,
+) -> Result<(), String> {
     register_font();
     let root = BitMapBackend::new(path, (1300, 560)).into_drawing_area();
     let e = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
     root.fill(&WHITE).map_err(e)?;
     let (main, foot) = root.split_vertically(525);
     let (left, right) = main.split_horizontally(650);
-    panel(&left, rows, true)?;
-    panel(&right, rows, false)?;
+    let note = fill(&left, &right)?;
+    foot.draw(&Text::new(note, (15, 8), (FAMILY, 14).into_font()))
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Draws both panels into a PNG; cases without a result are listed under the plot.
+pub fn draw(path: &Path, rows: &[Row]) -> Result<(), String> {
+    two_panels(path, |left, right| rao_panels(left, right, rows))
+}
+
+fn rao_panels(left: &Area, right: &Area, rows: &[Row]) -> Result<String, String> {
+    panel(left, rows, true)?;
+    panel(right, rows, false)?;
     let missing: Vec<&str> = rows
         .iter()
         .filter(|r| r.heave_rao().is_none() && r.pitch_rao().is_none())
@@ -199,8 +218,98 @@ pub fn draw(path: &Path, rows: &[Row]) -> Result<(), String> {
             missing.join(", ")
         )
     };
-    foot.draw(&Text::new(note, (15, 8), (FAMILY, 14).into_font()))
+    Ok(note)
+}
+
+/// A named series of (lambda / L_WL, value) points, its colour, and whether filled.
+type Points<'a> = (&'a str, Vec<(f64, f64)>, RGBColor, bool);
+
+/// One panel of the loads' plot.
+fn loads_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    ylabel: &str,
+    series: &[Points],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let values = || series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+    let ymax = values().fold(0.0, f64::max);
+    let ymin = values().fold(0.0, f64::min);
+    let pad = 0.15 * (ymax - ymin).max(0.1);
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.8f64..4.0f64, (ymin - pad)..(ymax + pad))
         .map_err(e)?;
-    root.present().map_err(e)?;
+    axes(&mut chart, "λ / L_WL", ylabel).map_err(e)?;
+    for (name, pts, color, filled) in series {
+        let (c, f) = (*color, *filled);
+        let style = move || if f { c.filled() } else { c.stroke_width(2) };
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 6, style())))
+            .map_err(e)?
+            .label(*name)
+            .legend(move |(x, y)| Circle::new((x, y), 5, style()));
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 13).map_err(e)?;
     Ok(())
+}
+
+/// The loads against lambda / L_WL: vertical accelerations at the CG and the bow (first
+/// harmonic, filled; mean of the highest tenth of the peaks, open) and the added resistance's
+/// coefficient. The experiment's are not in the paper, so only this project's are drawn.
+pub fn draw_loads(path: &Path, rows: &[Row]) -> Result<(), String> {
+    two_panels(path, |left, right| loads_panels(left, right, rows))
+}
+
+fn loads_panels(left: &Area, right: &Area, rows: &[Row]) -> Result<String, String> {
+    let of = |f: fn(&Row) -> Option<f64>| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| Some((r.lambda_over_lwl?, f(r)?)))
+            .collect()
+    };
+    let (blue, red) = (RGBColor(30, 90, 200), RGBColor(200, 40, 40));
+    loads_panel(
+        left,
+        "Vertical acceleration",
+        "acceleration [g]",
+        &[
+            ("CG, first harmonic", of(|r| r.loads.accel_cg_g), blue, true),
+            (
+                "CG, highest 1/10",
+                of(|r| r.loads.accel_cg_a110_g),
+                blue,
+                false,
+            ),
+            (
+                "bow, first harmonic",
+                of(|r| r.loads.accel_bow_g),
+                red,
+                true,
+            ),
+            (
+                "bow, highest 1/10",
+                of(|r| r.loads.accel_bow_a110_g),
+                red,
+                false,
+            ),
+        ],
+    )?;
+    loads_panel(
+        right,
+        "Added resistance",
+        "R_AW / (ρ g (H/2)² B² / L)",
+        &[(
+            "this project",
+            of(|r| r.loads.added_resistance_coefficient),
+            RGBColor(20, 140, 60),
+            true,
+        )],
+    )?;
+    Ok("This project's runs only: the paper gives no accelerations or added resistance".into())
 }

@@ -42,6 +42,69 @@ pub struct Cost {
     pub particle_steps_per_s: Option<f64>,
 }
 
+/// What motion reports beside the amplitudes (motion's loads.rs): phases against the wave
+/// crest at the CG, vertical accelerations (g), the resistance in waves and the added
+/// resistance; None where motion.csv has none (an older one, a series without forces).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Loads {
+    pub heave_phase_deg: Option<f64>,
+    pub pitch_phase_deg: Option<f64>,
+    pub accel_cg_g: Option<f64>,
+    pub accel_cg_a110_g: Option<f64>,
+    pub accel_bow_g: Option<f64>,
+    pub accel_bow_a110_g: Option<f64>,
+    pub resistance_n: Option<f64>,
+    pub added_resistance_n: Option<f64>,
+    pub added_resistance_coefficient: Option<f64>,
+}
+
+impl Loads {
+    /// The motion.csv quantity of each field, in the order of the table's columns.
+    pub const QUANTITIES: [&'static str; 9] = [
+        "heave_phase_to_wave_deg",
+        "pitch_phase_to_wave_deg",
+        "accel_cg_amplitude_g",
+        "accel_cg_a110_g",
+        "accel_bow_amplitude_g",
+        "accel_bow_a110_g",
+        "resistance_n",
+        "added_resistance_n",
+        "added_resistance_coefficient",
+    ];
+
+    pub fn values(&self) -> [Option<f64>; 9] {
+        [
+            self.heave_phase_deg,
+            self.pitch_phase_deg,
+            self.accel_cg_g,
+            self.accel_cg_a110_g,
+            self.accel_bow_g,
+            self.accel_bow_a110_g,
+            self.resistance_n,
+            self.added_resistance_n,
+            self.added_resistance_coefficient,
+        ]
+    }
+
+    fn read(q: &Quantities) -> Result<Loads> {
+        let mut v = [None; 9];
+        for (slot, name) in v.iter_mut().zip(Loads::QUANTITIES) {
+            *slot = q.f64(name)?;
+        }
+        Ok(Loads {
+            heave_phase_deg: v[0],
+            pitch_phase_deg: v[1],
+            accel_cg_g: v[2],
+            accel_cg_a110_g: v[3],
+            accel_bow_g: v[4],
+            accel_bow_a110_g: v[5],
+            resistance_n: v[6],
+            added_resistance_n: v[7],
+            added_resistance_coefficient: v[8],
+        })
+    }
+}
+
 /// One case of the table; None is "no result yet", never zero.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Row {
@@ -55,6 +118,7 @@ pub struct Row {
     pub pitch_amplitude: Option<f64>,
     pub paper: Option<RaoRow>,
     pub cost: Option<Cost>,
+    pub loads: Loads,
 }
 
 impl Row {
@@ -131,6 +195,7 @@ pub fn read_run(dir: &Path, amplitude: Amplitude, cost: bool) -> Result<Row> {
         let (h, p) = amplitude.suffix();
         row.heave_amplitude = q.f64(h)?;
         row.pitch_amplitude = q.f64(p)?;
+        row.loads = Loads::read(&q)?;
     }
     let run_path = dir.join("run.csv");
     if cost && run_path.exists() {
@@ -206,6 +271,7 @@ pub fn csv_header(cost: bool) -> Vec<&'static str> {
         "star_pitch_err_pct",
         "paper_sph_pitch_err_pct",
     ];
+    h.extend(Loads::QUANTITIES);
     if cost {
         h.extend(["particles", "steps", "wall_time_s", "particle_steps_per_s"]);
     }
@@ -235,6 +301,7 @@ pub fn csv_cells(r: &Row, amplitude: Amplitude, cost: bool) -> Vec<String> {
         err_cell(p.map(|p| p.star_pitch_err)),
         err_cell(p.map(|p| p.sph_pitch_err)),
     ];
+    c.extend(r.loads.values().map(cell));
     if cost {
         let k = r.cost.unwrap_or_default();
         c.extend([k.particles, k.steps, k.wall_time_s, k.particle_steps_per_s].map(cell));
@@ -305,6 +372,33 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
             ]);
         }
         s += &format!("| {} |\n", c.join(" | "));
+    }
+    s += "\nPhases of heave and pitch after the wave's crest at the CG (the linear theory's wave \
+          there); vertical accelerations (gravity excluded) at the CG and the bow, first \
+          harmonic and the mean of the highest tenth of the peaks; the resistance in waves and \
+          the added resistance over calm water, C_AW = R_AW / (rho g (H/2)^2 B^2 / L). The \
+          experiment's are not in the paper.\n\n";
+    let head = [
+        "case",
+        "heave lag [deg]",
+        "pitch lag [deg]",
+        "a CG [g]",
+        "a CG 1/10 [g]",
+        "a bow [g]",
+        "a bow 1/10 [g]",
+        "R [N]",
+        "R_AW [N]",
+        "C_AW",
+    ];
+    s += &format!("| {} |\n", head.join(" | "));
+    s += &format!("|{}\n", " --- |".repeat(head.len()));
+    for r in rows {
+        let v = r.loads.values();
+        let digits = [1, 1, 3, 3, 3, 3, 2, 2, 3];
+        let cells: Vec<String> = std::iter::once(r.case.clone())
+            .chain(v.iter().zip(digits).map(|(v, d)| fmt(*v, d)))
+            .collect();
+        s += &format!("| {} |\n", cells.join(" | "));
     }
     s
 }

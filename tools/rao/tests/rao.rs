@@ -30,6 +30,19 @@ fn run_folder(root: &Path, n: u32, e_h: f64, e_p: f64, cost: bool) {
         ("pitch_amplitude_rad", format!("{pitch}")),
         ("heave_half_peak_to_trough_m", format!("{}", 1.1 * heave)),
         ("pitch_half_peak_to_trough_rad", format!("{}", 1.1 * pitch)),
+        // The loads as motion writes them (motion's loads.rs), made up per case.
+        ("heave_phase_to_wave_deg", format!("{}", -20.0 * n as f64)),
+        ("pitch_phase_to_wave_deg", format!("{}", 10.0 * n as f64)),
+        ("accel_cg_amplitude_g", format!("{}", 0.1 * n as f64)),
+        ("accel_cg_a110_g", format!("{}", 0.15 * n as f64)),
+        ("accel_bow_amplitude_g", format!("{}", 0.2 * n as f64)),
+        ("accel_bow_a110_g", format!("{}", 0.35 * n as f64)),
+        ("resistance_n", format!("{}", 30.0 + n as f64)),
+        ("added_resistance_n", format!("{}", n as f64)),
+        (
+            "added_resistance_coefficient",
+            format!("{}", 0.5 * n as f64),
+        ),
     ];
     let mut buf = Vec::new();
     Quantities::write(&rows, &mut buf).unwrap();
@@ -54,7 +67,17 @@ fn rao_errors_missing_cases_markdown_and_plot() {
     let png = root.path().join("rao.png");
     let status = Command::new(env!("CARGO_BIN_EXE_rao"))
         .args([
-            "case1", "case2", "case4", "-o", "rao.csv", "--md", "rao.md", "--plot", "rao.png",
+            "case1",
+            "case2",
+            "case4",
+            "-o",
+            "rao.csv",
+            "--md",
+            "rao.md",
+            "--plot",
+            "rao.png",
+            "--plot-loads",
+            "loads.png",
             "--cost",
         ])
         .current_dir(root.path())
@@ -96,13 +119,34 @@ fn rao_errors_missing_cases_markdown_and_plot() {
     assert!(text.contains("| case3 |") && text.contains("—"), "{text}");
     assert!(text.contains("| 5.0 |") || text.contains("| 5.0"), "{text}");
 
-    let bytes = std::fs::read(&png).unwrap();
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-    assert!(
-        bytes.len() > 20_000,
-        "a drawn plot, not an empty canvas ({} bytes)",
-        bytes.len()
+    // The loads: motion's quantities carried over, missing where there is no result.
+    let lag = t.str_column("heave_phase_to_wave_deg").unwrap();
+    assert_eq!(
+        (lag[0].as_str(), lag[1].as_str(), lag[3].as_str()),
+        ("-20", "", "-80")
     );
+    assert_eq!(t.str_column("accel_bow_a110_g").unwrap()[3], "1.4");
+    assert_eq!(
+        t.str_column("added_resistance_coefficient").unwrap()[0],
+        "0.5"
+    );
+    assert!(
+        text.contains(
+            "| case4 | -80.0 | 40.0 | 0.400 | 0.600 | 0.800 | 1.400 | 34.00 | 4.00 | 2.000 |"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("not in the paper"), "{text}");
+
+    for p in [png, root.path().join("loads.png")] {
+        let bytes = std::fs::read(&p).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        assert!(
+            bytes.len() > 20_000,
+            "a drawn plot, not an empty canvas ({} bytes)",
+            bytes.len()
+        );
+    }
 }
 
 #[test]
