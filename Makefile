@@ -15,10 +15,19 @@
 #   make fuzz                      every file reader fed mutated files (minutes)
 #   make flume-check               the hull's near field without the hull: wave and current at the CG (hours)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
-#   make RUN="srun -c 16" -j 5 rao-all                   dispatch each stage through a scheduler
+#   make PORTABLE=1 RUN="srun -c 16" -j 5 rao-all        a cluster: a portable build, each stage through a scheduler
+#   make portable-check            the portable build gives this machine's build's bits (minutes)
 #
 # Stages: gencase -> particles.bin; wavegen -> wave.csv, inlet.bin; sph -> run.csv, gauges.csv, body_<name>.csv;
 # motion -> motion.csv; rao -> rao.csv. See README.md and docs/formats.md.
+#
+# A run folder (the mission's: $(RUNS)/<res>/dp<dp>/<case>/), what to open first:
+#   run.csv          did it complete (status), how long, how fast; cost.png where the time went
+#   motion.png       heave and pitch against time: the transient cut, the window, the fit
+#   snapshots/run.pvd  the whole run in ParaView as one time series (beside gauges.vtk)
+#   body_hull.csv    the hull's motion and the fluid's force on it; gauges.csv the gauges
+#   motion.csv       amplitudes, phases, accelerations, resistance; rao.md the table
+#   checkpoint.bin   where a stopped run goes on from (make resumes it)
 
 CARGO ?= cargo
 # Job launcher prefix for the heavy stages (e.g. RUN="srun -c 16" or RUN="sbatch --wait ...").
@@ -32,16 +41,30 @@ RUNS ?= runs
 CASES ?= cases
 SEAKEEPING := case1 case2 case3 case4 case5
 
+# PORTABLE=1 builds for a documented x86-64 level, PORTABLE_CPU (x86-64-v3: AVX2, FMA, BMI2;
+# every x86 server since about 2013-2015), into target/portable, instead of this machine's own CPU
+# (.cargo/config.toml): a binary built for -C target-cpu=native stops with SIGILL on a node older
+# than the machine that built it, as on a cluster whose login node builds. Rust fuses no FMA
+# unasked and the pair loop's lanes do not mix, so both builds give the same bits
+# (make portable-check); x86-64-v2 for nodes older still, at about half the pair loop's speed.
+PORTABLE ?=
+PORTABLE_CPU ?= x86-64-v3
+ifeq ($(PORTABLE),1)
+export RUSTFLAGS := -C target-cpu=$(PORTABLE_CPU)
+export CARGO_TARGET_DIR := target/portable
+BIN := target/portable/release
+else
 BIN := target/release
+endif
 OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test dambreak plan sweep lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
 help:
-	@sed -n '2,18p' Makefile
+	@sed -n '3,/^$$/p' Makefile | sed 's/^# \{0,1\}//'
 
 build:
 	$(CARGO) build --release --workspace
@@ -70,7 +93,8 @@ $(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*)
 # C2s bow at 0.9 L_WL from the transom, (0.9 - 0.394) L_WL ahead of the CG.
 MOTION_POINTS ?= --point bow:0.7286
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
-	$(BIN)/motion $(@D)/body_hull.csv --case $(CASES)/$*.toml -o $@ $(MOTION_POINTS) $(MOTION_ARGS)
+	$(BIN)/motion $(@D)/body_hull.csv --case $(CASES)/$*.toml -o $@ --plot $(@D)/motion.png $(MOTION_POINTS) $(MOTION_ARGS)
+	$(BIN)/rao cost $(@D)
 
 # Dam-break surge front against Martin and Moyce (1952).
 $(RUNS)/%/front.csv $(RUNS)/%/front.png: $(RUNS)/%/run.csv | build
@@ -262,6 +286,19 @@ run: build
 
 # The solver's first validation: the 2D dam break's surge front.
 dambreak: $(RUNS)/dambreak2d/front.png
+
+# The portable build against this machine's: the 2D dam break's first 400 steps by each, their
+# snapshots and gauges compared byte for byte.
+portable-check: build
+	$(MAKE) --no-print-directory PORTABLE=1 build
+	@d=$(RUNS)/portable_check; rm -rf $$d; mkdir -p $$d/native $$d/portable && \
+	  target/release/gencase cases/dambreak2d.toml -o $$d/native --no-vtk >/dev/null 2>&1 && \
+	  cp $$d/native/particles.bin $$d/portable/ && \
+	  target/release/sph cases/dambreak2d.toml -o $$d/native --max-steps 400 --quiet && \
+	  target/portable/release/sph cases/dambreak2d.toml -o $$d/portable --max-steps 400 --quiet && \
+	  for f in gauges.csv $$(cd $$d/native && ls snapshots/*.bin); do \
+	    cmp $$d/native/$$f $$d/portable/$$f || { echo "portable-check: $$f differs"; exit 1; }; done && \
+	  echo "portable-check: $(PORTABLE_CPU) and native give the same bits ($$(ls $$d/native/snapshots/*.bin | wc -l) snapshots, gauges.csv)"
 
 # Regenerate the default hull (a test checks the shipped STL is what the code makes).
 hull: build

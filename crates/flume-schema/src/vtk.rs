@@ -52,13 +52,27 @@ pub fn write(set: &ParticleSet, extra: &[(&str, &[f32])], w: &mut dyn Write) -> 
     f32s(w, set.velocity.iter().flat_map(|p| p.iter().copied()))
 }
 
-/// Line segments as a legacy ASCII VTK polydata with an integer `kind` per segment (a mesh's
-/// open and non-manifold edges, `gencase --defects`).
+/// A mesh's open and non-manifold edges (`gencase --defects`) as [`write_lines`].
 pub fn write_segments(segments: &[([f64; 3], [f64; 3], u8)], w: &mut dyn Write) -> io::Result<()> {
+    write_lines(
+        "mesh defects: kind 1 open edge, 2 non-manifold edge",
+        segments,
+        w,
+    )
+}
+
+/// Line segments as a legacy ASCII VTK polydata with an integer `kind` per segment, under a
+/// one-line `title` that says what the kinds mean.
+pub fn write_lines(
+    title: &str,
+    segments: &[([f64; 3], [f64; 3], u8)],
+    w: &mut dyn Write,
+) -> io::Result<()> {
     let n = segments.len();
     writeln!(
         w,
-        "# vtk DataFile Version 3.0\nmesh defects: kind 1 open edge, 2 non-manifold edge\nASCII\nDATASET POLYDATA"
+        "# vtk DataFile Version 3.0\n{}\nASCII\nDATASET POLYDATA",
+        title.replace('\n', " ")
     )?;
     writeln!(w, "POINTS {} double", 2 * n)?;
     for (a, b, _) in segments {
@@ -73,4 +87,20 @@ pub fn write_segments(segments: &[([f64; 3], [f64; 3], u8)], w: &mut dyn Write) 
         writeln!(w, "{k}")?;
     }
     Ok(())
+}
+
+/// A ParaView collection (`.pvd`): each (time, file) a step of one time series, the file's
+/// path relative to the collection's folder.
+pub fn write_collection(entries: &[(f64, String)], w: &mut dyn Write) -> io::Result<()> {
+    writeln!(
+        w,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>"
+    )?;
+    for (t, file) in entries {
+        writeln!(
+            w,
+            "    <DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{file}\"/>"
+        )?;
+    }
+    writeln!(w, "  </Collection>\n</VTKFile>")
 }

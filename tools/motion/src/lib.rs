@@ -3,6 +3,7 @@
 pub mod analysis;
 pub mod decay;
 pub mod loads;
+pub mod plot;
 
 use analysis::{Analysis, Stats, Transient};
 use anyhow::{Context, Result, bail};
@@ -69,6 +70,10 @@ pub struct Args {
     /// water of its own series, over the second half before the start.
     #[arg(long)]
     pub calm: Option<PathBuf>,
+    /// Also draw heave and pitch against time as a PNG: the cut transient shaded, the window
+    /// marked, the fit over it.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Beam B [m] of the added resistance's coefficient R_AW / (rho g (H/2)^2 B^2 / L);
     /// default Table 1's.
     #[arg(long)]
@@ -385,6 +390,14 @@ pub fn run(args: &Args) -> Result<()> {
         .map(|(k, v)| (k.to_string(), v))
         .collect();
     rows.extend(loads_rows(args, &enc, &series, &extra, &a)?);
+    if let Some(p) = &args.plot {
+        let rest = args.z_rest.unwrap_or(series.z[0]);
+        let heave: Vec<f64> = series.z.iter().map(|z| z - rest).collect();
+        flume_schema::atomic::write_path_atomic(p, |tmp| {
+            plot::draw(tmp, &series.time, &heave, &series.pitch, &a).map_err(anyhow::Error::msg)
+        })
+        .with_context(|| format!("writing {}", p.display()))?;
+    }
     let rows: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     if args.output.as_os_str() == "-" {
         let mut out = std::io::stdout().lock();

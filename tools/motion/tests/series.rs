@@ -277,8 +277,11 @@ fn a_wave_that_starts_late_is_measured_from_its_full_height() {
     .unwrap();
     for cut in [None, Some("1")] {
         let out = dir.path().join("motion.csv");
+        let png = dir.path().join("motion.png");
         let mut args = vec![
             body_csv.as_os_str(),
+            "--plot".as_ref(),
+            png.as_os_str(),
             "--case".as_ref(),
             case.as_os_str(),
             "-o".as_ref(),
@@ -297,6 +300,13 @@ fn a_wave_that_starts_late_is_measured_from_its_full_height() {
         let q = Quantities::read(&out).unwrap();
         let end = q.f64("transient_end_s").unwrap().unwrap();
         assert!(end >= start + ramp - 1e-9, "{cut:?}: cut at {end}");
+        // The picture of the cut and the fit, drawn with the bundled font.
+        let bytes = std::fs::read(&png).unwrap();
+        assert!(
+            bytes.starts_with(b"\x89PNG") && bytes.len() > 20_000,
+            "{}",
+            bytes.len()
+        );
         // The case's own encounter frequency (Table 2's case 4: 2.234 Hz to 3 digits).
         let f = q.f64("f_enc_hz").unwrap().unwrap();
         assert!((f - F).abs() < 1e-3, "{f}");

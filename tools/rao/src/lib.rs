@@ -1,5 +1,6 @@
 //! rao: heave and pitch RAO of one or many runs against the experiment (Table 4 of the paper).
 
+pub mod cost;
 pub mod decay;
 pub mod flume_check;
 pub mod front;
@@ -41,6 +42,7 @@ use table::Amplitude;
 ///   rao waves runs/flume2d_case3 --case cases/flume2d_case3.toml # the flume's wave against the given one
 ///   rao sweep runs/sweep/*/flume2d_case3 --plot sweep.png        # its error against wall time
 ///   rao mass runs/current60                                      # an open flume keeps its water
+///   rao cost runs/preview/dp0.05/case1                           # where its wall time went
 #[derive(Debug, clap::Parser)]
 #[command(
     version,
@@ -102,6 +104,8 @@ pub enum Command {
     /// The undisturbed near-field flume at the hull's CG against the wave and current it was
     /// given: flume_check.csv (make flume-check).
     FlumeCheck(flume_check::FlumeCheckArgs),
+    /// Where a run's wall time went, by part of the step, as a bar chart: cost.png.
+    Cost(cost::CostArgs),
     /// A planing hull's calm-water trim, wetted length and sinkage by Savitsky (1964), the
     /// reference of the calm-water run.
     Savitsky(savitsky::SavitskyArgs),
@@ -118,6 +122,7 @@ pub fn run(args: &Args) -> Result<()> {
         Some(Command::Stability(s)) => return stability::run(s),
         Some(Command::FlumeCheck(f)) => return flume_check::run(f),
         Some(Command::Savitsky(s)) => return savitsky::run(s),
+        Some(Command::Cost(c)) => return cost::run(c),
         None => {}
     }
     let mut runs = Vec::new();

@@ -4,22 +4,9 @@
 use crate::table::Row;
 use flume_schema::reference::ErrPct;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 use std::path::Path;
-use std::sync::Once;
 
-const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
-pub const FAMILY: &str = "sans-serif";
-
-/// Registers the bundled font once: plots never look for system fonts.
-pub fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        if plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_err() {
-            panic!("the bundled DejaVuSans.ttf is not a valid font");
-        }
-    });
-}
+pub use flume_plot::{FAMILY, axes, legend, register_font};
 
 /// RAO of another code from the experiment and its printed error; "<1.0" is drawn at the
 /// experiment (its error is below 1 %).
@@ -139,40 +126,6 @@ where
         .legend(|(x, y)| Circle::new((x, y), 5, RED.filled()));
     legend(&mut chart, SeriesLabelPosition::UpperLeft, 13).map_err(e)?;
     Ok(())
-}
-
-/// The grid and the axes' labels of a time-series chart, in the bundled font.
-pub fn axes<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    x: &str,
-    y: &str,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_mesh()
-        .x_desc(x)
-        .y_desc(y)
-        .label_style((FAMILY, 14))
-        .axis_desc_style((FAMILY, 15))
-        .draw()
-}
-
-/// The series' legend, boxed on a white ground at `pos`, in the bundled font.
-pub fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    pos: SeriesLabelPosition,
-    size: u32,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, size))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(pos)
-        .draw()
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;

@@ -73,6 +73,8 @@ pub struct GaugeWave {
 pub struct FlumeWaves {
     /// Each gauge's series over the window (time, eta), for the plot.
     pub series: Vec<Vec<(f64, f64)>>,
+    /// The given wave's linear theory at each gauge over the same samples.
+    pub theory: Vec<Vec<(f64, f64)>>,
     pub f_enc: f64,
     pub height: f64,
     pub lambda: f64,
@@ -258,6 +260,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     }
     let mut out = Vec::new();
     let mut series = Vec::new();
+    let mut theory_series = Vec::new();
     let mut window = (0.0, 0.0);
     let mut periods = 0;
     // The samples from the window's earliest start, the same for every gauge.
@@ -319,6 +322,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         let inside: Vec<usize> = (0..ts.len()).filter(|&i| ts[i] >= w0 - 1e-9).collect();
         let (tw, yw): (Vec<f64>, Vec<f64>) = inside.iter().map(|&i| (ts[i], ys[i])).unzip();
         series.push(tw.iter().copied().zip(yw.iter().copied()).collect());
+        theory_series.push(inside.iter().map(|&i| (ts[i], ys_theory[i])).collect());
         out.push(GaugeWave {
             name: g.name.clone(),
             x: g.x,
@@ -390,6 +394,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         currents,
         u0: case.current_u0(),
         series,
+        theory: theory_series,
         f_enc: wp.f_enc,
         height: wp.height,
         lambda,
@@ -456,7 +461,7 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
         .fold(h2, f64::max)
         * 1.2;
     let mut c = ChartBuilder::on(&right)
-        .caption("Elevation at the gauges over the window", (FAMILY, 17))
+        .caption("Elevation at the gauges over the window, beside the theory", (FAMILY, 17))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(65)
@@ -473,7 +478,19 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
                 g.from_inlet / w.lambda
             ))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
+        // The linear theory at the gauge, thin and dotted in the gauge's colour.
+        c.draw_series(
+            w.theory[k]
+                .iter()
+                .step_by(3)
+                .map(|&p| Circle::new(p, 1, color.filled())),
+        )
+        .map_err(e)?;
     }
+    c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(e)?
+        .label("dotted: the linear theory at each gauge")
+        .legend(|(x, y)| Circle::new((x + 10, y), 2, BLACK.filled()));
     legend(&mut c, SeriesLabelPosition::UpperRight, 12).map_err(e)?;
     root.present().map_err(e)?;
     Ok(())

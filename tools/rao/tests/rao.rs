@@ -521,3 +521,35 @@ fn a_sweep_of_a_seakeeping_case_gives_its_rao_errors_against_wall_time() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// rao cost: run.csv's parts of the step as bars, each named and with its share.
+#[test]
+fn a_runs_cost_is_drawn_by_part_of_the_step() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("run");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("run.csv"),
+        "case,particles,steps,wall_time_s,particle_steps_per_s,time_neighbour_list_s,share_neighbour_list,time_interactions_s,share_interactions,time_effect_gauges(4)_s,share_effect_gauges(4)\n\
+         case1,40000,10000,100,4e6,10,0.1,80,0.8,2.5,0.025\n",
+    )
+    .unwrap();
+    let out = rao(["cost".as_ref(), dir.as_os_str()]);
+    succeeded(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("interactions") && err.contains("80.0 %"),
+        "{err}"
+    );
+    assert!(
+        err.contains("effect gauges") && err.contains("2.5 %"),
+        "{err}"
+    );
+    let bytes = std::fs::read(dir.join("cost.png")).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000);
+    // Not a run log: refused, saying why.
+    std::fs::write(dir.join("run.csv"), "case,steps\ncase1,3\n").unwrap();
+    let out = rao(["cost".as_ref(), dir.as_os_str()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no time_<part>_s columns"));
+}

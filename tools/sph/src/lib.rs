@@ -39,7 +39,10 @@ use std::time::Instant;
 ///   run.csv        the run log: particles, steps, dt min/mean/max, wall time, particle-steps
 ///                  per second and the share of each part of the step;
 ///   gauges.csv     the case's gauges every output.gauge_interval;
-///   snap_NNNNN.bin/.vtk  snapshots every output.snapshot_interval (and on a blow-up);
+///   snapshots/     snap_NNNNN.bin/.vtk every output.snapshot_interval, times.csv (each
+///                  one's time) and run.pvd (open it in ParaView: the whole run as one time
+///                  series); a blow-up writes snap_blowup.bin/.vtk in DIR itself;
+///   gauges.vtk     where the gauges are, to open beside the snapshots;
 ///   checkpoint.bin every output.checkpoint_interval and on SIGINT/SIGTERM; --resume goes on
 ///                  from it and gives the same result as a run without the stop.
 /// Progress: a bar on a terminal; without one (a log file, a batch job) a line at every 2 % of
@@ -273,6 +276,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         );
     }
     // The case lists every effect it has, those the core runs and those in `effects`.
+    output::write_gauges_vtk(dir, &case)?;
     let names = case.effects();
     eprintln!(
         "sph: {}: {} particles, dp {} m, h {:.5} m, c0 {} m/s, {} threads; effects: {}",
@@ -341,7 +345,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         }
         if snapshot_due && solver.time + 1e-12 >= next_snap {
             let t = Instant::now();
-            output::write_snapshot(dir, &format!("snap_{snaps:05}"), &solver, out.vtk)
+            output::write_indexed_snapshot(dir, snaps, &solver, out.vtk)
                 .map_err(|e| kept(e, last_chk, solver.time))?;
             snaps += 1;
             next_snap = output::next_multiple(solver.time, out.snapshot_interval);

@@ -191,6 +191,80 @@ pub fn snapshot_set(s: &Solver) -> ParticleSet {
     out
 }
 
+/// The run folder's subfolder of snapshots: `snap_NNNNN.bin` and `.vtk`, `times.csv` (each
+/// snapshot's index and time) and `run.pvd` (the VTK files as one ParaView time series).
+pub const SNAPSHOTS: &str = "snapshots";
+
+/// Writes snapshot `index` into `dir/snapshots/` and lists it in `times.csv` and, with VTK, in
+/// `run.pvd`. Snapshot k forgets those listed from k on: a resumed run writes them again.
+pub fn write_indexed_snapshot(dir: &Path, index: u64, s: &Solver, vtk: bool) -> Result<()> {
+    let folder = dir.join(SNAPSHOTS);
+    std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
+    write_snapshot(&folder, &format!("snap_{index:05}"), s, vtk)?;
+    let times = folder.join("times.csv");
+    let mut rows: Vec<(u64, f64)> = Vec::new();
+    if times.exists() {
+        let t = flume_schema::csvio::Table::read(&times)?;
+        let (k, at) = (t.f64_column("index")?, t.f64_column("time_s")?);
+        rows.extend(k.iter().map(|&k| k as u64).zip(at));
+    }
+    rows.retain(|r| r.0 < index);
+    rows.push((index, s.time));
+    write_atomic(&times, |w| {
+        writeln!(w, "index,time_s")?;
+        for (k, t) in &rows {
+            writeln!(w, "{k},{t}")?;
+        }
+        Ok(())
+    })
+    .with_context(|| format!("writing {}", times.display()))?;
+    if vtk {
+        let entries: Vec<(f64, String)> = rows
+            .iter()
+            .map(|&(k, t)| (t, format!("snap_{k:05}.vtk")))
+            .collect();
+        let pvd = folder.join("run.pvd");
+        write_atomic(&pvd, |w| flume_schema::vtk::write_collection(&entries, w))
+            .with_context(|| format!("writing {}", pvd.display()))?;
+    }
+    Ok(())
+}
+
+/// `gauges.vtk`: where the case's gauges are, for ParaView beside the snapshots: an elevation
+/// gauge as the vertical line it samples through the domain, a point gauge (pressure,
+/// velocity, front) as a short vertical mark one dp tall at its point. Kind 1 elevation, 2
+/// pressure, 3 front, 4 velocity.
+pub fn write_gauges_vtk(dir: &Path, case: &flume_schema::Case) -> Result<()> {
+    use flume_schema::case::GaugeKind;
+    if case.gauge.is_empty() {
+        return Ok(());
+    }
+    let (z0, z1) = (case.domain.z[0], case.domain.z[1]);
+    let half = 0.5 * case.resolution.dp;
+    let lines: Vec<([f64; 3], [f64; 3], u8)> = case
+        .gauge
+        .iter()
+        .map(|g| {
+            let at = |z: f64| [g.x, g.y, z];
+            let z = g.z.unwrap_or(0.0);
+            match g.kind {
+                GaugeKind::Elevation => (at(z0), at(z1), 1),
+                GaugeKind::Pressure => (at(z - half), at(z + half), 2),
+                GaugeKind::Front => (at(z0), at(z0 + 2.0 * half), 3),
+                GaugeKind::Velocity => (at(z - half), at(z + half), 4),
+            }
+        })
+        .collect();
+    let names: Vec<&str> = case.gauge.iter().map(|g| g.name.as_str()).collect();
+    let title = format!(
+        "gauges {} (kind 1 elevation, 2 pressure, 3 front, 4 velocity)",
+        names.join(" ")
+    );
+    let path = dir.join("gauges.vtk");
+    write_atomic(&path, |w| flume_schema::vtk::write_lines(&title, &lines, w))
+        .with_context(|| format!("writing {}", path.display()))
+}
+
 /// Writes `snap_NNNNN.bin` and, if asked, `snap_NNNNN.vtk` (with pressure).
 pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<()> {
     let set = snapshot_set(s);

@@ -121,6 +121,59 @@ fn resume_is_bitwise_identical() {
     assert!(log.f64_column("share_interactions").unwrap()[0] > 0.0);
 }
 
+/// Snapshots in their own folder, listed with their times in times.csv and as one ParaView
+/// time series in run.pvd; a resumed run lists the same; the gauges' positions in gauges.vtk.
+#[test]
+fn snapshots_are_one_paraview_series_across_a_resume() {
+    let root = tempfile::tempdir().unwrap();
+    let (case, a) = folder(root.path(), "a");
+    let (_, b) = folder(root.path(), "b");
+    let text = CASE.replace(
+        "gauge_interval = 0.005",
+        "gauge_interval = 0.005\nsnapshot_interval = 0.002",
+    );
+    std::fs::write(&case, text).unwrap();
+    ok(sph(&case, &a, &["--max-steps", "120"]));
+    ok(sph(&case, &b, &["--max-steps", "55"]));
+    ok(sph(&case, &b, &["--max-steps", "120", "--resume"]));
+    let (sa, sb) = (a.join("snapshots"), b.join("snapshots"));
+    for f in ["times.csv", "run.pvd"] {
+        assert_eq!(
+            std::fs::read_to_string(sa.join(f)).unwrap(),
+            std::fs::read_to_string(sb.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let t = flume_schema::csvio::Table::read(&sa.join("times.csv")).unwrap();
+    let times = t.f64_column("time_s").unwrap();
+    let ca = Checkpoint::read(&a.join("checkpoint.bin")).unwrap();
+    assert_eq!(times.len() as u64, ca.snapshots, "one row a snapshot");
+    assert!(times.len() >= 4 && times[0] == 0.0, "{times:?}");
+    for w in times.windows(2) {
+        assert!(w[1] - w[0] > 0.002 - 1e-4, "{times:?}");
+    }
+    let pvd = std::fs::read_to_string(sa.join("run.pvd")).unwrap();
+    for (k, t) in times.iter().enumerate() {
+        let file = format!("snap_{k:05}.vtk");
+        assert!(
+            pvd.contains(&format!(
+                "timestep=\"{t}\" group=\"\" part=\"0\" file=\"{file}\""
+            )),
+            "{pvd}"
+        );
+        assert!(sa.join(&file).exists() && sa.join(format!("snap_{k:05}.bin")).exists());
+    }
+    assert!(
+        !a.join("snap_00000.bin").exists(),
+        "no snapshot beside the run's files"
+    );
+    let g = std::fs::read_to_string(a.join("gauges.vtk")).unwrap();
+    assert!(
+        g.contains("gauges front (kind 1 elevation") && g.contains("LINES 1 3"),
+        "{g}"
+    );
+}
+
 #[test]
 fn blow_up_stops_with_a_message_a_snapshot_and_exit_code_3() {
     let root = tempfile::tempdir().unwrap();
