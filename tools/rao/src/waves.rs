@@ -461,7 +461,10 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
         .fold(h2, f64::max)
         * 1.2;
     let mut c = ChartBuilder::on(&right)
-        .caption("Elevation at the gauges over the window, beside the theory", (FAMILY, 17))
+        .caption(
+            "Elevation at the gauges over the window, beside the theory",
+            (FAMILY, 17),
+        )
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(65)

@@ -41,7 +41,8 @@ use std::time::Instant;
 ///   gauges.csv     the case's gauges every output.gauge_interval;
 ///   snapshots/     snap_NNNNN.bin/.vtk every output.snapshot_interval, times.csv (each
 ///                  one's time) and run.pvd (open it in ParaView: the whole run as one time
-///                  series); a blow-up writes snap_blowup.bin/.vtk in DIR itself;
+///                  series); with bodies, bodies_NNNNN.vtk and bodies.pvd (each body's
+///                  axes from its CG); a blow-up writes snap_blowup.bin/.vtk in DIR itself;
 ///   gauges.vtk     where the gauges are, to open beside the snapshots;
 ///   checkpoint.bin every output.checkpoint_interval and on SIGINT/SIGTERM; --resume goes on
 ///                  from it and gives the same result as a run without the stop.
@@ -345,7 +346,8 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         }
         if snapshot_due && solver.time + 1e-12 >= next_snap {
             let t = Instant::now();
-            output::write_indexed_snapshot(dir, snaps, &solver, out.vtk)
+            let markers: Vec<_> = effects.iter().flat_map(|e| e.markers()).collect();
+            output::write_indexed_snapshot(dir, snaps, &solver, out.vtk, &markers)
                 .map_err(|e| kept(e, last_chk, solver.time))?;
             snaps += 1;
             next_snap = output::next_multiple(solver.time, out.snapshot_interval);

@@ -73,14 +73,7 @@ impl Fingerprint {
                 self.calm, run.calm
             ));
         }
-        if self.particles != run.particles {
-            d.push(
-                "the particle file differs from the one the checkpoint's run started from".into(),
-            );
-        }
-        if self.layout != run.layout {
-            d.push("the particle state has another layout".into());
-        }
+        d.extend(self.start_differences(run));
         let eps = 1e-9 * t.abs().max(1.0);
         if t > self.wave_start + eps {
             d.push(format!(
@@ -110,9 +103,17 @@ impl Fingerprint {
                 self.case, run.case
             ));
         }
+        d.extend(self.start_differences(run));
+        d
+    }
+
+    /// What differs in what both a resume and a calm-water start need the same: the particles
+    /// the run started from and the state's layout.
+    fn start_differences(&self, run: &Fingerprint) -> Vec<String> {
+        let mut d = Vec::new();
         if self.particles != run.particles {
             d.push(format!(
-                "the particle file differs from the one the run started from (fingerprint {:016x}, now {:016x})",
+                "the particle file differs from the one the checkpoint's run started from (fingerprint {:016x}, now {:016x})",
                 self.particles, run.particles
             ));
         }
@@ -197,7 +198,13 @@ pub const SNAPSHOTS: &str = "snapshots";
 
 /// Writes snapshot `index` into `dir/snapshots/` and lists it in `times.csv` and, with VTK, in
 /// `run.pvd`. Snapshot k forgets those listed from k on: a resumed run writes them again.
-pub fn write_indexed_snapshot(dir: &Path, index: u64, s: &Solver, vtk: bool) -> Result<()> {
+pub fn write_indexed_snapshot(
+    dir: &Path,
+    index: u64,
+    s: &Solver,
+    vtk: bool,
+    markers: &[crate::effects::Marker],
+) -> Result<()> {
     let folder = dir.join(SNAPSHOTS);
     std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
     write_snapshot(&folder, &format!("snap_{index:05}"), s, vtk)?;
@@ -226,6 +233,27 @@ pub fn write_indexed_snapshot(dir: &Path, index: u64, s: &Solver, vtk: bool) -> 
         let pvd = folder.join("run.pvd");
         write_atomic(&pvd, |w| flume_schema::vtk::write_collection(&entries, w))
             .with_context(|| format!("writing {}", pvd.display()))?;
+        if !markers.is_empty() {
+            // The bodies' axes at the same times, a second series to open beside the first.
+            let lines: Vec<_> = markers.iter().map(|m| (m.from, m.to, m.kind)).collect();
+            let mut names: Vec<&str> = markers.iter().map(|m| m.name.as_str()).collect();
+            names.dedup();
+            let title = format!(
+                "bodies {} at t = {} s: axes from the CG, kind 1 x, 2 y, 3 z",
+                names.join(" "),
+                s.time
+            );
+            let path = folder.join(format!("bodies_{index:05}.vtk"));
+            write_atomic(&path, |w| flume_schema::vtk::write_lines(&title, &lines, w))
+                .with_context(|| format!("writing {}", path.display()))?;
+            let entries: Vec<(f64, String)> = rows
+                .iter()
+                .map(|&(k, t)| (t, format!("bodies_{k:05}.vtk")))
+                .collect();
+            let pvd = folder.join("bodies.pvd");
+            write_atomic(&pvd, |w| flume_schema::vtk::write_collection(&entries, w))
+                .with_context(|| format!("writing {}", pvd.display()))?;
+        }
     }
     Ok(())
 }

@@ -354,7 +354,7 @@ fn a_floating_body_writes_its_series_and_resumes_bitwise() {
     let stl = common::box_stl(root.path(), [-0.1, -0.1, -0.05], [0.1, 0.1, 0.05]);
     let text = "version = 1\nname = \"float\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.0\n\
                 [fluid]\nc0 = 20.0\n[domain]\nx = [-0.4, 0.4]\nz = [-0.3, 0.2]\n[time]\nend = 1.0\n\
-                [output]\ngauge_interval = 0.0005\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
+                [output]\ngauge_interval = 0.0005\nsnapshot_interval = 0.1\n[walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n\
                 [[body]]\nname = \"box\"\nstl = \"box.stl\"\nmass = 10.0\ncog = [0.0, 0.0, 0.0]\n\
                 inertia = [1.0, 0.05, 1.0]\ndof = [\"heave\", \"pitch\"]\nposition = [0.0, 0.0, 0.01]\n\
                 rotation = [0.0, 0.05, 0.0]\n";
@@ -381,6 +381,15 @@ fn a_floating_body_writes_its_series_and_resumes_bitwise() {
         Checkpoint::read(&b.join("checkpoint.bin")).unwrap(),
     );
     assert_eq!(ca.state, cb.state);
+    // The body's axes beside the first snapshot: three segments from its CG, x tilted by the
+    // 0.05 rad trim (in 2D the y axis is the plane's normal).
+    let axes = std::fs::read_to_string(a.join("snapshots/bodies_00000.vtk")).unwrap();
+    assert!(
+        axes.contains("bodies box at t = 0 s") && axes.contains("LINES 3 9"),
+        "{axes}"
+    );
+    let pvd = std::fs::read_to_string(a.join("snapshots/bodies.pvd")).unwrap();
+    assert!(pvd.contains("file=\"bodies_00000.vtk\""), "{pvd}");
     let log = flume_schema::csvio::Table::read(&a.join("run.csv")).unwrap();
     assert!(
         log.str_column("effects").unwrap()[0].contains("bod"),

@@ -36,8 +36,22 @@ pub struct Table<'a> {
     pub rows: &'a [Vec<f64>],
 }
 
+/// A mark a snapshot shows beside the particles: a named segment (a body's CG and its axes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    pub name: String,
+    pub from: [f64; 3],
+    pub to: [f64; 3],
+    /// What the segment is (VTK `kind`).
+    pub kind: u8,
+}
+
 pub trait Effect: Send {
     fn name(&self) -> String;
+    /// Marks for the snapshots (snapshots/bodies_NNNNN.vtk): a body's CG and axes.
+    fn markers(&self) -> Vec<Marker> {
+        Vec::new()
+    }
     /// The tables the effect writes (gauges.csv, body_<name>.csv, ...).
     fn tables(&self) -> Vec<Table<'_>> {
         Vec::new()

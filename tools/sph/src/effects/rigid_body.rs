@@ -279,6 +279,28 @@ fn follow(m: &PrescribedMotion, t: f64) -> Motion {
 }
 
 impl Effect for RigidBodies {
+    /// Each body's axes from its CG, 0.1 m long: x (kind 1, towards the stern of a hull whose
+    /// bow points to -x), y (2), z (3); a pitch or a heave shows as the axes move.
+    fn markers(&self) -> Vec<super::Marker> {
+        self.bodies
+            .iter()
+            .flat_map(|b| {
+                let c = b.now.c;
+                (0..3).map(move |k| {
+                    let mut e = Vector3::zeros();
+                    e[k] = 0.1;
+                    let tip = c + b.now.q * e;
+                    super::Marker {
+                        name: b.name.clone(),
+                        from: [c.x, c.y, c.z],
+                        to: [tip.x, tip.y, tip.z],
+                        kind: k as u8 + 1,
+                    }
+                })
+            })
+            .collect()
+    }
+
     fn name(&self) -> String {
         format!("rigid_bodies({})", self.bodies.len())
     }
