@@ -166,7 +166,6 @@ MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
 rao-all: $(MDIR)/rao.csv
 $(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
 	$(BIN)/rao $(MISSION_DIRS) -o $@ --md $(MDIR)/rao.md --plot $(MDIR)/rao.png --plot-loads $(MDIR)/loads.png --cost
-	@cat $(MDIR)/rao.md
 
 # What accuracy costs (docs/mission.md): CASE at each dp:coefh of SWEEP_<case>, each its own
 # near field and calm water (RES's ramp and periods) in $(RUNS)/sweep/<case>/dp<dp>_c<coefh>/;
