@@ -209,7 +209,7 @@ where
             .label(*name)
             .legend(move |(x, y)| Circle::new((x, y), 5, style()));
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight, 13).map_err(e)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 13).map_err(e)?;
     Ok(())
 }
 
