@@ -286,15 +286,16 @@ run: build
 # The solver's first validation: the 2D dam break's surge front.
 dambreak: $(RUNS)/dambreak2d/front.png
 
-# The portable build against this machine's: the 2D dam break's first 400 steps by each, their
-# snapshots and gauges compared byte for byte.
+# The portable build against this machine's: the 2D dam break's first 400 steps by each, a
+# snapshot every 0.001 s and the gauges compared byte for byte.
 portable-check: build
 	$(MAKE) --no-print-directory PORTABLE=1 build
 	@d=$(RUNS)/portable_check; rm -rf $$d; mkdir -p $$d/native $$d/portable && \
-	  target/release/gencase cases/dambreak2d.toml -o $$d/native --no-vtk >/dev/null 2>&1 && \
+	  sed 's/^snapshot_interval *=.*/snapshot_interval = 0.001/' cases/dambreak2d.toml > $$d/case.toml && \
+	  target/release/gencase $$d/case.toml -o $$d/native --no-vtk >/dev/null 2>&1 && \
 	  cp $$d/native/particles.bin $$d/portable/ && \
-	  target/release/sph cases/dambreak2d.toml -o $$d/native --max-steps 400 --quiet && \
-	  target/portable/release/sph cases/dambreak2d.toml -o $$d/portable --max-steps 400 --quiet && \
+	  target/release/sph $$d/case.toml -o $$d/native --max-steps 400 --quiet && \
+	  target/portable/release/sph $$d/case.toml -o $$d/portable --max-steps 400 --quiet && \
 	  for f in gauges.csv $$(cd $$d/native && ls snapshots/*.bin); do \
 	    cmp $$d/native/$$f $$d/portable/$$f || { echo "portable-check: $$f differs"; exit 1; }; done && \
 	  echo "portable-check: $(PORTABLE_CPU) and native give the same bits ($$(ls $$d/native/snapshots/*.bin | wc -l) snapshots, gauges.csv)"
