@@ -333,6 +333,13 @@ pub struct ResolvedWave {
     pub ramp: f64,
 }
 
+/// When the calm water before a wave starting at `start` [s] stops: 0.01 s (tens of steps)
+/// before it, to the microsecond, since a run stops at its first step past its end. gencase
+/// near-field's calm.toml ends there, and `sph plan --from-calm` counts a case from there.
+pub fn calm_water_end(start: f64) -> f64 {
+    ((start - 0.01) * 1e6).round() / 1e6
+}
+
 impl ResolvedWave {
     /// The share of the wave's amplitude imposed at time t: 0 before `start`, then
     /// (1 - cos(pi (t - start) / ramp)) / 2 over the ramp, then 1.

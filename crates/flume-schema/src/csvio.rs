@@ -249,11 +249,12 @@ impl Quantities {
         }
     }
 
-    /// Writes the table to `out`.
-    pub fn write(rows: &[(&str, String)], out: &mut dyn Write) -> io::Result<()> {
+    /// Writes the table to `out`; the names may be `&str` or `String` (names built at run
+    /// time, as motion's per point).
+    pub fn write<K: AsRef<str>>(rows: &[(K, String)], out: &mut dyn Write) -> io::Result<()> {
         writeln!(out, "quantity,value")?;
         for (k, v) in rows {
-            writeln!(out, "{k},{v}")?;
+            writeln!(out, "{},{v}", k.as_ref())?;
         }
         Ok(())
     }

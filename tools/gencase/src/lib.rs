@@ -287,7 +287,7 @@ fn near_field_cases(
                 "{}'s near field in calm water, stopped before the waves start at {} s: its checkpoint starts every case of this folder (sph --start-from)",
                 src.name, opts.wave_start
             );
-            c.time.end = ((opts.wave_start - 0.01) * 1e6).round() / 1e6;
+            c.time.end = flume_schema::case::calm_water_end(opts.wave_start);
         }
         let text = near_field::to_toml(&c, src, &lay)?;
         let stem = if is_calm {
@@ -490,9 +490,8 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let seconds = start.elapsed().as_secs_f64();
     let rows = summary_rows(&case, &scene, seconds);
-    let refs: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     let summary = args.output.join("summary.csv");
-    write_atomic(&summary, |w| Quantities::write(&refs, w))
+    write_atomic(&summary, |w| Quantities::write(&rows, w))
         .with_context(|| format!("writing {}", summary.display()))?;
     let set = &scene.particles;
     eprintln!(

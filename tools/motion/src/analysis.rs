@@ -228,6 +228,14 @@ fn settled_from(h: &[f64], tol: f64) -> usize {
         .unwrap_or(h.len())
 }
 
+/// The samples of the analysis window starting at `from` (to the series' end), with a rounding
+/// allowance of 1e-12 period: what the fit uses, and what the loads (loads.rs) use.
+pub fn window_samples(time: &[f64], from: f64, period: f64) -> Vec<usize> {
+    (0..time.len())
+        .filter(|&i| time[i] >= from - 1e-12 * period)
+        .collect()
+}
+
 /// Analyses heave (already relative to rest) and pitch sampled at `time`.
 pub fn analyse(
     path: &str,
@@ -286,9 +294,7 @@ pub fn analyse(
     }
     // The latest whole periods: the most settled part of the series.
     let window = (t_last - periods as f64 * period, t_last);
-    let sel: Vec<usize> = (0..time.len())
-        .filter(|&i| time[i] >= window.0 - 1e-12 * period)
-        .collect();
+    let sel = window_samples(time, window.0, period);
     let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
     let stats = |y: &[f64]| -> Result<Stats, MotionError> {
         let ys: Vec<f64> = sel.iter().map(|&i| y[i]).collect();

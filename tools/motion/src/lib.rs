@@ -167,6 +167,12 @@ fn transient(args: &Args, full: f64, f_enc: f64) -> Result<Transient> {
     })
 }
 
+/// Heave: z of the CG less its rest value (`z_rest`, by default the first sample's).
+pub fn heave_of(s: &HeavePitch, z_rest: Option<f64>) -> Vec<f64> {
+    let rest = z_rest.unwrap_or(s.z[0]);
+    s.z.iter().map(|z| z - rest).collect()
+}
+
 /// Runs the analysis on a series.
 pub fn analyse_series(
     s: &HeavePitch,
@@ -180,8 +186,7 @@ pub fn analyse_series(
         &[("z_m", &s.z), ("pitch_rad", &s.pitch)],
         2,
     )?;
-    let rest = z_rest.unwrap_or(s.z[0]);
-    let heave: Vec<f64> = s.z.iter().map(|z| z - rest).collect();
+    let heave = heave_of(s, z_rest);
     Ok(analysis::analyse(
         &s.path, &s.time, &heave, &s.pitch, f_enc, transient,
     )?)
@@ -248,15 +253,15 @@ pub fn motion_rows(case: &str, a: &Analysis) -> Vec<(&'static str, String)> {
     rows
 }
 
-/// The body series' optional columns (docs/formats.md), each checked like z and pitch.
-fn extra_columns(t: &Table) -> Result<loads::Extra> {
+/// The body series' optional columns (docs/formats.md), each checked like z and pitch against
+/// the series' `time`.
+fn extra_columns(t: &Table, time: &[f64]) -> Result<loads::Extra> {
     let col = |c: &'static str| -> Result<Option<Vec<f64>>> {
         if !t.has_column(c) {
             return Ok(None);
         }
         let v = t.f64_column(c)?;
-        let time = t.f64_column("time_s")?;
-        analysis::check_series(&t.path, &time, &[(c, &v)], 2)?;
+        analysis::check_series(&t.path, time, &[(c, &v)], 2)?;
         Ok(Some(v))
     };
     Ok(loads::Extra {
@@ -297,9 +302,7 @@ fn loads_rows(
 ) -> Result<Vec<(String, String)>> {
     let num = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
     let t = &series.time;
-    let sel: Vec<usize> = (0..t.len())
-        .filter(|&i| t[i] >= a.window.0 - 1e-12 / a.f_enc)
-        .collect();
+    let sel = analysis::window_samples(t, a.window.0, 1.0 / a.f_enc);
     let pick = |v: &[f64]| -> Vec<f64> { sel.iter().map(|&i| v[i]).collect() };
     let ts = pick(t);
     let x_cg = extra.x.as_ref().map(|x| {
@@ -364,7 +367,7 @@ pub fn run(args: &Args) -> Result<()> {
     let tr = transient(args, enc.full, f_enc)?;
     let table = Table::read(&args.body)?;
     let series = HeavePitch::from_table(&table)?;
-    let extra = extra_columns(&table)?;
+    let extra = extra_columns(&table, &series.time)?;
     let a = analyse_series(&series, f_enc, tr, args.z_rest)?;
     eprintln!(
         "motion: {}: transient {} ends at {:.4} s; {} encounter periods of {:.4} s in [{:.4}, {:.4}] s, {} samples",
@@ -391,14 +394,12 @@ pub fn run(args: &Args) -> Result<()> {
         .collect();
     rows.extend(loads_rows(args, &enc, &series, &extra, &a)?);
     if let Some(p) = &args.plot {
-        let rest = args.z_rest.unwrap_or(series.z[0]);
-        let heave: Vec<f64> = series.z.iter().map(|z| z - rest).collect();
+        let heave = heave_of(&series, args.z_rest);
         flume_schema::atomic::write_path_atomic(p, |tmp| {
             plot::draw(tmp, &series.time, &heave, &series.pitch, &a).map_err(anyhow::Error::msg)
         })
         .with_context(|| format!("writing {}", p.display()))?;
     }
-    let rows: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     if args.output.as_os_str() == "-" {
         let mut out = std::io::stdout().lock();
         Quantities::write(&rows, &mut out).context("writing to standard output")?;

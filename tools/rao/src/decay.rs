@@ -155,8 +155,7 @@ pub fn run(args: &DecayArgs) -> Result<()> {
         .find(|p| p.dp.is_none())
         .map(|p| p.damping_ratio);
     let rows = rows(&args.body, args.dof, &d, &paper);
-    let refs: Vec<(&str, String)> = rows.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-    flume_schema::atomic::write_atomic(&out, |w| Quantities::write(&refs, w))
+    flume_schema::atomic::write_atomic(&out, |w| Quantities::write(&rows, w))
         .with_context(|| format!("writing {}", out.display()))?;
     let ext = out.with_file_name(format!(
         "{}_extrema.csv",

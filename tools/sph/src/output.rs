@@ -225,14 +225,18 @@ pub fn write_indexed_snapshot(
         Ok(())
     })
     .with_context(|| format!("writing {}", times.display()))?;
-    if vtk {
+    // A ParaView collection of the listed snapshots' `<prefix>_NNNNN.vtk` files.
+    let collection = |prefix: &str, file: &str| -> Result<()> {
         let entries: Vec<(f64, String)> = rows
             .iter()
-            .map(|&(k, t)| (t, format!("snap_{k:05}.vtk")))
+            .map(|&(k, t)| (t, format!("{prefix}_{k:05}.vtk")))
             .collect();
-        let pvd = folder.join("run.pvd");
+        let pvd = folder.join(file);
         write_atomic(&pvd, |w| flume_schema::vtk::write_collection(&entries, w))
-            .with_context(|| format!("writing {}", pvd.display()))?;
+            .with_context(|| format!("writing {}", pvd.display()))
+    };
+    if vtk {
+        collection("snap", "run.pvd")?;
         if !markers.is_empty() {
             // The bodies' axes at the same times, a second series to open beside the first.
             let lines: Vec<_> = markers.iter().map(|m| (m.from, m.to, m.kind)).collect();
@@ -246,13 +250,7 @@ pub fn write_indexed_snapshot(
             let path = folder.join(format!("bodies_{index:05}.vtk"));
             write_atomic(&path, |w| flume_schema::vtk::write_lines(&title, &lines, w))
                 .with_context(|| format!("writing {}", path.display()))?;
-            let entries: Vec<(f64, String)> = rows
-                .iter()
-                .map(|&(k, t)| (t, format!("bodies_{k:05}.vtk")))
-                .collect();
-            let pvd = folder.join("bodies.pvd");
-            write_atomic(&pvd, |w| flume_schema::vtk::write_collection(&entries, w))
-                .with_context(|| format!("writing {}", pvd.display()))?;
+            collection("bodies", "bodies.pvd")?;
         }
     }
     Ok(())

@@ -243,7 +243,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     };
     let from = match case.resolved_wave() {
         Some(w) if args.from_calm && w.start > 0.0 && case.time.end > w.start => {
-            ((w.start - 0.01) * 1e6).round() / 1e6
+            flume_schema::case::calm_water_end(w.start)
         }
         _ => 0.0,
     };
