@@ -14,6 +14,7 @@
 #   make stability                 the hard scenes of cases/stability/ with their checks (2 hours)
 #   make fuzz                      every file reader fed mutated files (minutes)
 #   make flume-check               the hull's near field without the hull: wave and current at the CG (hours)
+#   make flume-check-2d            the same on each near field's 2D twin, a gauge every 0.1 L_WL (minutes)
 #   make DP=0.01 RUNS=runs/dp0.01 runs/case2/wave.csv    another resolution, its own folder
 #   make PORTABLE=1 RUN="srun -c 16" -j 5 rao-all        a cluster: a portable build, each stage through a scheduler
 #   make portable-check            the portable build gives this machine's build's bits (minutes)
@@ -58,7 +59,7 @@ BIN := target/release
 endif
 OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -110,10 +111,16 @@ $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 # dp<dp>/<case>/ and rao.csv, rao.md, rao.png. make -j runs the cases of a flume side by side.
 # Per resolution: coefh; the calm water [s] (the hull settles in about 0.7 s at dp 0.04 m);
 # the wave's ramp [s]; the encounter periods run after its front has passed the transom and
-# those of them motion cuts; each case's dp: H/dp about 2, 2.5 and 4 (cases 2 and 4 share one).
+# those of them motion cuts; each case's dp: H/dp about 2, 2.5 and 4 (cases 2 and 4 share one);
+# the preview's shallower water, 1/kappa of the longest wave instead of the defaults' 2 (half
+# the particles; the wave at the CG comes 10-15 deg late, docs/validation.md "The near field's
+# 2D twin"; case 5 needs 1.5 to keep its bottom zone clear of the keel). BELOW_<res>_<case>
+# (the first case of a flume) before BELOW_<res>; empty: the case's [near_field] below.
 RES ?= default
 MISSION ?= $(SEAKEEPING)
 COEFH_preview ?= 1.0
+BELOW_preview ?= 1.0
+BELOW_preview_case5 ?= 1.5
 CALM_preview ?= 2.0
 RAMP_preview ?= 0.5
 PERIODS_preview ?= 5
@@ -150,17 +157,18 @@ flume_of = $(MDIR)/dp$(call dp_of,$(1))
 # The cases of one dp, of all five whatever MISSION holds: a flume does not change with it.
 group_of = $(foreach c,$(SEAKEEPING),$(if $(filter $(1),$(call dp_of,$(c))),$(c)))
 # One near-field flume in folder $(1) for cases $(2) at dp $(3), coefh $(4): calm water to $(5) s,
-# the ramp $(6) s, $(7) periods after the wave's front, $(8) of them cut by motion.
+# the ramp $(6) s, $(7) periods after the wave's front, $(8) of them cut by motion, depth $(9).
 define NEAR_RULES
 $(1)/cases/calm.toml: $(2:%=cases/%.toml) | build
-	$(BIN)/gencase near-field $$^ --dp $(3) --coefh $(4) --wave-start $(5) --ramp $(6) --periods $(7) -o $$(@D)
+	$(BIN)/gencase near-field $$^ --dp $(3) --coefh $(4) --wave-start $(5) --ramp $(6) --periods $(7) $(if $(9),--below $(9)) -o $$(@D)
 $(1)/calm/run.csv: $(1)/cases/calm.toml | build
 	$(MAKE) --no-print-directory CASES=$$(<D) RUNS=$(1) $$@
 $(2:%=$(1)/%/motion.csv): $(1)/%/motion.csv: $(1)/calm/run.csv | build
 	$(MAKE) --no-print-directory CASES=$(1)/cases RUNS=$(1) START_FROM=$(1)/calm/checkpoint.bin \
 	  MOTION_ARGS="--cut-periods $(8)" $$@
 endef
-near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES))))
+below_of = $(or $(BELOW_$(RES)_$(firstword $(1))),$(BELOW_$(RES)))
+near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES)),$(call below_of,$(2))))
 $(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(COEFH_$(RES))))
 MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
 rao-all: $(MDIR)/rao.csv
@@ -243,6 +251,20 @@ flume-check: build
 	  $(MAKE) --no-print-directory CASES=$(NEAR_CHECK)/cases RUNS=$(NEAR_CHECK) WAVES_ARGS="--min-periods 6" \
 	    $(NEAR_CHECK)/$${c}_nohull/waves.csv || exit 1; done
 	$(BIN)/rao flume-check $(FLUME_CHECK:%=$(NEAR_CHECK)/%_nohull) -o $(NEAR_CHECK)/flume_check.csv --md $(NEAR_CHECK)/flume_check.md
+
+# The same check on each near field's 2D twin (gencase near-field --twin-2d: the x-z section at
+# the 3D kernel's width, a gauge every 0.1 L_WL): minutes where the 3D check takes hours, and
+# within 1.5 % of H/2 of it for case 1 (docs/validation.md "The near field's 2D twin"): screen a
+# layout or a resolution with it first. FLUME_CHECK_2D picks the cases.
+FLUME_CHECK_2D ?= case1 case2 case3 case4 case5
+$(NEAR_CHECK)/cases/%_twin2d.toml: cases/%.toml | build
+	$(BIN)/gencase near-field $< --twin-2d --dp $(CHECK_DP_$*) --coefh $(CHECK_COEFH) -o $(@D)
+flume-check-2d: build
+	for c in $(FLUME_CHECK_2D); do \
+	  $(MAKE) --no-print-directory $(NEAR_CHECK)/cases/$${c}_twin2d.toml && \
+	  $(MAKE) --no-print-directory CASES=$(NEAR_CHECK)/cases RUNS=$(NEAR_CHECK) WAVES_ARGS="--min-periods 6" \
+	    $(NEAR_CHECK)/$${c}_twin2d/waves.csv || exit 1; done
+	$(BIN)/rao flume-check $(FLUME_CHECK_2D:%=$(NEAR_CHECK)/%_twin2d) -o $(NEAR_CHECK)/flume_check_2d.csv --md $(NEAR_CHECK)/flume_check_2d.md
 
 # Case 3 over dp and coefh: the wave's error against wall time, so the cost of accuracy shows
 # (each point in $(RUNS)/sweep/dp<dp>_c<coefh>/).

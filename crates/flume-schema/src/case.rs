@@ -547,6 +547,12 @@ impl Axis {
 pub struct NearField {
     /// The upstream wave zone (peaked at the inlet's plane), in L_WL.
     pub wave_zone: f64,
+    /// The upstream wave zone's weight C(s; psi, beta) (relaxation's): the paper's narrow bell
+    /// (0.1, 6) holds the wave only in the zone's first fifth; a wide one (0.5, 2) tapers it
+    /// off over the whole zone, which releases the wave to the free water with less of the
+    /// second wave the inlet sheds (docs/validation.md, "The near field's 2D twin").
+    pub wave_zone_psi: f64,
+    pub wave_zone_beta: f64,
     /// Free water from the wave zone's end to the bow, in L_WL.
     pub ahead: f64,
     /// The side's mirror plane's distance from the centre plane, in B.
@@ -571,11 +577,13 @@ pub struct NearField {
 impl Default for NearField {
     fn default() -> NearField {
         NearField {
-            wave_zone: 0.25,
-            ahead: 0.25,
+            wave_zone: 0.4,
+            wave_zone_psi: 0.5,
+            wave_zone_beta: 2.0,
+            ahead: 0.1,
             beside: 1.5,
             side_zone: 0.0,
-            below: 1.0,
+            below: 2.0,
             bottom_zone: 0.3,
             behind: 0.35,
             outlet_zone: 0.5,
@@ -1690,6 +1698,9 @@ impl Case {
         if let Some(b) = n.buffer {
             finite_positive(&f("buffer"), b)?;
         }
+        // The ranges a relaxation zone's psi and beta take (the zone is written with them).
+        in_range(&f("wave_zone_psi"), n.wave_zone_psi, 1e-3, 1.0)?;
+        in_range(&f("wave_zone_beta"), n.wave_zone_beta, 0.1, 50.0)?;
         if n.side_zone >= n.beside - 0.5 {
             return Err(issue(
                 f("side_zone"),

@@ -120,6 +120,18 @@ pub enum Command {
         /// current under the CG at the keel's depth.
         #[arg(long)]
         no_hull: bool,
+        /// The hull-less flume's 2D twin (implies --no-hull), as DIR/<case>_twin2d.toml: the
+        /// x-z section of the same box, zones and depth at the coefh that keeps the 3D h, with a
+        /// gauge every 0.1 L_WL along the centre line. A minute to run where the 3D check takes
+        /// an hour: it screens a layout's wave (depth, zones, resolution) first; the mirror
+        /// planes and the width only the 3D check shows.
+        #[arg(long)]
+        twin_2d: bool,
+        /// The water's depth in 1/kappa of the longest wave, over the source's [near_field]
+        /// below (default 2: at 1 the wave at the CG comes 10-15 deg late, at half the
+        /// particles; docs/near_field.md).
+        #[arg(long)]
+        below: Option<f64>,
         /// Simulated time [s] (default: the wave's full height, its front's passage over the
         /// transom, then --periods encounter periods).
         #[arg(long)]
@@ -252,12 +264,21 @@ fn near_field_cases(
     out: &Path,
     dp: Option<f64>,
     coefh: Option<f64>,
+    below: Option<f64>,
     opts: &near_field::Options,
 ) -> Result<()> {
-    let cases: Vec<Case> = paths
+    let mut cases: Vec<Case> = paths
         .iter()
         .map(|p| Case::load(p))
         .collect::<Result<_, _>>()?;
+    if let Some(b) = below {
+        if !(b.is_finite() && b > 0.0) {
+            bail!("--below {b}: the depth in 1/kappa must be positive");
+        }
+        for c in &mut cases {
+            c.near_field.get_or_insert_with(Default::default).below = b;
+        }
+    }
     let dp = dp.unwrap_or(cases[0].resolution.dp);
     let coefh = coefh.unwrap_or(cases[0].resolution.coefh);
     if !(dp > 0.0 && dp.is_finite() && coefh > 0.0 && coefh.is_finite()) {
@@ -298,7 +319,13 @@ fn near_field_cases(
                 .context("a case file has a name")?
                 .to_string_lossy()
         };
-        let suffix = if opts.no_hull { "_nohull" } else { "" };
+        let suffix = if opts.twin_2d {
+            "_twin2d"
+        } else if opts.no_hull {
+            "_nohull"
+        } else {
+            ""
+        };
         let path = out.join(format!("{stem}{suffix}.toml"));
         // What is written must read back as a valid case, hull and all.
         let back = Case::from_str_at(&text, &path)
@@ -307,12 +334,18 @@ fn near_field_cases(
             .with_context(|| format!("the near-field case for {} does not check", stem))?;
         write_atomic(&path, |w| w.write_all(text.as_bytes()))
             .with_context(|| format!("writing {}", path.display()))?;
-        let fluid = lay.length * lay.width * lay.depth / dp.powi(3);
+        let (fluid, y) = if opts.twin_2d {
+            (lay.length * lay.depth / dp.powi(2), "2D".to_string())
+        } else {
+            (
+                lay.length * lay.width * lay.depth / dp.powi(3),
+                format!("y [0, {:.3}]", lay.width),
+            )
+        };
         eprintln!(
-            "gencase: {}: x [0, {:.3}] y [0, {:.3}] z [{:.3}, {:.3}] m, about {:.0} fluid particles at dp {dp}, {} s, {} zones -> {}",
+            "gencase: {}: x [0, {:.3}] {y} z [{:.3}, {:.3}] m, about {:.0} fluid particles at dp {dp}, {} s, {} zones -> {}",
             back.name,
             lay.length,
-            lay.width,
             -lay.depth,
             lay.top,
             fluid,
@@ -442,19 +475,22 @@ pub fn run(args: &Args) -> Result<()> {
             dp,
             coefh,
             no_hull,
+            twin_2d,
+            below,
             end,
             periods,
             wave_start,
             ramp,
         }) => {
             let opts = near_field::Options {
-                no_hull: *no_hull,
+                no_hull: *no_hull || *twin_2d,
+                twin_2d: *twin_2d,
                 end: *end,
                 periods: *periods,
                 wave_start: *wave_start,
                 ramp: *ramp,
             };
-            return near_field_cases(cases, output, *dp, *coefh, &opts);
+            return near_field_cases(cases, output, *dp, *coefh, *below, &opts);
         }
         None => {}
     }

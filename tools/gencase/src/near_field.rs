@@ -269,6 +269,9 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
 pub struct Options {
     /// The flume without its hull: the undisturbed-flume check (`make flume-check`).
     pub no_hull: bool,
+    /// The hull-less flume's 2D twin: its x-z section with the same kernel width, a minute's
+    /// run where the 3D check is an hour (`make flume-check-2d`).
+    pub twin_2d: bool,
     /// Simulated time [s]; by default the wave's full height, its front's passage over the
     /// transom, then `periods` encounter periods.
     pub end: Option<f64>,
@@ -345,13 +348,17 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
     let across = Some([lay.buffer, lay.current_zone[0]]);
     let mut zones = Vec::new();
     if lay.wave_zone[1] > lay.wave_zone[0] {
-        zones.push(zone(
-            Axis::X,
-            lay.wave_zone,
-            None,
-            RelaxTarget::Wave,
-            ZoneEnd::From,
-        ));
+        zones.push(Relaxation {
+            psi: lay.spec.wave_zone_psi,
+            beta: lay.spec.wave_zone_beta,
+            ..zone(
+                Axis::X,
+                lay.wave_zone,
+                None,
+                RelaxTarget::Wave,
+                ZoneEnd::From,
+            )
+        });
     }
     zones.push(zone(
         Axis::X,
@@ -442,11 +449,49 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
             ),
         ];
     }
+    if opts.twin_2d {
+        twin_2d(&mut c, lay);
+    }
     // A 3D snapshot with its VTK is about 180 bytes a particle: every 0.25 s keeps a 17 s run
     // of 50 000 particles under 1 GB.
     c.output.snapshot_interval = c.output.snapshot_interval.max(0.25);
     c.output.checkpoint_interval = 0.5;
     Ok(c)
+}
+
+/// Makes the hull-less near field `c` its 2D twin: the x-z section of the same box, zones and
+/// depth, without the y planes and the side zone, at the coefh that gives the 3D kernel's h
+/// (h = coefh sqrt(D) dp), with a gauge every 0.1 L_WL from the inlet's plane to the current
+/// zone beside the check's four. What it cannot show: the wave's spreading across the width and
+/// the mirror planes' images (3D only), so it screens a layout before the 3D check, not
+/// instead of it.
+fn twin_2d(c: &mut Case, lay: &Layout) {
+    c.dimension = 2;
+    c.resolution.coefh = (lay.coefh * 1.5f64.sqrt() * 1e4).round() / 1e4;
+    c.symmetry_y0 = false;
+    c.mirror_y_max = false;
+    c.domain.y = None;
+    c.relaxation.retain(|z| z.axis != Axis::Y);
+    c.name = c.name.replace("_nohull", "_twin2d");
+    c.description = format!(
+        "{} (its 2D twin: the x-z section at the same h)",
+        c.description
+    );
+    for g in &mut c.gauge {
+        g.y = 0.0;
+    }
+    let step = 0.1 * lay.hull.l_wl;
+    let n = ((lay.current_zone[0] - lay.buffer) / step).floor() as usize;
+    for k in 0..=n {
+        let x = lay.buffer + k as f64 * step;
+        c.gauge.push(gauge(
+            &format!("along{k:02}"),
+            GaugeKind::Elevation,
+            x,
+            0.0,
+            None,
+        ));
+    }
 }
 
 /// `target` as a path relative to the folder `base` (both made absolute first).
@@ -492,22 +537,37 @@ pub fn to_toml(c: &Case, src: &Case, lay: &Layout) -> Result<String> {
         lay.dp, lay.coefh, lay.buffer
     ));
     line(format!(
-        "x: wave zone [{:.4}, {:.4}] = {} L_WL; ahead {} L_WL to the bow at {:.4}; transom {:.4};",
-        lay.wave_zone[0], lay.wave_zone[1], s.wave_zone, s.ahead, lay.x_bow, lay.x_transom
+        "x: wave zone [{:.4}, {:.4}] = {} L_WL (psi {}, beta {}); ahead {} L_WL to the bow at {:.4}; transom {:.4};",
+        lay.wave_zone[0],
+        lay.wave_zone[1],
+        s.wave_zone,
+        s.wave_zone_psi,
+        s.wave_zone_beta,
+        s.ahead,
+        lay.x_bow,
+        lay.x_transom
     ));
     line(format!(
         "   behind {} L_WL to the current zone [{:.4}, {:.4}] = {} L_WL; outlet to {:.4}.",
         s.behind, lay.current_zone[0], lay.current_zone[1], s.outlet_zone, lay.length
     ));
-    line(format!(
-        "y: symmetry plane at 0, mirror plane at {:.4} = {} B (the paper's periodic sides){}.",
-        lay.width,
-        s.beside,
-        lay.side_zone.map_or(String::new(), |z| format!(
-            ", wave zone [{:.4}, {:.4}] = {} B",
-            z[0], z[1], s.side_zone
-        ))
-    ));
+    if c.dimension == 2 {
+        line(format!(
+            "2D twin of the 3D near field (its x-z section): coefh {:.4} keeps the 3D h = {:.4} m; no y.",
+            c.resolution.coefh,
+            lay.coefh * 3f64.sqrt() * lay.dp
+        ));
+    } else {
+        line(format!(
+            "y: symmetry plane at 0, mirror plane at {:.4} = {} B (the paper's periodic sides){}.",
+            lay.width,
+            s.beside,
+            lay.side_zone.map_or(String::new(), |z| format!(
+                ", wave zone [{:.4}, {:.4}] = {} B",
+                z[0], z[1], s.side_zone
+            ))
+        ));
+    }
     line(format!(
         "z: free-slip bottom at {:.4} = {} / kappa{}.",
         -lay.depth,

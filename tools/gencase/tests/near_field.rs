@@ -60,9 +60,10 @@ fn the_near_field_of_two_paper_cases_is_one_flume_laid_out_as_documented() {
         (wave.from, wave.peak),
         (buffer, flume_schema::case::ZoneEnd::From)
     );
-    assert!((wave.to - buffer - 0.25 * l).abs() < 1e-4);
+    assert!((wave.to - buffer - 0.4 * l).abs() < 1e-4);
+    assert_eq!((wave.psi, wave.beta), (0.5, 2.0));
     assert!(
-        (near.x_bow - wave.to - 0.25 * l).abs() < 2e-4,
+        (near.x_bow - wave.to - 0.1 * l).abs() < 2e-4,
         "bow at {}",
         near.x_bow
     );
@@ -71,12 +72,12 @@ fn the_near_field_of_two_paper_cases_is_one_flume_laid_out_as_documented() {
     assert!((current.to - current.from - 0.5 * l).abs() < 2e-4);
     let x1 = n1.domain.x[1];
     assert!(x1 >= current.to + buffer - 1e-9 && x1 < current.to + buffer + dp);
-    // Depth: the longest wave's 1/kappa (case 1), up to a whole dp; its lowest 0.3 / kappa a
-    // wave zone under the open water between the inlet and the current zone.
+    // Depth: twice the longest wave's 1/kappa (case 1), up to a whole dp; its lowest 0.3 / kappa
+    // a wave zone under the open water between the inlet and the current zone.
     let kappa = src.resolved_wave().unwrap().kappa;
     let depth = -n1.domain.z[0];
     assert!(
-        depth >= 1.0 / kappa - 1e-9 && depth < 1.0 / kappa + dp,
+        depth >= 2.0 / kappa - 1e-9 && depth < 2.0 / kappa + dp,
         "{depth}"
     );
     let bottom = &zones[2];
@@ -236,6 +237,87 @@ fn the_flume_without_its_hull_gauges_the_cg_and_runs_for_its_periods() {
 }
 
 #[test]
+fn the_2d_twin_is_the_hull_less_flume_s_section_at_the_same_kernel_width() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("near");
+    let c1 = root().join("cases/case1.toml");
+    let run = |flag: &str| {
+        let (ok, err) = gencase(&["near-field", s(&c1), "-o", s(&out), "--dp", "0.04", flag]);
+        assert!(ok, "{err}");
+    };
+    run("--no-hull");
+    run("--twin-2d");
+    let n = Case::load(&out.join("case1_nohull.toml")).unwrap();
+    let t = Case::load(&out.join("case1_twin2d.toml")).unwrap();
+    assert_eq!((t.dimension, t.domain.y), (2, None));
+    assert!(!t.symmetry_y0 && !t.mirror_y_max && !t.periodic_y && t.body.is_empty());
+    // The same section: length, depth, buffers, zones across x and under it, end and wave.
+    assert_eq!((t.domain.x, t.domain.z), (n.domain.x, n.domain.z));
+    // (Debug: these sections derive no PartialEq.)
+    let same = |a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| {
+        assert_eq!(format!("{a:?}"), format!("{b:?}"))
+    };
+    same(&t.inlet, &n.inlet);
+    same(&t.outlet, &n.outlet);
+    same(&t.relaxation, &n.relaxation);
+    same(&t.wave, &n.wave);
+    assert_eq!(t.time.end, n.time.end);
+    // h = coefh sqrt(D) dp: the 3D kernel's width, to the 1e-4 coefh is written with.
+    assert!((t.h() / n.h() - 1.0).abs() < 1e-4, "{} {}", t.h(), n.h());
+    // The check's four gauges where the 3D check has them, then one every 0.1 L_WL.
+    for g in &n.gauge {
+        let m = t.gauge.iter().find(|m| m.name == g.name).unwrap();
+        assert_eq!((m.x, m.kind, m.z), (g.x, g.kind, g.z));
+    }
+    let along: Vec<f64> = t
+        .gauge
+        .iter()
+        .filter(|g| g.name.starts_with("along"))
+        .map(|g| g.x)
+        .collect();
+    let l = HullAtRest::of(&Case::load(&c1).unwrap()).unwrap().l_wl;
+    let buffer = n.inlet.as_ref().unwrap().length;
+    assert!((along[0] - buffer).abs() < 1e-4);
+    assert!(
+        along
+            .windows(2)
+            .all(|w| (w[1] - w[0] - 0.1 * l).abs() < 2e-4)
+    );
+    assert!(*along.last().unwrap() <= n.relaxation[1].from);
+    // It is a case sph runs: gencase particleises it in 2D.
+    let (ok, err) = gencase(&[
+        s(&out.join("case1_twin2d.toml")),
+        "-o",
+        s(&dir.path().join("run")),
+    ]);
+    assert!(ok, "{err}");
+    // --below sets the depth in 1/kappa of the longest wave (the preview's 1.0).
+    let shallow = dir.path().join("shallow");
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&c1),
+        "-o",
+        s(&shallow),
+        "--dp",
+        "0.04",
+        "--twin-2d",
+        "--below",
+        "1.0",
+    ]);
+    assert!(ok, "{err}");
+    let kappa = t.resolved_wave().unwrap().kappa;
+    let depth = -Case::load(&shallow.join("case1_twin2d.toml"))
+        .unwrap()
+        .domain
+        .z[0];
+    assert!(
+        depth >= 1.0 / kappa - 1e-9 && depth < 1.0 / kappa + 0.04,
+        "{depth}"
+    );
+    assert!((-t.domain.z[0] - 2.0 / kappa).abs() < 0.04);
+}
+
+#[test]
 fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(root().join("cases/case3.toml"))
@@ -264,6 +346,27 @@ fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
         err.contains("within two kernel supports") && err.contains("keel"),
         "{err}"
     );
+    // The same depth given on the command line, over the source's [near_field].
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&root().join("cases/case3.toml")),
+        "-o",
+        s(&dir.path().join("o")),
+        "--dp",
+        "0.03",
+        "--below",
+        "0.3",
+    ]);
+    assert!(!ok && err.contains("keel"), "{err}");
+    // A zone weight out of the range a relaxation zone takes, named for its field.
+    let flat = dir.path().join("flat.toml");
+    std::fs::write(
+        &flat,
+        format!("{text}\n[near_field]\nwave_zone_psi = 0.0\n"),
+    )
+    .unwrap();
+    let (ok, err) = gencase(&["near-field", s(&flat), "-o", s(&dir.path().join("o"))]);
+    assert!(!ok && err.contains("near_field.wave_zone_psi"), "{err}");
     // Too narrow for its hull.
     let narrow = dir.path().join("narrow.toml");
     std::fs::write(&narrow, format!("{text}\n[near_field]\nbeside = 0.6\n")).unwrap();
