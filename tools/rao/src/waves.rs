@@ -186,13 +186,27 @@ impl WaveParams {
     }
 }
 
-/// Mean time between the zero up-crossings of y (with its mean removed) in the window.
+/// Mean time between the zero up-crossings of y (with its mean removed) in the window. An
+/// up-crossing counts once y has been below the mean by a tenth of its half range since the
+/// last one: a ripple of a few particles' noise at the mean would otherwise cross it two or three
+/// times a wave (a 2D twin's gauge read a period 38 % short so, its first harmonic right).
 fn upcrossing_period(t: &[f64], y: &[f64], mean: f64) -> Option<f64> {
+    let (lo, hi) = y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    let band = 0.1 * 0.5 * (hi - lo);
     let mut cross = Vec::new();
+    let mut armed = false;
     for i in 1..t.len() {
         let (a, b) = (y[i - 1] - mean, y[i] - mean);
-        if a < 0.0 && b >= 0.0 {
+        if a < -band {
+            armed = true;
+        }
+        if armed && a < 0.0 && b >= 0.0 {
             cross.push(t[i - 1] + (t[i] - t[i - 1]) * a / (a - b));
+            armed = false;
         }
     }
     (cross.len() >= 2).then(|| (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64)
@@ -713,5 +727,22 @@ mod tests {
             .collect();
         let p = upcrossing_period(&t, &y, 0.3).unwrap();
         assert!((p - 0.6262).abs() < 1e-5, "{p}");
+        // A ripple of 5 % of the amplitude at 40 times the frequency crosses the mean several
+        // times a wave; the period stays the wave's.
+        let rippled: Vec<f64> = t
+            .iter()
+            .zip(&y)
+            .map(|(&t, &y)| y + 0.001 * (2.0 * PI * 40.0 * t / 0.6262).sin())
+            .collect();
+        let naive = rippled
+            .windows(2)
+            .filter(|w| w[0] < 0.3 && w[1] >= 0.3)
+            .count();
+        assert!(
+            naive > 20,
+            "the ripple must cross the mean more than once a wave: {naive}"
+        );
+        let p = upcrossing_period(&t, &rippled, 0.3).unwrap();
+        assert!((p - 0.6262).abs() < 1e-3, "{p}");
     }
 }

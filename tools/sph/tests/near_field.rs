@@ -1,0 +1,79 @@
+//! The near field's default layout (gencase near-field, docs/near_field.md) carries case 1's wave
+//! to the hull's CG: its 2D twin (the hull-less x-z section at the 3D kernel's h) at the
+//! preview's dp, the first harmonic of the elevation at the CG against the linear theory's.
+//!
+//! The defaults were chosen on these twins (docs/validation.md, "The near field's 2D twin"):
+//! at dp 0.05 m they read 0.929 H/2 and +5 deg at the CG (2026-12-17); the layout before them
+//! (1/kappa deep, the paper's narrow zone bell, 0.25 L_WL of free water to the bow) read 0.838
+//! and +15 deg at dp 0.04 m. The bounds, 10 % and 8 deg, hold the first and refuse the second's
+//! phase, which depth alone sets (1/kappa of water makes the wave a finite-depth one).
+
+mod common;
+
+use common::*;
+use flume_schema::Case;
+use gencase::near_field::{Options, near_case, size};
+use std::path::Path;
+
+#[test]
+fn the_default_near_field_carries_case_1_s_wave_to_the_cg() {
+    let src =
+        Case::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/case1.toml")).unwrap();
+    let (dp, coefh) = (0.05, 1.0);
+    let layout = size(std::slice::from_ref(&src), dp, coefh).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = Options {
+        no_hull: true,
+        twin_2d: true,
+        // The front past the transom, then 7 periods: the last 6 are measured (rao waves, on the
+        // same run, waits 3 and fits 6 of 10: 0.929 H/2 and +5 deg too).
+        periods: 7.0,
+        ..Options::default()
+    };
+    let c = near_case(&src, &layout, &opts, dir.path()).unwrap();
+    assert_eq!(c.dimension, 2);
+    wavegen::generate(&c)
+        .unwrap()
+        .grid
+        .unwrap()
+        .write_bin(&dir.path().join("inlet.bin"))
+        .unwrap();
+    let end = c.time.end;
+    let fx = run_scene(&c, &particles(&c), dir.path(), end);
+    let (header, rows) = table_of(&fx, "gauges.csv");
+    let k = header.iter().position(|h| h == "cg_eta_m").unwrap();
+    let x_cg = c.gauge.iter().find(|g| g.name == "cg").unwrap().x;
+    let wave = wavegen::generate(&c).unwrap().wave.unwrap();
+    // The last six whole encounter periods, projected on e^{i omega_e t}: the simulated and the
+    // theory's first harmonic at the CG, their ratio and phase difference.
+    let (omega, t_enc) = (wave.omega_enc, wave.period_enc());
+    let from = end - 6.0 * t_enc;
+    let window: Vec<&Vec<f64>> = rows
+        .iter()
+        .filter(|r| r[0] >= from && r[0] < from + 6.0 * t_enc)
+        .collect();
+    let project = |f: &dyn Fn(&Vec<f64>) -> f64| {
+        let (mut re, mut im) = (0.0, 0.0);
+        for r in &window {
+            re += f(r) * (omega * r[0]).cos();
+            im += f(r) * (omega * r[0]).sin();
+        }
+        let n = window.len() as f64;
+        (2.0 * re / n, 2.0 * im / n)
+    };
+    let sim = project(&|r| r[k]);
+    let theory = project(&|r| wave.eta(x_cg, r[0]));
+    let abs = |(a, b): (f64, f64)| a.hypot(b);
+    let ratio = abs(sim) / abs(theory);
+    let mut lag = (sim.1.atan2(sim.0) - theory.1.atan2(theory.0)).to_degrees();
+    lag = (lag + 540.0) % 360.0 - 180.0;
+    eprintln!(
+        "the wave at the CG of case 1's near field (2D twin, dp {dp}): {ratio:.3} of the theory's first harmonic, {lag:+.1} deg from its phase, over [{from:.2}, {end:.2}] s"
+    );
+    assert!(window.len() > 500, "{} samples", window.len());
+    assert!(
+        (ratio - 1.0).abs() < 0.10,
+        "first harmonic {ratio} of the theory's"
+    );
+    assert!(lag.abs() < 8.0, "phase {lag} deg off the theory's");
+}
