@@ -450,6 +450,9 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
         ];
     }
     if opts.twin_2d {
+        if !opts.no_hull {
+            bail!("a near field's 2D twin is the flume without its hull: no_hull with twin_2d");
+        }
         twin_2d(&mut c, lay);
     }
     // A 3D snapshot with its VTK is about 180 bytes a particle: every 0.25 s keeps a 17 s run
