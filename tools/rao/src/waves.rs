@@ -421,6 +421,9 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
 }
 
 /// The first harmonic along the flume (left) and the gauges' series over the window (right).
+/// The gauges whose elevation series the plot's right panel draws (the case's first).
+const SERIES_DRAWN: usize = 6;
+
 fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
     register_font();
     let e = |e: DrawingAreaErrorKind<_>| format!("{}: {e}", path.display());
@@ -455,11 +458,13 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
         .map_err(e)?
         .label("given wave (band: 5 %)")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
-    let pts: Vec<(f64, f64)> = w
+    // Along the flume in order of distance, whatever the case's order of its gauges.
+    let mut pts: Vec<(f64, f64)> = w
         .gauges
         .iter()
         .map(|g| (g.from_inlet / w.lambda, g.amplitude / h2))
         .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     c.draw_series(LineSeries::new(pts.clone(), BLUE))
         .map_err(e)?;
     c.draw_series(pts.iter().map(|&p| Circle::new(p, 5, BLUE.filled())))
@@ -485,7 +490,15 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
         .build_cartesian_2d(w.window.0..w.window.1, -ymax..ymax)
         .map_err(e)?;
     axes(&mut c, "time [s]", "eta [m]").map_err(e)?;
-    for (k, (g, s)) in w.gauges.iter().zip(&w.series).enumerate() {
+    // The case's first gauges only: past six the series hide each other (a 2D twin has two
+    // dozen, all of them in the left panel).
+    for (k, (g, s)) in w
+        .gauges
+        .iter()
+        .zip(&w.series)
+        .enumerate()
+        .take(SERIES_DRAWN)
+    {
         let color = Palette99::pick(k).to_rgba();
         c.draw_series(LineSeries::new(s.iter().copied(), color))
             .map_err(e)?
@@ -506,7 +519,14 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
     }
     c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
         .map_err(e)?
-        .label("dotted: the linear theory at each gauge")
+        .label(if w.gauges.len() > SERIES_DRAWN {
+            format!(
+                "dotted: the linear theory at each gauge (the first {SERIES_DRAWN} of {})",
+                w.gauges.len()
+            )
+        } else {
+            "dotted: the linear theory at each gauge".to_string()
+        })
         .legend(|(x, y)| Circle::new((x + 10, y), 2, BLACK.filled()));
     legend(&mut c, SeriesLabelPosition::UpperRight, 12).map_err(e)?;
     root.present().map_err(e)?;
