@@ -480,9 +480,6 @@ fn twin_2d(c: &mut Case, lay: &Layout) {
         "{} (its 2D twin: the x-z section at the same h)",
         c.description
     );
-    for g in &mut c.gauge {
-        g.y = 0.0;
-    }
     let step = 0.1 * lay.hull.l_wl;
     let n = ((lay.current_zone[0] - lay.buffer) / step).floor() as usize;
     for k in 0..=n {

@@ -9,6 +9,17 @@ use sph::solver::Solver;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// What `wavegen CASE -o DIR` leaves for sph: the case's inlet grid as DIR/inlet.bin. Returns
+/// the wave (None for a bare current).
+pub fn write_inlet_grid(case: &Case, dir: &Path) -> Option<wavegen::theory::LinearWave> {
+    let out = wavegen::generate(case).unwrap();
+    out.grid
+        .expect("the case has an inlet")
+        .write_bin(&dir.join("inlet.bin"))
+        .unwrap();
+    out.wave
+}
+
 pub fn case(text: &str) -> Case {
     Case::from_str_at(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
 }

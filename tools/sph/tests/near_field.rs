@@ -32,45 +32,34 @@ fn the_default_near_field_carries_case_1_s_wave_to_the_cg() {
     };
     let c = near_case(&src, &layout, &opts, dir.path()).unwrap();
     assert_eq!(c.dimension, 2);
-    wavegen::generate(&c)
-        .unwrap()
-        .grid
-        .unwrap()
-        .write_bin(&dir.path().join("inlet.bin"))
-        .unwrap();
+    let wave = write_inlet_grid(&c, dir.path()).unwrap();
     let end = c.time.end;
     let fx = run_scene(&c, &particles(&c), dir.path(), end);
     let (header, rows) = table_of(&fx, "gauges.csv");
     let k = header.iter().position(|h| h == "cg_eta_m").unwrap();
     let x_cg = c.gauge.iter().find(|g| g.name == "cg").unwrap().x;
-    let wave = wavegen::generate(&c).unwrap().wave.unwrap();
-    // The last six whole encounter periods, projected on e^{i omega_e t}: the simulated and the
-    // theory's first harmonic at the CG, their ratio and phase difference.
-    let (omega, t_enc) = (wave.omega_enc, wave.period_enc());
-    let from = end - 6.0 * t_enc;
-    let window: Vec<&Vec<f64>> = rows
-        .iter()
-        .filter(|r| r[0] >= from && r[0] < from + 6.0 * t_enc)
-        .collect();
-    let project = |f: &dyn Fn(&Vec<f64>) -> f64| {
-        let (mut re, mut im) = (0.0, 0.0);
-        for r in &window {
-            re += f(r) * (omega * r[0]).cos();
-            im += f(r) * (omega * r[0]).sin();
-        }
-        let n = window.len() as f64;
-        (2.0 * re / n, 2.0 * im / n)
+    // The last six whole encounter periods, fitted as motion and rao waves fit them (mean and
+    // three harmonics), the simulated elevation and the theory's at the CG: their first
+    // harmonics' ratio and phase difference.
+    let f_enc = 1.0 / wave.period_enc();
+    let from = end - 6.0 * wave.period_enc();
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let zeros = vec![0.0; t.len()];
+    let fit = |eta: &[f64]| {
+        let transient = motion::analysis::Transient::Time(from);
+        motion::analysis::analyse("cg", &t, eta, &zeros, f_enc, transient).unwrap()
     };
-    let sim = project(&|r| r[k]);
-    let theory = project(&|r| wave.eta(x_cg, r[0]));
-    let abs = |(a, b): (f64, f64)| a.hypot(b);
-    let ratio = abs(sim) / abs(theory);
-    let mut lag = (sim.1.atan2(sim.0) - theory.1.atan2(theory.0)).to_degrees();
-    lag = (lag + 540.0) % 360.0 - 180.0;
+    let sim = fit(&rows.iter().map(|r| r[k]).collect::<Vec<_>>());
+    let theory = fit(&t.iter().map(|&t| wave.eta(x_cg, t)).collect::<Vec<_>>());
+    let ratio = sim.heave.amplitude[0] / theory.heave.amplitude[0];
+    // signal = A cos(omega t - phase): a larger phase is a later wave.
+    let lag = (sim.heave.phase[0] - theory.heave.phase[0]).to_degrees();
+    let lag = (lag + 540.0).rem_euclid(360.0) - 180.0;
     eprintln!(
-        "the wave at the CG of case 1's near field (2D twin, dp {dp}): {ratio:.3} of the theory's first harmonic, {lag:+.1} deg from its phase, over [{from:.2}, {end:.2}] s"
+        "the wave at the CG of case 1's near field (2D twin, dp {dp}): {ratio:.3} of the theory's first harmonic, {lag:+.1} deg from its phase, over {} periods from {from:.2} s",
+        sim.periods
     );
-    assert!(window.len() > 500, "{} samples", window.len());
+    assert!(sim.periods >= 5, "{} periods", sim.periods);
     assert!(
         (ratio - 1.0).abs() < 0.10,
         "first harmonic {ratio} of the theory's"

@@ -176,12 +176,7 @@ fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64, (f64,
         x_in + fraction * lambda,
     ));
     let dir = tempfile::tempdir().unwrap();
-    wavegen::generate(&c)
-        .unwrap()
-        .grid
-        .unwrap()
-        .write_bin(&dir.path().join("inlet.bin"))
-        .unwrap();
+    common::write_inlet_grid(&c, dir.path());
     let fx = common::run_scene(&c, &common::particles(&c), dir.path(), end);
     let (_, rows) = common::table_of(&fx, "gauges.csv");
     let (t, eta): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r[0], r[1])).unzip();
