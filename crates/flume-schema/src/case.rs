@@ -1797,18 +1797,6 @@ impl Case {
         Ok(())
     }
 
-    /// Why a stage that runs one resolution refuses this case (None without `[refine]`): the two
-    /// levels are stepped by the library only so far (sph::levels), and running the case at its
-    /// coarse dp alone would quietly drop what the box asks for.
-    pub fn one_resolution_only(&self, tool: &str) -> Option<String> {
-        self.refine.as_ref().map(|_| {
-            format!(
-                "{}: [refine] (two resolutions) is not run by `{tool}` yet, only by the library (sph::levels, docs/solver.md \"Two resolutions\"); remove the section to run the case at one resolution",
-                self.path.display()
-            )
-        })
-    }
-
     /// The refine box [x, y, z] (y [0, 0] in 2D; an absent y or z the domain's).
     pub fn refine_box(&self) -> Option<[[f64; 2]; 3]> {
         let r = self.refine.as_ref()?;

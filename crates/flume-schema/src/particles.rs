@@ -150,6 +150,18 @@ impl ParticleSet {
         self.surface.push(s);
     }
 
+    /// Appends every particle of `other` (its dp and h aside: two levels in one view).
+    pub fn append(&mut self, other: &ParticleSet) {
+        self.position.extend_from_slice(&other.position);
+        self.velocity.extend_from_slice(&other.velocity);
+        self.density.extend_from_slice(&other.density);
+        self.mass.extend_from_slice(&other.mass);
+        self.kind.extend_from_slice(&other.kind);
+        self.body.extend_from_slice(&other.body);
+        self.normal.extend_from_slice(&other.normal);
+        self.surface.extend_from_slice(&other.surface);
+    }
+
     pub fn count(&self, kind: ParticleKind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()
     }

@@ -32,6 +32,10 @@ use surface::Surface;
 ///   DIR/particles.vtk  a ParaView preview with kind, body, density, normal, velocity;
 ///   DIR/summary.csv    counts per kind, dp, h, domain, mesh and particle volume of each body,
 ///                      and the time taken.
+/// A case with [refine] (two resolutions, docs/solver.md) has two levels: particles.bin holds
+/// the coarse one (fluid outside the box, its buffer inside), particles_fine.bin and
+/// particles_fine.vtk the fine one at dp / ratio (fluid inside the box, its buffer outside,
+/// the bodies), and summary.csv the fine level's rows again, prefixed fine_.
 /// The STL must be a closed mesh: open edges are reported with where they are and refused unless
 /// --allow-open; triangles oriented against their neighbours are turned and degenerate ones
 /// dropped, with counts.
@@ -467,6 +471,52 @@ pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(Str
     rows
 }
 
+/// The particle files' suffixes of the levels: particles.bin, particles_fine.bin.
+pub const LEVEL_SUFFIX: [&str; 2] = ["", "_fine"];
+
+/// What gencase made of a level, on stderr.
+fn report(case: &Case, scene: &scene::Scene, seconds: f64, bin: &Path) {
+    let set = &scene.particles;
+    let buffer = set.count(ParticleKind::LevelBuffer);
+    eprintln!(
+        "gencase: {}: {} particles ({} fluid, {} wall, {} body, {} inlet, {} outlet{}), dp {} m, h {:.5} m, {} layers, {:.2} s -> {}",
+        case.name,
+        set.len(),
+        set.count(ParticleKind::Fluid),
+        set.count(ParticleKind::Wall),
+        set.count(ParticleKind::Body),
+        set.count(ParticleKind::InletBuffer),
+        set.count(ParticleKind::OutletBuffer),
+        if buffer > 0 {
+            format!(", {buffer} level buffer")
+        } else {
+            String::new()
+        },
+        set.dp,
+        set.h,
+        scene.layers,
+        seconds,
+        bin.display()
+    );
+    for (axis, extent, kept) in scene.cells.snapped() {
+        eprintln!(
+            "gencase: note: domain.{axis} spans {extent:.3} dp, not a whole number: the lattice fills {kept} cells ({:.6} m) and leaves the last {:.3} dp empty",
+            kept as f64 * set.dp,
+            extent - kept as f64
+        );
+    }
+    for b in &scene.bodies {
+        eprintln!(
+            "gencase: body {}: {} particles, mesh volume {:.6}, particle volume {:.6} ({:+.2} %)",
+            b.name,
+            b.particles,
+            b.mesh_volume,
+            b.particle_volume,
+            100.0 * (b.particle_volume - b.mesh_volume) / b.mesh_volume
+        );
+    }
+}
+
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
         Some(Command::Hull { output, subdivide }) => return hull(output, *subdivide),
@@ -501,9 +551,6 @@ pub fn run(args: &Args) -> Result<()> {
     let case_path = args.case.as_ref().expect("clap requires a case");
     let start = Instant::now();
     let case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
-    if let Some(why) = case.one_resolution_only("gencase") {
-        bail!(why);
-    }
     case.check_bodies()?;
     let surfaces: Vec<Surface> = (0..case.body.len())
         .map(|i| {
@@ -518,53 +565,52 @@ pub fn run(args: &Args) -> Result<()> {
             load_body(&case, i, args.allow_open, args.weld, defects.as_deref())
         })
         .collect::<Result<_>>()?;
-    let scene = scene::build_with(&case, &surfaces, args.inside)?;
+    // One level, or two (`[refine]`): the coarse one in particles.bin, the fine one in
+    // particles_fine.bin (refine.rs), each with its .vtk and its rows of summary.csv.
+    let levels = if case.refine.is_some() {
+        let (coarse, fine) = refine::split(&case, &surfaces, args.inside)?;
+        vec![(coarse, case.clone()), (fine, refine::fine_case(&case))]
+    } else {
+        vec![(
+            scene::build_with(&case, &surfaces, args.inside)?,
+            case.clone(),
+        )]
+    };
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating {}", args.output.display()))?;
-    let bin = args.output.join("particles.bin");
-    scene.particles.write_bin(&bin)?;
-    if !args.no_vtk {
-        let p = args.output.join("particles.vtk");
-        write_atomic(&p, |w| flume_schema::vtk::write(&scene.particles, &[], w))
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
     let seconds = start.elapsed().as_secs_f64();
-    let rows = summary_rows(&case, &scene, seconds);
+    let mut rows = Vec::new();
+    for (k, (scene, level_case)) in levels.iter().enumerate() {
+        let suffix = LEVEL_SUFFIX[k];
+        let bin = args.output.join(format!("particles{suffix}.bin"));
+        scene.particles.write_bin(&bin)?;
+        if !args.no_vtk {
+            let p = args.output.join(format!("particles{suffix}.vtk"));
+            write_atomic(&p, |w| flume_schema::vtk::write(&scene.particles, &[], w))
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        let prefix = if k == 0 { "" } else { "fine_" };
+        rows.extend(
+            summary_rows(level_case, scene, seconds)
+                .into_iter()
+                .map(|(q, v)| (format!("{prefix}{q}"), v)),
+        );
+        report(level_case, scene, seconds, &bin);
+    }
     let summary = args.output.join("summary.csv");
     write_atomic(&summary, |w| Quantities::write(&rows, w))
         .with_context(|| format!("writing {}", summary.display()))?;
-    let set = &scene.particles;
-    eprintln!(
-        "gencase: {}: {} particles ({} fluid, {} wall, {} body, {} inlet, {} outlet), dp {} m, h {:.5} m, {} layers, {:.2} s -> {}",
-        case.name,
-        set.len(),
-        set.count(ParticleKind::Fluid),
-        set.count(ParticleKind::Wall),
-        set.count(ParticleKind::Body),
-        set.count(ParticleKind::InletBuffer),
-        set.count(ParticleKind::OutletBuffer),
-        set.dp,
-        set.h,
-        scene.layers,
-        seconds,
-        bin.display()
-    );
-    for (axis, extent, kept) in scene.cells.snapped() {
-        eprintln!(
-            "gencase: note: domain.{axis} spans {extent:.3} dp, not a whole number: the lattice fills {kept} cells ({:.6} m) and leaves the last {:.3} dp empty",
-            kept as f64 * set.dp,
-            extent - kept as f64
-        );
-    }
-    for b in &scene.bodies {
-        eprintln!(
-            "gencase: body {}: {} particles, mesh volume {:.6}, particle volume {:.6} ({:+.2} %)",
-            b.name,
-            b.particles,
-            b.mesh_volume,
-            b.particle_volume,
-            100.0 * (b.particle_volume - b.mesh_volume) / b.mesh_volume
-        );
+    if levels.len() == 1 {
+        // A fine level left by an earlier run of a case with [refine] is not this case's.
+        for ext in ["bin", "vtk"] {
+            let stale = args
+                .output
+                .join(format!("particles{}.{ext}", LEVEL_SUFFIX[1]));
+            if stale.exists() {
+                std::fs::remove_file(&stale)
+                    .with_context(|| format!("removing the stale {}", stale.display()))?;
+            }
+        }
     }
     Ok(())
 }

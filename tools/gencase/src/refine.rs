@@ -17,7 +17,7 @@
 //! level's fluid or buffer (within w plus a support of the level's region); bodies belong to the
 //! fine level only and must lie inside the box.
 
-use crate::scene::{self, Scene};
+use crate::scene::{self, InsideTest, Scene};
 use crate::surface::Surface;
 use anyhow::{Result, bail};
 use flume_schema::Case;
@@ -70,8 +70,8 @@ pub fn fine_case(case: &Case) -> Case {
 }
 
 /// The two levels' particles: (coarse, fine), each built by gencase's scene at its dp and cut to
-/// its part (module header).
-pub fn split(case: &Case, surfaces: &[Surface]) -> Result<(Scene, Scene)> {
+/// its part (module header), the bodies' points found by `inside`.
+pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(Scene, Scene)> {
     let Some(iface) = Interface::of(case) else {
         bail!("{}: no [refine]", case.path.display());
     };
@@ -94,8 +94,8 @@ pub fn split(case: &Case, surfaces: &[Surface]) -> Result<(Scene, Scene)> {
     // The coarse level's bodies would be dropped: build it without them.
     let mut coarse_case = case.clone();
     coarse_case.body.clear();
-    let mut coarse = scene::build(&coarse_case, &[])?;
-    let mut fine = scene::build(&fine_case, surfaces)?;
+    let mut coarse = scene::build_with(&coarse_case, &[], inside)?;
+    let mut fine = scene::build_with(&fine_case, surfaces, inside)?;
     for (i, b) in fine.particles.position.iter().enumerate() {
         if fine.particles.kind[i] == ParticleKind::Body && iface.s(*b) > -w_f {
             bail!(

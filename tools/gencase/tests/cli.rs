@@ -1,11 +1,16 @@
 //! Drives the real gencase binary on case files whose hull is missing or misplaced.
 
+use flume_schema::csvio::Quantities;
+use flume_schema::particles::{ParticleKind, ParticleSet};
 use std::path::Path;
 use std::process::Command;
 
 fn gencase(case: &Path) -> (bool, String) {
+    // The case's folder is the output's (the default "." is the test's working directory).
     let out = Command::new(env!("CARGO_BIN_EXE_gencase"))
         .arg(case)
+        .arg("-o")
+        .arg(case.parent().unwrap())
         .output()
         .unwrap();
     (
@@ -88,14 +93,10 @@ fn writes_particles_preview_and_summary() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let set =
-        flume_schema::particles::ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
+    let set = ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
     // The column a x 2a = 0.1 m x 0.2 m at dp = 0.002 m.
-    assert_eq!(
-        set.count(flume_schema::particles::ParticleKind::Fluid),
-        50 * 100
-    );
-    let q = flume_schema::csvio::Quantities::read(&dir.path().join("summary.csv")).unwrap();
+    assert_eq!(set.count(ParticleKind::Fluid), 50 * 100);
+    let q = Quantities::read(&dir.path().join("summary.csv")).unwrap();
     assert_eq!(q.f64("particles_total").unwrap(), Some(set.len() as f64));
     assert!(q.f64("wall_time_s").unwrap().is_some());
     let vtk = std::fs::read(dir.path().join("particles.vtk")).unwrap();
@@ -112,17 +113,60 @@ fn writes_particles_preview_and_summary() {
     );
 }
 
-/// A case with `[refine]` is refused by the one-resolution command line (the library steps two
-/// levels; making only the coarse one would drop what the box asks for), and a bad box is
-/// refused by the case check with its field.
+/// A case with `[refine]` makes two levels: particles.bin the coarse one (dp), particles_fine.bin
+/// the fine one (dp / 2), the fluid of each on its side of the interface and their lattices
+/// filling the tank's water exactly between them (the box's sides fall between both lattices'
+/// nodes), each level's buffer beyond its side; a bad box is refused by the case check with its
+/// field.
 #[test]
-fn a_refine_box_is_refused_with_the_reason() {
+fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let tank = "version = 1\nname = \"tank\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.2\n\
                 [fluid]\nc0 = 25.0\n[domain]\nx = [0.0, 0.8]\nz = [-0.3, 0.1]\n[time]\nend = 1.0\n\
                 [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n";
+    let p = dir.path().join("tank.toml");
+    std::fs::write(&p, tank).unwrap();
+    let (ok, err) = gencase(&p);
+    assert!(ok, "{err}");
+    let one = ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
+    std::fs::write(&p, format!("{tank}[refine]\nx = [0.3, 0.5]\n")).unwrap();
+    let (ok, err) = gencase(&p);
+    assert!(ok, "{err}");
+    let coarse = ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
+    let fine = ParticleSet::read(&dir.path().join("particles_fine.bin")).unwrap();
+    assert!(dir.path().join("particles_fine.vtk").exists());
+    assert_eq!((coarse.dp, fine.dp), (0.02, 0.01));
+    let fluid = |s: &ParticleSet, k: ParticleKind| -> Vec<[f64; 3]> {
+        (0..s.len())
+            .filter(|&i| s.kind[i] == k)
+            .map(|i| s.position[i])
+            .collect()
+    };
+    let area = |s: &ParticleSet| fluid(s, ParticleKind::Fluid).len() as f64 * s.dp * s.dp;
+    assert!((area(&coarse) + area(&fine) - area(&one)).abs() < 1e-9);
+    assert!(
+        fluid(&fine, ParticleKind::Fluid)
+            .iter()
+            .all(|p| p[0] > 0.3 && p[0] < 0.5)
+    );
+    assert!(
+        fluid(&coarse, ParticleKind::Fluid)
+            .iter()
+            .all(|p| p[0] < 0.3 || p[0] > 0.5)
+    );
+    // Buffers: the coarse one inside the box, the fine one outside, each a few dp deep.
+    let cb = fluid(&coarse, ParticleKind::LevelBuffer);
+    let fb = fluid(&fine, ParticleKind::LevelBuffer);
+    assert!(!cb.is_empty() && cb.iter().all(|p| p[0] > 0.3 && p[0] < 0.5));
+    assert!(!fb.is_empty() && fb.iter().all(|p| p[0] < 0.3 || p[0] > 0.5));
+    assert!(err.contains("level buffer"), "{err}");
+    let q = Quantities::read(&dir.path().join("summary.csv")).unwrap();
+    assert_eq!(q.f64("fine_dp_m").unwrap(), Some(0.01));
+    // Without [refine] again, the fine level's file goes.
+    std::fs::write(&p, tank).unwrap();
+    assert!(gencase(&p).0);
+    assert!(!dir.path().join("particles_fine.bin").exists());
     for (refine, wanted) in [
-        ("[refine]\nx = [0.3, 0.5]\n", "not run by `gencase` yet"),
         ("[refine]\nx = [0.3, 0.5]\nratio = 5\n", "refine.ratio"),
         ("[refine]\nx = [-1.0, 2.0]\n", "no interface"),
         ("[refine]\nx = [0.3, 0.5]\ny = [0.0, 0.1]\n", "3D case only"),

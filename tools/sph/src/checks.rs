@@ -275,8 +275,13 @@ impl Checks {
     }
 
     pub fn table(&self) -> Table<'_> {
+        self.table_named("")
+    }
+
+    /// The table as checks<suffix>.csv (a level's of two, model.rs).
+    pub fn table_named(&self, suffix: &str) -> Table<'_> {
         Table {
-            file: "checks.csv".into(),
+            file: format!("checks{suffix}.csv"),
             header: &self.header,
             rows: &self.rows,
         }

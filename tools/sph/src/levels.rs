@@ -32,12 +32,13 @@
 //! imposing, exchange) are serial passes over the particles, a few per step.
 
 use crate::donor::{DRY, Donor, WET};
-use crate::effects::Effect;
+use crate::effects::{Effect, EffectState};
 use crate::hooks::Changes;
 use crate::roles::Role;
 use crate::solver::{BlowUp, Solver};
 use crate::state::{Particle, State};
 use gencase::refine::Interface;
+use std::time::{Duration, Instant};
 
 /// One level: its solver, its effects and the donor that shows its fluid to the other level.
 pub struct Level {
@@ -102,6 +103,8 @@ pub struct Levels {
     /// The total fluid mass the conversions of both levels added [kg, or kg/m in 2D]: zero where
     /// the flux each level's buffer carries in matches what the other's fluid lets out.
     pub imbalance: f64,
+    /// Wall time of the coupling's passes (donor refills, imposing, exchange).
+    pub coupling_time: Duration,
 }
 
 impl Levels {
@@ -136,7 +139,73 @@ impl Levels {
             fine: make(fine, depths[1], true),
             interface,
             imbalance: 0.0,
+            coupling_time: Duration::ZERO,
         }
+    }
+
+    /// The coupling's state for a checkpoint: the imbalance, then each level's tally and its
+    /// emitters' accumulators (the solvers and effects are saved by their own).
+    pub fn save(&self) -> EffectState {
+        let mut scalars = vec![self.imbalance];
+        let mut rows = Vec::new();
+        for l in [&self.coarse, &self.fine] {
+            let t = &l.tally;
+            scalars.extend([
+                t.became_fluid as f64,
+                t.mass_in,
+                t.became_buffer as f64,
+                t.mass_out,
+                t.created as f64,
+                t.removed as f64,
+            ]);
+            rows.extend(l.emitters.iter().map(|e| e.acc.clone()));
+        }
+        EffectState { rows, scalars }
+    }
+
+    /// Restores what `save` wrote (the same interface and lattices: the checkpoint's
+    /// fingerprint has checked the case and the particles).
+    pub fn restore(&mut self, state: &EffectState) -> Result<(), String> {
+        let (s, rows) = (&state.scalars, &state.rows);
+        let emitters = self.coarse.emitters.len() + self.fine.emitters.len();
+        if s.len() != 13 || rows.len() != emitters {
+            return Err(format!(
+                "its coupling holds {} numbers and {} emitter planes, the levels {} and {emitters}",
+                s.len(),
+                rows.len(),
+                13
+            ));
+        }
+        self.imbalance = s[0];
+        let mut planes = rows.iter();
+        for (k, l) in [&mut self.coarse, &mut self.fine].into_iter().enumerate() {
+            let t = &s[1 + 6 * k..7 + 6 * k];
+            l.tally = Tally {
+                became_fluid: t[0] as u64,
+                mass_in: t[1],
+                became_buffer: t[2] as u64,
+                mass_out: t[3],
+                created: t[4] as u64,
+                removed: t[5] as u64,
+            };
+            for e in &mut l.emitters {
+                let acc = planes.next().expect("counted");
+                if acc.len() != e.acc.len() {
+                    return Err(format!(
+                        "an emitter plane of {} nodes for the level's {}",
+                        acc.len(),
+                        e.acc.len()
+                    ));
+                }
+                e.acc.clone_from(acc);
+            }
+        }
+        Ok(())
+    }
+
+    /// The step of both levels (they step together).
+    pub fn step(&self) -> u64 {
+        self.fine.solver.step
     }
 
     pub fn time(&self) -> f64 {
@@ -146,27 +215,33 @@ impl Levels {
     /// One step of both levels with the smaller time step, then the conversions and creations.
     pub fn advance(&mut self) -> Result<f64, BlowUp> {
         // The last step's exchange changed both states after its refill: fill the donors anew.
+        let t = Instant::now();
         self.refill();
         self.impose();
+        self.coupling_time += t.elapsed();
         let dt_c = self.coarse.solver.begin_step(&self.coarse.effects)?;
         let dt_f = self.fine.solver.begin_step(&self.fine.effects)?;
         let dt = dt_c.min(dt_f);
         for l in [&mut self.coarse, &mut self.fine] {
             l.solver.predict(&mut l.effects, dt);
         }
+        let t = Instant::now();
         self.refill();
         self.impose();
+        self.coupling_time += t.elapsed();
         for l in [&mut self.coarse, &mut self.fine] {
             l.solver.evaluate_predicted();
         }
         for l in [&mut self.coarse, &mut self.fine] {
             l.solver.correct(&mut l.effects, dt)?;
         }
+        let t = Instant::now();
         self.refill();
         let iface = self.interface;
         let i = &mut self.imbalance;
         exchange(&mut self.coarse, &self.fine.donor, &iface, dt, i);
         exchange(&mut self.fine, &self.coarse.donor, &iface, dt, i);
+        self.coupling_time += t.elapsed();
         Ok(dt)
     }
 

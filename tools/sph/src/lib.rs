@@ -12,6 +12,7 @@ pub mod kernel;
 pub mod levels;
 pub mod lock;
 pub mod mdbc;
+pub mod model;
 pub mod output;
 pub mod plan;
 pub mod roles;
@@ -22,10 +23,9 @@ pub mod y_images;
 
 use anyhow::{Context, Result, anyhow, bail};
 use flume_schema::Case;
-use flume_schema::particles::ParticleSet;
 use indicatif::{ProgressBar, ProgressStyle};
-use output::{Checkpoint, Fingerprint, RunLog};
-use solver::Solver;
+use model::Model;
+use output::{Checkpoint, RunLog};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -148,9 +148,6 @@ pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
 pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let case_path = args.case.as_ref().expect("clap requires a case");
     let mut case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
-    if let Some(why) = case.one_resolution_only("sph") {
-        bail!(why);
-    }
     if let Some(cfl) = args.cfl {
         case.time.cfl = cfl;
         case.validate()
@@ -162,38 +159,17 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         .with_context(|| format!("creating the run folder {}", dir.display()))?;
     // Held until the run returns, however it ends.
     let _lock = lock::RunLock::take(dir)?;
-    let pfile = args
-        .particles
-        .clone()
-        .unwrap_or_else(|| dir.join("particles.bin"));
-    let initial = ParticleSet::read(&pfile).with_context(|| {
-        format!(
-            "reading the particles (run gencase {} -o {} first)",
-            case_path.display(),
-            dir.display()
-        )
-    })?;
-    if (initial.dp - case.resolution.dp).abs() > 1e-12 * case.resolution.dp
-        || (initial.h - case.h()).abs() > 1e-9 * case.h()
-        || initial.dimension != case.dimension
-    {
-        bail!(
-            "{}: made for {}D, dp = {}, h = {}, but the case asks for {}D, dp = {}, h = {}: run gencase again with the same resolution",
-            pfile.display(),
-            initial.dimension,
-            initial.dp,
-            initial.h,
-            case.dimension,
-            case.resolution.dp,
-            case.h()
-        );
-    }
-    let mut solver = Solver::new(&case, &initial).with_context(|| pfile.display().to_string())?;
-    let fingerprint = Fingerprint::of(&case, &initial);
-    let mut effects = effects::assemble(&case, &solver, dir)?;
-    solver.name_effects(&effects);
-    // From the initial state, where the balances start (a resume restores its rows).
-    let mut checks = checks::Checks::new(&case, &solver, &effects);
+    let model::Loaded {
+        mut model,
+        initial,
+        fingerprint,
+    } = Model::load(&case, case_path, dir, args.particles.clone())?;
+    // From the initial state, where the balances start (a resume restores its rows); one a level.
+    let mut checks: Vec<checks::Checks> = model
+        .parts()
+        .iter()
+        .filter_map(|p| checks::Checks::new(&case, p.solver, p.effects))
+        .collect();
     let end = args.end.unwrap_or(case.time.end);
     let out = &case.output;
     let (mut next_snap, mut snaps) = (0.0f64, 0u64);
@@ -217,18 +193,12 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 format!("it is of case {:?}, not {:?}", c.case, case.name),
             );
         }
-        if c.effects.len() != effects.len() || !c.state.consistent() {
-            differs.push(format!(
-                "it holds {} effects' states for the run's {}",
-                c.effects.len(),
-                effects.len()
-            ));
+        let fits = model.fits(&c.levels, &c.coupling);
+        if let Err(why) = &fits {
+            differs.push(why.clone());
         }
         // Another case's checkpoint on the same flume, before either wave: a calm-water start.
-        let calm = !differs.is_empty()
-            && args.start_from.is_some()
-            && c.effects.len() == effects.len()
-            && c.state.consistent();
+        let calm = !differs.is_empty() && args.start_from.is_some() && fits.is_ok();
         if calm {
             match c.fingerprint.calm_start(&fingerprint, c.time) {
                 Ok(()) => {
@@ -258,42 +228,51 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
                 differs.join("; ")
             );
         }
-        solver.restore_state(c.state);
-        solver.time = c.time;
-        solver.step = c.step;
-        solver.dt = c.dt;
-        solver.removed = c.removed;
-        solver.ledger = c.ledger;
+        model.restore(c.time, c.step, c.levels, c.coupling, &mut checks)?;
         particle_steps = c.particle_steps;
         wall_before = c.wall_before;
         next_snap = c.next_snapshot;
         snaps = c.snapshots;
         next_chk = c.next_checkpoint;
         last_chk = Some((c.time, c.step));
-        for (e, s) in effects.iter_mut().zip(c.effects) {
-            e.restore(s);
-        }
-        if let Some(ch) = checks.as_mut() {
-            ch.restore(c.checks);
-        }
         eprintln!(
             "sph: resuming {} at t = {:.6} s, step {}",
-            case.name, solver.time, solver.step
+            case.name,
+            model.time(),
+            model.step()
         );
     }
     // The case lists every effect it has, those the core runs and those in `effects`.
     output::write_gauges_vtk(dir, &case)?;
     let names = case.effects();
+    let levels: Vec<String> = model
+        .parts()
+        .iter()
+        .map(|p| {
+            format!(
+                "{} particles, dp {} m, h {:.5} m",
+                p.solver.state.len(),
+                p.solver.dp,
+                p.solver.kernel.h
+            )
+        })
+        .collect();
     eprintln!(
-        "sph: {}: {} particles, dp {} m, h {:.5} m, c0 {} m/s, {} threads; effects: {}",
+        "sph: {}: {}{}, c0 {} m/s, {} threads; effects: {}",
         case.name,
-        solver.state.len(),
-        initial.dp,
-        initial.h,
+        if levels.len() > 1 {
+            "two levels: coarse "
+        } else {
+            ""
+        },
+        levels.join(", fine "),
         case.c0(),
         rayon::current_num_threads(),
         names.join(", ")
     );
+    let particles_initial: usize = initial.iter().map(|s| s.len()).sum();
+    let dp0 = initial[0].dp;
+    let h0 = initial[0].h;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -309,27 +288,22 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     // Without a terminal (a log file, a batch job) the bar is not drawn: a line at every 2 % of
     // the simulated time instead, so a run of hours says how far it is.
     let plain = !args.quiet && !std::io::stderr().is_terminal();
-    let (t_begin, ps_begin) = (solver.time, particle_steps);
+    let (t_begin, ps_begin) = (model.time(), particle_steps);
     let note_every = (end - t_begin) / 50.0;
     let mut next_note = t_begin + note_every;
-    let log = |solver: &Solver,
-               effects: &[Box<dyn effects::Effect>],
-               status: &str,
-               particle_steps: f64,
-               wall: f64|
-     -> Result<()> {
+    let log = |model: &Model, status: &str, particle_steps: f64, wall: f64| -> Result<()> {
         output::write_run_log(
             &dir.join("run.csv"),
             &RunLog {
                 case: &case.name,
                 status,
                 effects: names.clone(),
-                particles_initial: initial.len(),
+                particles_initial,
                 particle_steps,
                 wall,
-                totals: effects.iter().flat_map(|e| e.totals()).collect(),
+                totals: model.totals(),
             },
-            solver,
+            model,
         )
     };
     let snapshot_due = out.snapshot_interval > 0.0;
@@ -341,55 +315,59 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         None => anyhow!("{e:#}; the run stopped at t = {now:.6} s, before its first checkpoint"),
     };
     let outcome = loop {
-        if let Some(ch) = checks.as_mut() {
+        let time = model.time();
+        if !checks.is_empty() {
             let t = Instant::now();
-            let result = ch.sample(&solver, &effects, false);
-            solver.timers.checks += t.elapsed();
+            let parts = model.parts();
+            let result = checks
+                .iter_mut()
+                .zip(&parts)
+                .try_for_each(|(ch, p)| ch.sample(p.solver, p.effects, false));
+            drop(parts);
+            model.timers_mut().checks += t.elapsed();
             if let Err(b) = result {
                 break Outcome::BlowUp(b);
             }
         }
-        if snapshot_due && solver.time + 1e-12 >= next_snap {
+        if snapshot_due && time + 1e-12 >= next_snap {
             let t = Instant::now();
-            let markers: Vec<_> = effects.iter().flat_map(|e| e.markers()).collect();
-            output::write_indexed_snapshot(dir, snaps, &solver, out.vtk, &markers)
-                .map_err(|e| kept(e, last_chk, solver.time))?;
+            let markers = model.markers();
+            output::write_indexed_snapshot(dir, snaps, &model.parts(), out.vtk, &markers)
+                .map_err(|e| kept(e, last_chk, time))?;
             snaps += 1;
-            next_snap = output::next_multiple(solver.time, out.snapshot_interval);
-            solver.timers.output += t.elapsed();
+            next_snap = output::next_multiple(time, out.snapshot_interval);
+            model.timers_mut().output += t.elapsed();
         }
         let interrupted = stop.load(Ordering::SeqCst);
-        let done = solver.time + 1e-12 >= end || args.max_steps.is_some_and(|m| solver.step >= m);
+        let done = time + 1e-12 >= end || args.max_steps.is_some_and(|m| model.step() >= m);
         // A checkpoint on schedule, on a signal, and at the end (to extend a run with --resume).
-        if interrupted || done || solver.time + 1e-12 >= next_chk {
+        if interrupted || done || time + 1e-12 >= next_chk {
             let t = Instant::now();
-            let following = output::next_multiple(solver.time, out.checkpoint_interval);
+            let following = output::next_multiple(time, out.checkpoint_interval);
+            let (levels, coupling) = model.save(&checks);
             Checkpoint {
                 case: case.name.clone(),
                 fingerprint,
-                dp: initial.dp,
-                h: initial.h,
-                time: solver.time,
-                step: solver.step,
-                dt: solver.dt,
-                removed: solver.removed,
-                ledger: solver.ledger,
+                dp: dp0,
+                h: h0,
+                time,
+                step: model.step(),
                 particle_steps,
                 wall_before: wall_before + start.elapsed().as_secs_f64(),
                 next_snapshot: next_snap,
                 snapshots: snaps,
                 next_checkpoint: following,
-                state: solver.state.clone(),
-                effects: effects.iter().map(|e| e.save()).collect(),
-                checks: checks.as_ref().map(|c| c.save()).unwrap_or_default(),
+                levels,
+                coupling,
             }
             .write(&chk_path)
-            .map_err(|e| kept(e, last_chk, solver.time))?;
-            last_chk = Some((solver.time, solver.step));
-            output::write_tables(dir, &effects, checks.as_ref())
-                .map_err(|e| kept(e, last_chk, solver.time))?;
+            .map_err(|e| kept(e, last_chk, time))?;
+            last_chk = Some((time, model.step()));
+            model
+                .write_tables(dir, &checks)
+                .map_err(|e| kept(e, last_chk, time))?;
             next_chk = following;
-            solver.timers.output += t.elapsed();
+            model.timers_mut().output += t.elapsed();
         }
         if interrupted {
             break Outcome::Interrupted;
@@ -397,31 +375,30 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         if done {
             break Outcome::Completed;
         }
-        let n = solver.state.len() as f64;
-        match solver.advance(&mut effects) {
+        let n = model.len() as f64;
+        match model.advance() {
             Ok(dt) => {
                 particle_steps += n;
-                if plain && note_every > 0.0 && solver.time >= next_note {
+                let time = model.time();
+                if plain && note_every > 0.0 && time >= next_note {
                     let wall = start.elapsed().as_secs_f64();
-                    let done = (solver.time - t_begin) / (end - t_begin);
+                    let done = (time - t_begin) / (end - t_begin);
                     eprintln!(
-                        "sph: t {:.4} / {end} s ({:.0} %), step {}, dt {dt:.2e} s, {:.3e} particle-steps/s, {wall:.0} s so far, about {:.0} s to go",
-                        solver.time,
-                        100.0 * solver.time / end,
-                        solver.step,
+                        "sph: t {time:.4} / {end} s ({:.0} %), step {}, dt {dt:.2e} s, {:.3e} particle-steps/s, {wall:.0} s so far, about {:.0} s to go",
+                        100.0 * time / end,
+                        model.step(),
                         (particle_steps - ps_begin) / wall.max(1e-9),
                         wall * (1.0 - done) / done.max(1e-12),
                     );
-                    while next_note <= solver.time {
+                    while next_note <= time {
                         next_note += note_every;
                     }
                 }
-                if solver.step.is_multiple_of(20) {
-                    bar.set_position((solver.time * 1e4) as u64);
+                if model.step().is_multiple_of(20) {
+                    bar.set_position((time * 1e4) as u64);
                     bar.set_message(format!(
-                        "t {:.4}/{end} s, dt {dt:.2e} s, {} particles",
-                        solver.time,
-                        solver.state.len()
+                        "t {time:.4}/{end} s, dt {dt:.2e} s, {} particles",
+                        model.len()
                     ));
                 }
             }
@@ -430,26 +407,27 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     };
     bar.finish_and_clear();
     let wall = wall_before + start.elapsed().as_secs_f64();
-    output::write_tables(dir, &effects, checks.as_ref())
-        .map_err(|e| kept(e, last_chk, solver.time))?;
+    model
+        .write_tables(dir, &checks)
+        .map_err(|e| kept(e, last_chk, model.time()))?;
     let status = match &outcome {
         Outcome::Completed => "completed",
         Outcome::Interrupted => "interrupted",
         Outcome::BlowUp(_) => "blowup",
     };
     if let Outcome::BlowUp(b) = &outcome {
-        output::write_snapshot(dir, "snap_blowup", &solver, true)?;
+        output::write_snapshot(dir, "snap_blowup", &model.parts(), true)?;
         eprintln!("sph: {b}; wrote {}", dir.join("snap_blowup.vtk").display());
     }
-    log(&solver, &effects, status, particle_steps, wall)?;
+    log(&model, status, particle_steps, wall)?;
     eprintln!(
         "sph: {status} at t = {:.6} s after {} steps in {:.1} s: {:.3e} particle-steps/s, {} particles ({} removed)",
-        solver.time,
-        solver.step,
+        model.time(),
+        model.step(),
         wall,
         particle_steps / wall.max(1e-9),
-        solver.state.len(),
-        solver.removed
+        model.len(),
+        model.removed()
     );
     Ok(outcome)
 }

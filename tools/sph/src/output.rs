@@ -1,6 +1,7 @@
 //! Run outputs: snapshots (particle file + VTK), effect tables, the run log, checkpoints.
 
-use crate::effects::{Effect, EffectState};
+use crate::effects::{Effect, EffectState, Table};
+use crate::model::{Model, Part};
 use crate::solver::{DtStats, Solver};
 use crate::state::State;
 use anyhow::{Context, Result};
@@ -13,10 +14,11 @@ use std::path::Path;
 /// Version 2: density in f64, static particle data and the id counter in the state, the
 /// fingerprint of the case, the particles and the layout. Version 3: the core's ledger (mass
 /// created and removed, fluid lost) and the stability checks' state. Version 4: the calm-water
-/// fingerprint (the case without its wave) and the wave's start.
+/// fingerprint (the case without its wave) and the wave's start. Version 5: one level's state
+/// or two (`[refine]`, model.rs), and the coupling's.
 pub const CHECKPOINT: Kind = Kind {
     magic: *b"FLUMECHK",
-    version: 4,
+    version: 5,
     what: "sph checkpoint",
 };
 
@@ -59,6 +61,18 @@ impl Fingerprint {
             layout: binfile::fnv1a(crate::state::LAYOUT.as_bytes()),
             calm: binfile::fingerprint(&calm_case(case)),
             wave_start: case.resolved_wave().map_or(f64::INFINITY, |w| w.start),
+        }
+    }
+
+    /// The fingerprint of a two-level run: its particles are both levels'.
+    pub fn of_levels(
+        case: &flume_schema::Case,
+        coarse: &ParticleSet,
+        fine: &ParticleSet,
+    ) -> Fingerprint {
+        Fingerprint {
+            particles: binfile::fingerprint(&(coarse, fine)),
+            ..Fingerprint::of(case, coarse)
         }
     }
 
@@ -143,14 +157,24 @@ pub struct Checkpoint {
     pub h: f64,
     pub time: f64,
     pub step: u64,
-    pub dt: DtStats,
-    pub removed: u64,
-    pub ledger: crate::solver::Ledger,
     pub particle_steps: f64,
     pub wall_before: f64,
     pub next_snapshot: f64,
     pub snapshots: u64,
     pub next_checkpoint: f64,
+    /// One level, or two (coarse, fine: `[refine]`).
+    pub levels: Vec<LevelSave>,
+    /// Two levels: the levels' coupling (levels.rs) and the gauges' (effects/gauges.rs); empty
+    /// for one.
+    pub coupling: Vec<EffectState>,
+}
+
+/// A level's part of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LevelSave {
+    pub dt: DtStats,
+    pub removed: u64,
+    pub ledger: crate::solver::Ledger,
     pub state: State,
     pub effects: Vec<EffectState>,
     /// The stability checks' rows and scalars (checks.rs), empty without `[checks]`.
@@ -198,16 +222,18 @@ pub const SNAPSHOTS: &str = "snapshots";
 
 /// Writes snapshot `index` into `dir/snapshots/` and lists it in `times.csv` and, with VTK, in
 /// `run.pvd`. Snapshot k forgets those listed from k on: a resumed run writes them again.
+/// Two levels: each level's snap<suffix>_NNNNN.bin, and one VTK of both with their `level`.
 pub fn write_indexed_snapshot(
     dir: &Path,
     index: u64,
-    s: &Solver,
+    parts: &[Part<'_>],
     vtk: bool,
     markers: &[crate::effects::Marker],
 ) -> Result<()> {
     let folder = dir.join(SNAPSHOTS);
     std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
-    write_snapshot(&folder, &format!("snap_{index:05}"), s, vtk)?;
+    write_snapshot(&folder, &format!("snap_{index:05}"), parts, vtk)?;
+    let s = parts[0].solver;
     let times = folder.join("times.csv");
     let mut rows: Vec<(u64, f64)> = Vec::new();
     if times.exists() {
@@ -291,19 +317,41 @@ pub fn write_gauges_vtk(dir: &Path, case: &flume_schema::Case) -> Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
-/// Writes `snap_NNNNN.bin` and, if asked, `snap_NNNNN.vtk` (with pressure).
-pub fn write_snapshot(dir: &Path, name: &str, s: &Solver, vtk: bool) -> Result<()> {
-    let set = snapshot_set(s);
-    let bin = dir.join(format!("{name}.bin"));
-    set.write_bin(&bin)
-        .map_err(|e| anyhow::anyhow!("writing {e}"))?;
-    if vtk {
-        let p: Vec<f32> = s.state.rho.iter().map(|&r| s.pressure(r)).collect();
+/// Writes `NAME.bin` and, if asked, `NAME.vtk` (with pressure). Two levels: the fine level's
+/// `NAME_fine.bin` too (`snap_00012` -> `snap_fine_00012` for an indexed one, the index last),
+/// and the VTK holds both levels with a `level` field (0 coarse, 1 fine).
+pub fn write_snapshot(dir: &Path, name: &str, parts: &[Part<'_>], vtk: bool) -> Result<()> {
+    let mut all: Option<ParticleSet> = None;
+    let (mut pressure, mut level) = (Vec::new(), Vec::new());
+    for (k, part) in parts.iter().enumerate() {
+        let s = part.solver;
+        let set = snapshot_set(s);
+        let file = match name.rsplit_once('_') {
+            Some((stem, index)) if index.bytes().all(|b| b.is_ascii_digit()) => {
+                format!("{stem}{}_{index}", part.suffix)
+            }
+            _ => format!("{name}{}", part.suffix),
+        };
+        let bin = dir.join(format!("{file}.bin"));
+        set.write_bin(&bin)
+            .map_err(|e| anyhow::anyhow!("writing {e}"))?;
+        if vtk {
+            pressure.extend(s.state.rho.iter().map(|&r| s.pressure(r)));
+            level.extend(std::iter::repeat_n(k as f32, set.len()));
+            match &mut all {
+                None => all = Some(set),
+                Some(a) => a.append(&set),
+            }
+        }
+    }
+    if let Some(set) = all {
         let path = dir.join(format!("{name}.vtk"));
-        write_atomic(&path, |w| {
-            flume_schema::vtk::write(&set, &[("pressure", &p)], w)
-        })
-        .with_context(|| format!("writing {}", path.display()))?;
+        let mut extra: Vec<(&str, &[f32])> = vec![("pressure", &pressure)];
+        if parts.len() > 1 {
+            extra.push(("level", &level));
+        }
+        write_atomic(&path, |w| flume_schema::vtk::write(&set, &extra, w))
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }
@@ -314,11 +362,18 @@ pub fn write_tables(
     effects: &[Box<dyn Effect>],
     checks: Option<&crate::checks::Checks>,
 ) -> Result<()> {
-    for t in effects
-        .iter()
-        .flat_map(|e| e.tables())
-        .chain(checks.map(|c| c.table()))
-    {
+    write_table_list(
+        dir,
+        effects
+            .iter()
+            .flat_map(|e| e.tables())
+            .chain(checks.map(|c| c.table())),
+    )
+}
+
+/// Writes each table into `dir`, atomically.
+pub fn write_table_list<'a>(dir: &Path, tables: impl Iterator<Item = Table<'a>>) -> Result<()> {
+    for t in tables {
         let path = dir.join(&t.file);
         write_atomic(&path, |w| {
             writeln!(w, "{}", csv_header(t.header))?;
@@ -370,8 +425,24 @@ pub struct RunLog<'a> {
     pub totals: Vec<(String, String)>,
 }
 
-pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
+/// Writes the run log of `model` (two levels: the particles of both, the time shares summed
+/// over them with the coupling's, the neighbours over both levels' fluid).
+pub fn write_run_log(path: &Path, log: &RunLog, model: &Model) -> Result<()> {
+    let s = model.lead();
+    let parts = model.parts();
     let steps = s.step;
+    let n = model.len();
+    let mut timers = crate::timing::Timers::default();
+    let (mut neighbours, mut fluid) = (0.0, 0usize);
+    for p in &parts {
+        timers.add(&p.solver.timers);
+        let k = p.solver.state.count(crate::roles::Role::Fluid);
+        neighbours += p.solver.mean_neighbours() * k as f64;
+        fluid += k;
+    }
+    if let Some(d) = model.coupling_time() {
+        timers.effects.push(("level_coupling".into(), d));
+    }
     let mut f: Vec<(String, String)> = vec![
         ("case".into(), log.case.to_string()),
         ("status".into(), log.status.to_string()),
@@ -382,8 +453,8 @@ pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
             "particles_initial".into(),
             log.particles_initial.to_string(),
         ),
-        ("particles".into(), s.state.len().to_string()),
-        ("removed".into(), s.removed.to_string()),
+        ("particles".into(), n.to_string()),
+        ("removed".into(), model.removed().to_string()),
         ("steps".into(), steps.to_string()),
         ("simulated_time_s".into(), format!("{}", s.time)),
         (
@@ -417,7 +488,7 @@ pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
         ),
         (
             "neighbours_per_fluid_particle".into(),
-            format!("{:.2}", s.mean_neighbours()),
+            format!("{:.2}", neighbours / fluid.max(1) as f64),
         ),
         ("force_evaluations".into(), s.timers.evaluations.to_string()),
     ];
@@ -426,10 +497,10 @@ pub fn write_run_log(path: &Path, log: &RunLog, s: &Solver) -> Result<()> {
         f.push(("peak_rss_bytes".into(), format!("{rss:.0}")));
         f.push((
             "bytes_per_particle".into(),
-            format!("{:.1}", rss / s.state.len().max(1) as f64),
+            format!("{:.1}", rss / n.max(1) as f64),
         ));
     }
-    for (name, secs, share) in s.timers.breakdown() {
+    for (name, secs, share) in timers.breakdown() {
         f.push((format!("time_{name}_s"), format!("{secs:.4}")));
         f.push((format!("share_{name}"), format!("{share:.4}")));
     }

@@ -29,7 +29,9 @@ pub const RUN_OVER_BENCH: f64 = 0.64;
 /// prints the particles by kind, the bytes they will take, the steps, the expected wall time, H/dp
 /// of the wave and the particles across the hull's draft and beam; it warns where a rule of thumb
 /// is broken (H/dp under 4, a draft under 5 dp). --calibrate RUN compares the estimate with a
-/// finished run's run.csv.
+/// finished run's run.csv. A case with [refine] counts both levels, takes the fine level's step
+/// (both step with it) and its dp across the hull; H/dp is the coarse level's, where the wave
+/// comes in.
 ///
 /// Example:
 ///   sph plan runs/flume_check/cases/case3_nohull.toml
@@ -121,11 +123,23 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
     let surfaces = (0..case.body.len())
         .map(|i| gencase::load_body(case, i, false, None, None))
         .collect::<Result<Vec<_>>>()?;
-    let scene = gencase::scene::build(case, &surfaces)?;
-    let set = &scene.particles;
+    // Two levels (`[refine]`): both counted, the step the fine level's (they step together), the
+    // hull's draft and beam in the fine dp (the bodies are the fine level's).
+    let (set, fine) = if case.refine.is_some() {
+        let (c, f) = gencase::refine::split(case, &surfaces, Default::default())?;
+        (c.particles, Some(f.particles))
+    } else {
+        (gencase::scene::build(case, &surfaces)?.particles, None)
+    };
+    let mut all = set.clone();
+    if let Some(f) = &fine {
+        all.append(f);
+    }
+    let set = &all;
     let n = set.len();
     let dp = case.resolution.dp;
-    let h = case.h();
+    let fine_case = gencase::refine::fine_case(case);
+    let (body_dp, h) = (fine_case.resolution.dp, fine_case.h());
     let dt = case.time.cfl * h / case.c0();
     let simulated = ((case.time.end - from) * 1e9).round() / 1e9;
     let steps = (simulated / dt).ceil();
@@ -134,7 +148,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
         ("dimension".into(), case.dimension.to_string()),
         ("dp_m".into(), format!("{dp}")),
         ("coefh".into(), format!("{}", case.resolution.coefh)),
-        ("h_m".into(), format!("{h:.5}")),
+        ("h_m".into(), format!("{:.5}", case.h())),
         ("particles".into(), n.to_string()),
     ];
     for (kind, name) in [
@@ -143,8 +157,15 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
         (ParticleKind::Body, "body"),
         (ParticleKind::InletBuffer, "inlet"),
         (ParticleKind::OutletBuffer, "outlet"),
+        (ParticleKind::LevelBuffer, "level_buffer"),
     ] {
         rows.push((format!("particles_{name}"), set.count(kind).to_string()));
+    }
+    if let Some(f) = &fine {
+        rows.push(("fine_dp_m".into(), format!("{body_dp}")));
+        rows.push(("fine_h_m".into(), format!("{h:.5}")));
+        rows.push(("particles_coarse".into(), (n - f.len()).to_string()));
+        rows.push(("particles_fine".into(), f.len().to_string()));
     }
     rows.push(("dt_s".into(), format!("{dt:.4e}")));
     if from > 0.0 {
@@ -214,10 +235,13 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
     }
     if !case.body.is_empty() && case.dimension == 3 {
         let hull = gencase::near_field::HullAtRest::of(case)?;
-        let d = hull.draft / dp;
+        let d = hull.draft / body_dp;
         rows.push(("draft_over_dp".into(), format!("{d:.2}")));
-        rows.push(("beam_over_dp".into(), format!("{:.1}", hull.beam / dp)));
-        rows.push(("waterline_over_dp".into(), format!("{:.1}", hull.l_wl / dp)));
+        rows.push(("beam_over_dp".into(), format!("{:.1}", hull.beam / body_dp)));
+        rows.push((
+            "waterline_over_dp".into(),
+            format!("{:.1}", hull.l_wl / body_dp),
+        ));
         if d < 5.0 {
             warnings.push(format!(
                 "draft / dp = {d:.2}: under 5 particles across the draft the hull's wetted surface and its pressure are coarse"
@@ -245,9 +269,6 @@ fn human(secs: f64) -> String {
 
 pub fn run(args: &PlanArgs) -> Result<()> {
     let case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
-    if let Some(why) = case.one_resolution_only("sph plan") {
-        anyhow::bail!(why);
-    }
     let speeds = if args.speed.exists() {
         Some(read_speeds(&args.speed)?)
     } else {

@@ -21,6 +21,23 @@ impl Timers {
         Instant::now()
     }
 
+    /// Adds `other`'s times (another level's), its effects by name.
+    pub fn add(&mut self, other: &Timers) {
+        self.neighbour_list += other.neighbour_list;
+        self.interactions += other.interactions;
+        self.boundary += other.boundary;
+        self.integration += other.integration;
+        self.checks += other.checks;
+        self.output += other.output;
+        self.evaluations = self.evaluations.max(other.evaluations);
+        for (name, d) in &other.effects {
+            match self.effects.iter_mut().find(|e| &e.0 == name) {
+                Some(e) => e.1 += *d,
+                None => self.effects.push((name.clone(), *d)),
+            }
+        }
+    }
+
     pub fn total(&self) -> Duration {
         self.neighbour_list
             + self.interactions

@@ -74,8 +74,14 @@ fn a_calm_water_checkpoint_starts_another_wave_as_its_own_run_would() {
     );
     assert!(c1.time > 0.05 - 1e-3, "ran to {}", c1.time);
     assert_eq!((c1.step, c1.time.to_bits()), (c2.step, c2.time.to_bits()));
-    assert_eq!(c1.state, c2.state, "bitwise the same particles");
-    assert_eq!(c1.effects, c2.effects, "the same effects' states");
+    assert_eq!(
+        c1.levels[0].state, c2.levels[0].state,
+        "bitwise the same particles"
+    );
+    assert_eq!(
+        c1.levels[0].effects, c2.levels[0].effects,
+        "the same effects' states"
+    );
     for file in ["body_box.csv", "mass.csv", "gauges.csv"] {
         assert_eq!(
             std::fs::read(b1.join(file)).unwrap(),
@@ -86,7 +92,10 @@ fn a_calm_water_checkpoint_starts_another_wave_as_its_own_run_would() {
     // The wave does start: A's own run on from its calm water is another run than B's.
     ok(sph(&case_a, &a, &["--end", "0.05", "--resume"]));
     let ca = Checkpoint::read(&a.join("checkpoint.bin")).unwrap();
-    assert!(ca.state != c2.state, "two waves, one result");
+    assert!(
+        ca.levels[0].state != c2.levels[0].state,
+        "two waves, one result"
+    );
 
     // Past A's wave start its checkpoint is no calm water.
     let (_, late) = folder(root.path(), "late", &case_text("a", wave_a, 0.6));

@@ -49,7 +49,10 @@ fn one_thread_and_two_give_the_same_bits() {
     let cb = Checkpoint::read(&b.join("checkpoint.bin")).unwrap();
     assert_eq!(ca.step, 80);
     assert_eq!(ca.time.to_bits(), cb.time.to_bits());
-    assert_eq!(ca.state, cb.state, "bitwise the same particles");
+    assert_eq!(
+        ca.levels[0].state, cb.levels[0].state,
+        "bitwise the same particles"
+    );
     assert_eq!(
         std::fs::read(a.join("gauges.csv")).unwrap(),
         std::fs::read(b.join("gauges.csv")).unwrap()
@@ -108,8 +111,14 @@ fn resume_is_bitwise_identical() {
     let cb = Checkpoint::read(&b.join("checkpoint.bin")).unwrap();
     assert_eq!(ca.step, 120);
     assert_eq!((ca.step, ca.time.to_bits()), (cb.step, cb.time.to_bits()));
-    assert_eq!(ca.state, cb.state, "bitwise the same particles");
-    assert_eq!(ca.effects, cb.effects, "the same gauge rows");
+    assert_eq!(
+        ca.levels[0].state, cb.levels[0].state,
+        "bitwise the same particles"
+    );
+    assert_eq!(
+        ca.levels[0].effects, cb.levels[0].effects,
+        "the same gauge rows"
+    );
     assert_eq!(
         std::fs::read(a.join("gauges.csv")).unwrap(),
         std::fs::read(b.join("gauges.csv")).unwrap()
@@ -380,7 +389,7 @@ fn a_floating_body_writes_its_series_and_resumes_bitwise() {
         Checkpoint::read(&a.join("checkpoint.bin")).unwrap(),
         Checkpoint::read(&b.join("checkpoint.bin")).unwrap(),
     );
-    assert_eq!(ca.state, cb.state);
+    assert_eq!(ca.levels[0].state, cb.levels[0].state);
     // The body's axes beside the first snapshot: three segments from its CG, x tilted by the
     // 0.05 rad trim (in 2D the y axis is the plane's normal).
     let axes = std::fs::read_to_string(a.join("snapshots/bodies_00000.vtk")).unwrap();
@@ -415,7 +424,10 @@ fn an_open_flume_resumes_bitwise_with_its_mass_balance() {
         Checkpoint::read(&a.join("checkpoint.bin")).unwrap(),
         Checkpoint::read(&b.join("checkpoint.bin")).unwrap(),
     );
-    assert_eq!(ca.state, cb.state, "bitwise the same particles");
+    assert_eq!(
+        ca.levels[0].state, cb.levels[0].state,
+        "bitwise the same particles"
+    );
     assert_eq!(
         std::fs::read(a.join("mass.csv")).unwrap(),
         std::fs::read(b.join("mass.csv")).unwrap()

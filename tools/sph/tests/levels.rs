@@ -12,7 +12,7 @@ use sph::solver::Solver;
 const G: f64 = 9.81;
 
 fn levels(case: &Case) -> Levels {
-    let (coarse, fine) = split(case, &[]).unwrap();
+    let (coarse, fine) = split(case, &[], Default::default()).unwrap();
     for (n, s) in [("coarse", &coarse.particles), ("fine", &fine.particles)] {
         let k: Vec<(&str, usize)> = flume_schema::particles::ParticleKind::ALL
             .iter()

@@ -37,8 +37,14 @@ fn assert_same_run(a: &Path, b: &Path) {
         Checkpoint::read(&b.join("checkpoint.bin")).unwrap(),
     );
     assert_eq!((ca.step, ca.time.to_bits()), (cb.step, cb.time.to_bits()));
-    assert_eq!(ca.state, cb.state, "bitwise the same particles");
-    assert_eq!(ca.effects, cb.effects, "the same effects' states");
+    assert_eq!(
+        ca.levels[0].state, cb.levels[0].state,
+        "bitwise the same particles"
+    );
+    assert_eq!(
+        ca.levels[0].effects, cb.levels[0].effects,
+        "the same effects' states"
+    );
     for file in ["body_box.csv", "mass.csv"] {
         assert_eq!(
             std::fs::read(a.join(file)).unwrap(),

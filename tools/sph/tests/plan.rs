@@ -171,3 +171,27 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
         "{warnings:?}"
     );
 }
+
+/// A case with `[refine]`: the plan counts both levels (as gencase writes them) and steps with the
+/// fine level's h.
+#[test]
+fn the_plan_of_two_levels_counts_both_and_takes_the_fine_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let tank = "version = 1\nname = \"tank\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.2\n\
+                [fluid]\nc0 = 25.0\n[domain]\nx = [0.0, 0.8]\nz = [-0.3, 0.1]\n[time]\nend = 1.0\n\
+                [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n[refine]\nx = [0.3, 0.5]\n";
+    let p = dir.path().join("tank.toml");
+    std::fs::write(&p, tank).unwrap();
+    let (ok, rows, _) = plan(&p, &dir.path().join("no_speed.csv"));
+    assert!(ok);
+    let case = Case::load(&p).unwrap();
+    let (c, f) = gencase::refine::split(&case, &[], Default::default()).unwrap();
+    let n = |k: &str| rows[k].parse::<usize>().unwrap();
+    assert_eq!(n("particles_coarse"), c.particles.len());
+    assert_eq!(n("particles_fine"), f.particles.len());
+    assert_eq!(n("particles"), c.particles.len() + f.particles.len());
+    let fine = gencase::refine::fine_case(&case);
+    let dt: f64 = rows["dt_s"].parse().unwrap();
+    let want = case.time.cfl * fine.h() / case.c0();
+    assert!((dt / want - 1.0).abs() < 1e-3, "{dt} against {want}");
+}

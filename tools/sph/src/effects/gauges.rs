@@ -18,6 +18,7 @@ use crate::hooks::Changes;
 use crate::solver::Solver;
 use flume_schema::Case;
 use flume_schema::case::{Gauge, GaugeKind};
+use gencase::refine::Interface;
 
 /// The level of the kernel sum that marks the free surface.
 pub const SURFACE_LEVEL: f64 = 0.5;
@@ -36,22 +37,20 @@ pub struct Gauges {
 
 impl Gauges {
     pub fn new(case: &Case, dp: f64) -> Gauges {
+        Gauges::of(case.gauge.clone(), case, dp, case.domain.z[0])
+    }
+
+    /// Some of the case's gauges, their elevations searched upwards from `bottom` [m] (a level
+    /// whose water starts above the domain's bottom, levels.rs).
+    pub fn of(gauges: Vec<Gauge>, case: &Case, dp: f64, bottom: f64) -> Gauges {
         let mut header = vec!["time_s".to_string()];
-        for g in &case.gauge {
-            match g.kind {
-                GaugeKind::Elevation => header.push(format!("{}_eta_m", g.name)),
-                GaugeKind::Pressure => header.push(format!("{}_p_pa", g.name)),
-                GaugeKind::Front => header.push(format!("{}_front_m", g.name)),
-                GaugeKind::Velocity => {
-                    header.push(format!("{}_u_m_s", g.name));
-                    header.push(format!("{}_w_m_s", g.name));
-                }
-            }
+        for g in &gauges {
+            header.extend(columns(g));
         }
         Gauges {
-            gauges: case.gauge.clone(),
+            gauges,
             dp,
-            z_range: case.domain.z,
+            z_range: [bottom, case.domain.z[1]],
             interval: case.output.gauge_interval,
             next: 0.0,
             header,
@@ -129,6 +128,164 @@ impl Gauges {
             z += dz;
         }
         top
+    }
+}
+
+/// A gauge's columns in gauges.csv.
+fn columns(g: &Gauge) -> Vec<String> {
+    match g.kind {
+        GaugeKind::Elevation => vec![format!("{}_eta_m", g.name)],
+        GaugeKind::Pressure => vec![format!("{}_p_pa", g.name)],
+        GaugeKind::Front => vec![format!("{}_front_m", g.name)],
+        GaugeKind::Velocity => vec![format!("{}_u_m_s", g.name), format!("{}_w_m_s", g.name)],
+    }
+}
+
+/// Which level of a two-level run (`[refine]`, levels.rs) a gauge reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Owner {
+    Coarse,
+    Fine,
+    /// A front: the farther of the two levels' fronts.
+    Both,
+}
+
+/// The gauges of a two-level run: each gauge read on the level that holds its water, the
+/// table in the case's order. A point gauge (pressure, velocity) reads the level whose fluid
+/// region holds its point; an elevation gauge whose vertical crosses the refine box reads the
+/// fine level (the box must then reach the domain's top, so the free surface is inside it; the
+/// fine level's water starts at the box's bottom, less its buffer), any other the coarse one; a
+/// front is the farther of the two.
+pub struct LevelGauges {
+    coarse: Gauges,
+    fine: Gauges,
+    /// The case's gauges and the level each reads.
+    gauges: Vec<Gauge>,
+    owner: Vec<Owner>,
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl LevelGauges {
+    /// `dp` the levels' [coarse, fine], `w_f` the fine level's buffer depth.
+    pub fn new(
+        case: &Case,
+        dp: [f64; 2],
+        iface: &Interface,
+        w_f: f64,
+    ) -> anyhow::Result<LevelGauges> {
+        let dim3 = case.dimension == 3;
+        let (bounds, open) = (iface.bounds, iface.open);
+        let inside = |k: usize, v: f64| v >= bounds[k][0] && v <= bounds[k][1];
+        let mut owner = Vec::new();
+        for g in &case.gauge {
+            let column = inside(0, g.x) && (!dim3 || inside(1, g.y));
+            let o = match g.kind {
+                GaugeKind::Front => Owner::Both,
+                GaugeKind::Elevation if column => {
+                    if open[2][1] {
+                        anyhow::bail!(
+                            "{}: gauge {:?} at x = {}, y = {} looks for the free surface through the refine box, whose top z = {} lies below the domain's ({}): the surface may leave the box; raise refine.z to the domain's top or move the gauge",
+                            case.path.display(),
+                            g.name,
+                            g.x,
+                            g.y,
+                            bounds[2][1],
+                            case.domain.z[1]
+                        );
+                    }
+                    Owner::Fine
+                }
+                GaugeKind::Elevation => Owner::Coarse,
+                GaugeKind::Pressure | GaugeKind::Velocity => {
+                    let y = if dim3 { g.y } else { 0.0 };
+                    if iface.s([g.x, y, g.z.expect("validated")]) < 0.0 {
+                        Owner::Fine
+                    } else {
+                        Owner::Coarse
+                    }
+                }
+            };
+            owner.push(o);
+        }
+        let pick = |want: Owner| -> Vec<Gauge> {
+            case.gauge
+                .iter()
+                .zip(&owner)
+                .filter(|&(_, &o)| o == want || o == Owner::Both)
+                .map(|(g, _)| g.clone())
+                .collect()
+        };
+        let bottom = if open[2][0] {
+            bounds[2][0] - w_f
+        } else {
+            case.domain.z[0]
+        };
+        let all = Gauges::new(case, dp[0]);
+        Ok(LevelGauges {
+            coarse: Gauges::of(pick(Owner::Coarse), case, dp[0], case.domain.z[0]),
+            fine: Gauges::of(pick(Owner::Fine), case, dp[1], bottom),
+            gauges: case.gauge.clone(),
+            owner,
+            header: all.header,
+            rows: Vec::new(),
+        })
+    }
+
+    /// After a step of both levels: a row on the gauges' interval.
+    pub fn after_step(&mut self, coarse: &Solver, fine: &Solver) {
+        let t = fine.time;
+        if t + 1e-12 < self.coarse.next {
+            return;
+        }
+        let (c, f) = (self.coarse.sample(coarse), self.fine.sample(fine));
+        let (mut ic, mut jf) = (1, 1);
+        let mut row = vec![t];
+        for (g, &o) in self.gauges.iter().zip(&self.owner) {
+            let n = columns(g).len();
+            match o {
+                Owner::Coarse => {
+                    row.extend(&c[ic..ic + n]);
+                    ic += n;
+                }
+                Owner::Fine => {
+                    row.extend(&f[jf..jf + n]);
+                    jf += n;
+                }
+                Owner::Both => {
+                    row.extend((0..n).map(|m| c[ic + m].max(f[jf + m])));
+                    ic += n;
+                    jf += n;
+                }
+            }
+        }
+        self.rows.push(row);
+        let next = if self.coarse.interval > 0.0 {
+            crate::output::next_multiple(t, self.coarse.interval)
+        } else {
+            t
+        };
+        self.coarse.next = next;
+    }
+
+    pub fn table(&self) -> Table<'_> {
+        Table {
+            file: "gauges.csv".into(),
+            header: &self.header,
+            rows: &self.rows,
+        }
+    }
+
+    pub fn save(&self) -> EffectState {
+        EffectState {
+            rows: self.rows.clone(),
+            scalars: vec![self.coarse.next],
+        }
+    }
+
+    pub fn restore(&mut self, state: EffectState) {
+        self.rows = state.rows;
+        self.coarse.next = state.scalars.first().copied().unwrap_or(0.0);
     }
 }
 
