@@ -1772,7 +1772,7 @@ impl Case {
             ));
         }
         let d = &self.domain;
-        let b = self.refine_box().expect("refine present");
+        let b = self.refine_box_given().expect("refine present");
         let dom = [d.x, d.y.unwrap_or([0.0, 0.0]), d.z];
         for (k, name) in [(0, "x"), (1, "y"), (2, "z")] {
             if k == 1 && self.dimension != 3 {
@@ -1797,8 +1797,8 @@ impl Case {
         Ok(())
     }
 
-    /// The refine box [x, y, z] (y [0, 0] in 2D; an absent y or z the domain's).
-    pub fn refine_box(&self) -> Option<[[f64; 2]; 3]> {
+    /// The refine box [x, y, z] (y [0, 0] in 2D; an absent y or z the domain's), as given.
+    pub fn refine_box_given(&self) -> Option<[[f64; 2]; 3]> {
         let r = self.refine.as_ref()?;
         let d = &self.domain;
         let y = if self.dimension == 3 {
@@ -1807,6 +1807,28 @@ impl Case {
             [0.0, 0.0]
         };
         Some([r.x, y, r.z.unwrap_or(d.z)])
+    }
+
+    /// The refine box as the levels use it: each side strictly inside the domain moved to the
+    /// nearest face of the lattice's cells (the domain's lower corner plus a whole number of
+    /// dp). A fine lattice of dp / ratio from the same corner has those faces too, so the two
+    /// levels' cells tile the water with no gap and no overlap; a side between faces would leave
+    /// up to a coarse dp of water in neither level or in both. The fine level's case
+    /// (gencase's refine::fine_case) holds the box already moved, which its finer faces keep.
+    pub fn refine_box(&self) -> Option<[[f64; 2]; 3]> {
+        let mut b = self.refine_box_given()?;
+        let d = &self.domain;
+        let dom = [d.x, d.y.unwrap_or([0.0, 0.0]), d.z];
+        let dp = self.resolution.dp;
+        for k in 0..3 {
+            for side in 0..2 {
+                let v = b[k][side];
+                if v > dom[k][0] && v < dom[k][1] {
+                    b[k][side] = dom[k][0] + ((v - dom[k][0]) / dp).round() * dp;
+                }
+            }
+        }
+        Some(b)
     }
 
     /// Which sides of the refine box are interfaces between the levels: [axis][low, high], true

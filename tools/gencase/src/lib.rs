@@ -568,6 +568,11 @@ pub fn run(args: &Args) -> Result<()> {
     // One level, or two (`[refine]`): the coarse one in particles.bin, the fine one in
     // particles_fine.bin (refine.rs), each with its .vtk and its rows of summary.csv.
     let levels = if case.refine.is_some() {
+        for (axis, given, used) in refine::moved_sides(&case) {
+            eprintln!(
+                "gencase: note: refine.{axis} side {given} m moved to {used:.6} m, the coarse lattice's nearest cell face (so the levels' cells tile the water)"
+            );
+        }
         let (coarse, fine) = refine::split(&case, &surfaces, args.inside)?;
         vec![(coarse, case.clone()), (fine, refine::fine_case(&case))]
     } else {

@@ -60,13 +60,38 @@ pub fn buffer_depth(case: &Case) -> f64 {
     scene::layers(case) as f64 * case.resolution.dp
 }
 
-/// The fine level's case: the same scene at dp / ratio (h follows dp through coefh).
+/// The fine level's case: the same scene at dp / ratio (h follows dp through coefh), its box
+/// the coarse lattice's (Case::refine_box).
 pub fn fine_case(case: &Case) -> Case {
     let mut fine = case.clone();
-    if let Some(r) = &case.refine {
+    if let (Some(r), Some(b)) = (&mut fine.refine, case.refine_box()) {
         fine.resolution.dp = case.resolution.dp / r.ratio as f64;
+        r.x = b[0];
+        if r.y.is_some() {
+            r.y = Some(b[1]);
+        }
+        if r.z.is_some() {
+            r.z = Some(b[2]);
+        }
     }
     fine
+}
+
+/// The box's sides that `Case::refine_box` moved onto the coarse lattice's faces: (axis, given,
+/// used), for gencase to say so.
+pub fn moved_sides(case: &Case) -> Vec<(char, f64, f64)> {
+    let (Some(given), Some(used)) = (case.refine_box_given(), case.refine_box()) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (k, axis) in ['x', 'y', 'z'].into_iter().enumerate() {
+        for side in 0..2 {
+            if (given[k][side] - used[k][side]).abs() > 1e-12 {
+                out.push((axis, given[k][side], used[k][side]));
+            }
+        }
+    }
+    out
 }
 
 /// The two levels' particles: (coarse, fine), each built by gencase's scene at its dp and cut to
@@ -108,6 +133,13 @@ pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(S
         }
     }
     let (s_c, s_f) = (case.support(), fine_case.support());
+    refill(
+        &mut fine.particles,
+        &coarse.particles,
+        &fine_case,
+        &iface,
+        w_f,
+    );
     cut(&mut coarse.particles, &iface, |kind, s| match kind {
         ParticleKind::Fluid if s >= 0.0 => Some(ParticleKind::Fluid),
         ParticleKind::Fluid if s > -w_c => Some(ParticleKind::LevelBuffer),
@@ -125,6 +157,98 @@ pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(S
         _ => Some(kind),
     });
     Ok((coarse, fine))
+}
+
+/// The fine level's water made of the coarse level's: every coarse water cell (a `Fluid`
+/// particle of the uncut coarse level) that reaches the fine level's region and buffer gives
+/// its ratio^dim fine cells, less those a body of the fine level holds; the fine scene's own
+/// water goes. Each level fills its still water to its own lattice's nearest row (gencase's
+/// rule: the cells whose centres are under the surface), so alone the fine level's top would
+/// stand up to half a coarse dp off the coarse level's and the interface would start with a
+/// step in the surface and water in neither level or in both; made of the coarse cells, the two
+/// levels' water is the same to the cell (both lattices start at the domain's lower corner and
+/// the box's sides lie on coarse faces, Case::refine_box).
+fn refill(
+    fine: &mut ParticleSet,
+    coarse: &ParticleSet,
+    fine_case: &Case,
+    iface: &Interface,
+    w_f: f64,
+) {
+    let (dc, df) = (coarse.dp, fine.dp);
+    let ratio = (dc / df).round() as i64;
+    let dim3 = fine.dimension == 3;
+    let d = &fine_case.domain;
+    let origin = [d.x[0], d.y.map_or(0.0, |y| y[0]), d.z[0]];
+    let index = |p: [f64; 3]| -> [i64; 3] {
+        std::array::from_fn(|k| {
+            if k == 1 && !dim3 {
+                0
+            } else {
+                ((p[k] - origin[k]) / df).floor() as i64
+            }
+        })
+    };
+    let held: std::collections::HashSet<[i64; 3]> = (0..fine.len())
+        .filter(|&i| fine.kind[i] == ParticleKind::Body)
+        .map(|i| index(fine.position[i]))
+        .collect();
+    let mass = fine_case.fluid.rho0 * df.powi(fine.dimension as i32);
+    let old = std::mem::take(fine);
+    *fine = ParticleSet {
+        dimension: old.dimension,
+        dp: old.dp,
+        h: old.h,
+        ..Default::default()
+    };
+    for i in (0..old.len()).filter(|&i| old.kind[i] != ParticleKind::Fluid) {
+        fine.push(
+            old.position[i],
+            old.velocity[i],
+            old.density[i],
+            old.mass[i],
+            old.kind[i],
+            old.body[i],
+            old.normal[i],
+            old.surface[i],
+        );
+    }
+    let ny = if dim3 { ratio } else { 1 };
+    for c in (0..coarse.len()).filter(|&c| coarse.kind[c] == ParticleKind::Fluid) {
+        let pc = coarse.position[c];
+        // A coarse cell wholly beyond the fine buffer gives nothing (its centre half a coarse
+        // diagonal from its farthest point).
+        if iface.s(pc) >= w_f + dc {
+            continue;
+        }
+        for a in 0..ratio {
+            for b in 0..ny {
+                for e in 0..ratio {
+                    let off = [a, b, e];
+                    let p: [f64; 3] = std::array::from_fn(|k| {
+                        if k == 1 && !dim3 {
+                            0.0
+                        } else {
+                            pc[k] - 0.5 * dc + (off[k] as f64 + 0.5) * df
+                        }
+                    });
+                    if held.contains(&index(p)) {
+                        continue;
+                    }
+                    fine.push(
+                        p,
+                        coarse.velocity[c],
+                        scene::density_at(fine_case, p),
+                        mass,
+                        ParticleKind::Fluid,
+                        flume_schema::particles::NO_BODY,
+                        [0.0; 3],
+                        p,
+                    );
+                }
+            }
+        }
+    }
 }
 
 /// Keeps the particles `keep(kind, s)` names, with the kind it gives, in their order.

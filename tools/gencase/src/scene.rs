@@ -192,7 +192,8 @@ fn surface_above(case: &Case, p: V3) -> Option<f64> {
     zs
 }
 
-fn density_at(case: &Case, p: V3) -> f64 {
+/// A fluid particle's density at rest: hydrostatic under the free surface above it.
+pub fn density_at(case: &Case, p: V3) -> f64 {
     wall_density(case, p, p)
 }
 

@@ -114,24 +114,34 @@ fn writes_particles_preview_and_summary() {
 }
 
 /// A case with `[refine]` makes two levels: particles.bin the coarse one (dp), particles_fine.bin
-/// the fine one (dp / 2), the fluid of each on its side of the interface and their lattices
-/// filling the tank's water exactly between them (the box's sides fall between both lattices'
-/// nodes), each level's buffer beyond its side; a bad box is refused by the case check with its
-/// field.
+/// the fine one (dp / 2), the fluid of each on its side of the interface and the two filling the
+/// tank's water between them to the cell, though neither the box's sides (moved onto the coarse
+/// faces, with a note) nor the still water's level (0.31 m over the floor: the coarse top row
+/// cells reach 0.01 m above it, a fine lattice of its own would stop at it) fall on the
+/// lattices' faces; each level's buffer beyond its side; a bad box is refused by the case check
+/// with its field.
 #[test]
 fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let tank = "version = 1\nname = \"tank\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.2\n\
-                [fluid]\nc0 = 25.0\n[domain]\nx = [0.0, 0.8]\nz = [-0.3, 0.1]\n[time]\nend = 1.0\n\
+                [fluid]\nc0 = 25.0\n[domain]\nx = [0.0, 0.8]\nz = [-0.31, 0.1]\n[time]\nend = 1.0\n\
                 [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n";
     let p = dir.path().join("tank.toml");
     std::fs::write(&p, tank).unwrap();
     let (ok, err) = gencase(&p);
     assert!(ok, "{err}");
     let one = ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
-    std::fs::write(&p, format!("{tank}[refine]\nx = [0.3, 0.5]\n")).unwrap();
+    std::fs::write(
+        &p,
+        format!("{tank}[refine]\nx = [0.305, 0.5]\nz = [-0.2, 0.1]\n"),
+    )
+    .unwrap();
     let (ok, err) = gencase(&p);
     assert!(ok, "{err}");
+    assert!(
+        err.contains("refine.x side 0.305 m moved to 0.300000"),
+        "{err}"
+    );
     let coarse = ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
     let fine = ParticleSet::read(&dir.path().join("particles_fine.bin")).unwrap();
     assert!(dir.path().join("particles_fine.vtk").exists());
@@ -147,18 +157,18 @@ fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
     assert!(
         fluid(&fine, ParticleKind::Fluid)
             .iter()
-            .all(|p| p[0] > 0.3 && p[0] < 0.5)
+            .all(|p| p[0] > 0.3 && p[0] < 0.5 && p[2] > -0.21)
     );
     assert!(
         fluid(&coarse, ParticleKind::Fluid)
             .iter()
-            .all(|p| p[0] < 0.3 || p[0] > 0.5)
+            .all(|p| p[0] < 0.3 || p[0] > 0.5 || p[2] < -0.2)
     );
     // Buffers: the coarse one inside the box, the fine one outside, each a few dp deep.
     let cb = fluid(&coarse, ParticleKind::LevelBuffer);
     let fb = fluid(&fine, ParticleKind::LevelBuffer);
-    assert!(!cb.is_empty() && cb.iter().all(|p| p[0] > 0.3 && p[0] < 0.5));
-    assert!(!fb.is_empty() && fb.iter().all(|p| p[0] < 0.3 || p[0] > 0.5));
+    assert!(!cb.is_empty() && cb.iter().all(|p| p[0] > 0.3 && p[0] < 0.5 && p[2] > -0.21));
+    assert!(!fb.is_empty() && fb.iter().all(|p| p[0] < 0.3 || p[0] > 0.5 || p[2] < -0.2));
     assert!(err.contains("level buffer"), "{err}");
     let q = Quantities::read(&dir.path().join("summary.csv")).unwrap();
     assert_eq!(q.f64("fine_dp_m").unwrap(), Some(0.01));

@@ -54,6 +54,10 @@ use std::time::Instant;
 /// naming the step, time, particle and quantity, after a final snapshot (exit code 3); so does
 /// a failed stability check of the case's [checks] (count and mass balance, particles lost,
 /// count band, energy bound; each check's row in checks.csv).
+/// A case with [refine] runs two resolutions (docs/solver.md, "Two resolutions"): DIR holds
+/// particles_fine.bin beside particles.bin (gencase writes both), each level writes its
+/// snapshots (snap_fine_NNNNN.bin; the VTK holds both, with their level) and its checks
+/// (checks_fine.csv), run.csv counts both and their exchange, one checkpoint holds both.
 ///
 /// sph bench runs the solver benchmark (3D dam break, particle-steps per second).
 #[derive(Debug, clap::Parser)]
