@@ -7,6 +7,7 @@
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
 #   make hull-rest                 the hull settling in still water against hydrostatics (35 min)
 #   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
+#   make flume2d-refine            case 3's flume with a fine box over its gauges, against one dp
 #   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make plan                      what rao-all will cost at RES, before it runs (sph plan)
@@ -59,7 +60,7 @@ BIN := target/release
 endif
 OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d flume2d-refine sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -86,8 +87,9 @@ $(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: $(CASES)/%.toml | build
 resume_of = $(if $(shell test $(1)/checkpoint.bin -nt $(1)/particles.bin && echo y),--resume)
 # START_FROM: a calm-water checkpoint the run starts from (sph --start-from), unless it resumes.
 start_of = $(or $(call resume_of,$(1)),$(if $(START_FROM),--start-from $(START_FROM)))
+# END: stop at this simulated time instead of the case's (sph --end).
 $(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
-	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(call start_of,$(@D))
+	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(if $(END),--end $(END)) $(call start_of,$(@D))
 
 # MOTION_ARGS: how motion cuts the transient (by default detected, from the wave's full height).
 # MOTION_POINTS: the points whose vertical acceleration motion reports beside the CG's: the
@@ -233,6 +235,21 @@ flume2d: build
 	  "$$(grep '^worst_amplitude_error_pct,' $$f | cut -d, -f2)" "$$(grep '^worst_period_error_pct,' $$f | cut -d, -f2)" \
 	  "$$(grep '^worst_drift_pct_of_h,' $$f | cut -d, -f2)" "$$(grep '^decay_per_wavelength_pct,' $$f | cut -d, -f2)" \
 	  "$$(grep '^wall_time_s,' $$f | cut -d, -f2)"; done; done
+
+# Two resolutions in the 2D wave-current flume (docs/validation.md, "Two resolutions"): case 3's
+# flume with the fine box over the gauges (cases/flume2d_case3_refine.toml, dp REFINE_DP and
+# half of it), against the same flume at one resolution, each dp, to the same end (6 s, 5
+# periods past the front); rao waves on each. REFINE_LEVELS picks which: refine coarse fine.
+REFINE_DP ?= 0.033
+REFINE_HALF := $(shell awk 'BEGIN { print $(REFINE_DP) / 2 }')
+REFINE_LEVELS ?= refine coarse fine
+refine_runs = $(RUNS)/refine/dp$(REFINE_DP)
+flume2d-refine: build
+	$(if $(filter refine,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_DP) RUNS=$(refine_runs) WAVES_ARGS="--min-periods 4" $(refine_runs)/flume2d_case3_refine/waves.csv)
+	$(if $(filter coarse,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_DP) END=6 RUNS=$(refine_runs)/coarse WAVES_ARGS="--min-periods 4" $(refine_runs)/coarse/flume2d_case3/waves.csv)
+	$(if $(filter fine,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_HALF) END=6 RUNS=$(refine_runs)/fine WAVES_ARGS="--min-periods 4" $(refine_runs)/fine/flume2d_case3/waves.csv)
+	@for r in $(REFINE_LEVELS:refine=.); do d=$(refine_runs)/$$r; f=$$(ls $$d/flume2d_case3*/waves.csv 2>/dev/null | head -1); \
+	  test -n "$$f" && printf "%s: " $$f && cut -d, -f1,6,8 $$f | tr '\n' ' ' && echo; done
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,
