@@ -32,7 +32,7 @@ pub const WET: f64 = 0.5;
 pub const DRY: f64 = 0.25;
 
 /// The donor's values at a point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
     pub rho: f64,
     pub v: [f64; 3],
@@ -163,6 +163,48 @@ impl Donor {
         self.pos.is_empty()
     }
 
+    /// The cells around `p`'s: a range per axis, clipped to the grid.
+    fn around(&self, p: [f64; 3]) -> [std::ops::RangeInclusive<i64>; 3] {
+        std::array::from_fn(|k| {
+            if k == 1 && !self.dim3 {
+                0..=0
+            } else {
+                let c = ((p[k] - self.lo[k]) / self.cell).floor() as i64;
+                (c - 1).max(0)..=(c + 1).min(self.n[k] as i64 - 1)
+            }
+        })
+    }
+
+    /// The Shepard sum sum V W at `p` alone (the wet share of its support), without the
+    /// interpolation `at` solves for: what the exchange needs to know a buffer particle is dry.
+    pub fn shepard(&self, p: [f64; 3]) -> f64 {
+        let s2 = self.kernel.support().powi(2);
+        let [sx, sy, sz] = self.around(p);
+        let mut sum = 0.0;
+        for cz in sz {
+            for cy in sy.clone() {
+                for cx in sx.clone() {
+                    let cell = ((cz as usize * self.n[1]) + cy as usize) * self.n[0] + cx as usize;
+                    let (a, b) = (self.start[cell] as usize, self.start[cell + 1] as usize);
+                    for j in a..b {
+                        let dy = if self.dim3 {
+                            self.pos[j][1] - p[1]
+                        } else {
+                            0.0
+                        };
+                        let r2 = (self.pos[j][0] - p[0]).powi(2)
+                            + dy * dy
+                            + (self.pos[j][2] - p[2]).powi(2);
+                        if r2 < s2 {
+                            sum += self.vol[j] * self.kernel.w(r2.sqrt());
+                        }
+                    }
+                }
+            }
+        }
+        sum
+    }
+
     /// The donor's density and velocity at `p`; a point with no donor particle within its
     /// support gets rho0, zero velocity and a Shepard sum of 0.
     pub fn at(&self, p: [f64; 3]) -> Sample {
@@ -171,23 +213,10 @@ impl Donor {
         let mut m = [0.0f64; 13];
         let mut f = [[0.0f64; 4]; 4];
         let s2 = self.kernel.support().powi(2);
-        let c: [i64; 3] = std::array::from_fn(|k| {
-            if k == 1 && !self.dim3 {
-                0
-            } else {
-                ((p[k] - self.lo[k]) / self.cell).floor() as i64
-            }
-        });
-        let span = |k: usize| -> std::ops::RangeInclusive<i64> {
-            if k == 1 && !self.dim3 {
-                0..=0
-            } else {
-                (c[k] - 1).max(0)..=(c[k] + 1).min(self.n[k] as i64 - 1)
-            }
-        };
-        for cz in span(2) {
-            for cy in span(1) {
-                for cx in span(0) {
+        let [sx, sy, sz] = self.around(p);
+        for cz in sz {
+            for cy in sy.clone() {
+                for cx in sx.clone() {
                     let cell = ((cz as usize * self.n[1]) + cy as usize) * self.n[0] + cx as usize;
                     let (a, b) = (self.start[cell] as usize, self.start[cell + 1] as usize);
                     for j in a..b {
@@ -354,6 +383,10 @@ mod tests {
             let surface = d.at([0.2, p[1], top]);
             assert!((surface.shepard - 0.5).abs() < 0.1, "{}", surface.shepard);
             assert_eq!(d.at([0.2, p[1], top + 1.0]).shepard, 0.0);
+            // The Shepard sum alone is the interpolation's, bit for bit.
+            for q in [p, [0.2, p[1], top], [0.2, p[1], top + 1.0]] {
+                assert_eq!(d.shepard(q).to_bits(), d.at(q).shepard.to_bits());
+            }
         }
     }
 }

@@ -9,10 +9,10 @@
 //! A buffer particle (role `LevelBuffer`) computes nothing in the pair loop; it is the other
 //! level's water as its own level sees it:
 //!
-//! - **state**: before each force evaluation (at t and at the predicted t + dt/2) its density
-//!   and velocity are the other level's, interpolated from that level's fluid and walls at its
-//!   position by the first-order consistent interpolation of mDBC (donor.rs), and it moves with
-//!   that velocity (the core integrates a buffer's position only);
+//! - **state**: at the start of each step its density and velocity are the other level's,
+//!   interpolated from that level's fluid and walls at its position by the first-order
+//!   consistent interpolation of mDBC (donor.rs), and it moves with that velocity (the core
+//!   integrates a buffer's position only);
 //! - **conversion** (after the step, between steps): a level's fluid particle that crosses the
 //!   interface out of its region becomes its buffer, a buffer particle that crosses in becomes
 //!   its fluid; a buffer particle past its shell's far side, or where the other level has no
@@ -28,15 +28,20 @@
 //! level's fluid mass balances exactly against its own conversions (`Tally`); the sum of the two
 //! follows the flux through the interface only as well as the buffers' particles stand for the
 //! other level's water (`Levels::imbalance`: a still 2D tank gains 0.33 % in 3 s, tests/levels.rs;
-//! docs/solver.md says what was tried and what is next). The coupling's loops (donor refills,
-//! imposing, exchange) are serial passes over the particles, a few per step.
+//! docs/solver.md says what was tried and what is next). The coupling's samplings (imposing, the
+//! exchange's dry test and its far-side nodes) run in parallel, a point a task; the donor
+//! refills and the conversions are serial passes.
 
-use crate::donor::{DRY, Donor, WET};
+use crate::donor::{DRY, Donor, Sample, WET};
 use crate::effects::{Effect, EffectState};
 use crate::hooks::Changes;
 use crate::roles::Role;
 use crate::solver::{BlowUp, Solver};
 use crate::state::{Particle, State};
+use rayon::prelude::*;
+
+/// The least points one thread of the coupling's parallel samplings takes.
+const SAMPLE_CHUNK: usize = 64;
 use gencase::refine::Interface;
 use std::time::{Duration, Instant};
 
@@ -52,6 +57,11 @@ pub struct Level {
     pub tally: Tally,
     /// A fluid particle's mass (the level's lattice), for the particles it creates.
     mass: f32,
+    /// Scratch of the coupling's parallel passes: the buffer particles' indices and what the
+    /// other level's donor gave at each (kept between steps: no allocation once grown).
+    buffers: Vec<u32>,
+    samples: Vec<Sample>,
+    wet: Vec<f64>,
 }
 
 /// A level's conversions and creations since the start, with the fluid mass they moved.
@@ -118,8 +128,22 @@ impl Levels {
     ) -> Levels {
         let make = |(solver, effects): (Solver, Vec<Box<dyn Effect>>), depth: f64, fine: bool| {
             let rho0 = solver.rho0 as f64;
-            let lo = solver.grid.lo;
-            let hi = solver.grid.hi;
+            let (mut lo, mut hi) = (solver.grid.lo, solver.grid.hi);
+            if !fine {
+                // The coarse donor serves the fine level's buffer and far-side nodes, all within
+                // w_f outside the box: it copies the coarse water within a support of that band,
+                // not the whole domain's.
+                let reach = depths[1] + solver.kernel.support();
+                let b = interface.bounds;
+                for k in 0..3 {
+                    if interface.open[k][0] {
+                        lo[k] = lo[k].max(b[k][0] - reach);
+                    }
+                    if interface.open[k][1] {
+                        hi[k] = hi[k].min(b[k][1] + reach);
+                    }
+                }
+            }
             let donor = Donor::new(solver.dim3, solver.kernel, rho0, lo, hi);
             let mass = lattice_mass(&solver.state)
                 .unwrap_or((rho0 * solver.dp.powi(if solver.dim3 { 3 } else { 2 })) as f32);
@@ -132,6 +156,9 @@ impl Levels {
                 fine,
                 tally: Tally::default(),
                 mass,
+                buffers: Vec::new(),
+                samples: Vec::new(),
+                wet: Vec::new(),
             }
         };
         Levels {
@@ -213,6 +240,11 @@ impl Levels {
     }
 
     /// One step of both levels with the smaller time step, then the conversions and creations.
+    /// The buffers take the other level's values once a step, at its start: the evaluation at
+    /// t + dt/2 sees them dt/2 old. Imposing again there (as until 2026-12-17) cost a third of a
+    /// 3D near field's step and changed the still tank's pressure jump by under 0.01 % of rho g
+    /// depth, its fastest particle by 1 %, and the dam break's front past the interface by 0.2 to
+    /// 0.5 % (tests/levels.rs).
     pub fn advance(&mut self) -> Result<f64, BlowUp> {
         // The last step's exchange changed both states after its refill: fill the donors anew.
         let t = Instant::now();
@@ -225,10 +257,6 @@ impl Levels {
         for l in [&mut self.coarse, &mut self.fine] {
             l.solver.predict(&mut l.effects, dt);
         }
-        let t = Instant::now();
-        self.refill();
-        self.impose();
-        self.coupling_time += t.elapsed();
         for l in [&mut self.coarse, &mut self.fine] {
             l.solver.evaluate_predicted();
         }
@@ -252,8 +280,8 @@ impl Levels {
 
     /// Each level's buffer takes the other level's density and velocity.
     fn impose(&mut self) {
-        impose(&mut self.coarse.solver.state, &self.fine.donor);
-        impose(&mut self.fine.solver.state, &self.coarse.donor);
+        impose(&mut self.coarse, &self.fine.donor);
+        impose(&mut self.fine, &self.coarse.donor);
     }
 
     /// The fluid mass of both levels [kg, or kg/m in 2D], summed in f64 in index order.
@@ -272,15 +300,43 @@ fn lattice_mass(s: &State) -> Option<f32> {
         .map(|i| s.mass[i])
 }
 
-fn impose(state: &mut State, donor: &Donor) {
-    for i in 0..state.len() {
-        if state.role[i] != Role::LevelBuffer {
-            continue;
-        }
-        let smp = donor.at([state.x[i], state.y[i], state.z[i]]);
+/// A level's buffer particles, listed in `level.buffers` in index order.
+fn list_buffers(level: &mut Level) {
+    let s = &level.solver.state;
+    level.buffers.clear();
+    level.buffers.extend(
+        (0..s.len())
+            .filter(|&i| s.role[i] == Role::LevelBuffer)
+            .map(|i| i as u32),
+    );
+}
+
+/// Samples `donor` at each buffer particle in parallel (each point alone: the same bits
+/// whatever the threads), into `level.samples`.
+fn sample_buffers(level: &mut Level, donor: &Donor) {
+    let s = &level.solver.state;
+    let (x, y, z) = (&s.x, &s.y, &s.z);
+    level.samples.resize(level.buffers.len(), Sample::default());
+    level
+        .samples
+        .par_iter_mut()
+        .zip(level.buffers.par_iter())
+        .with_min_len(SAMPLE_CHUNK)
+        .for_each(|(smp, &i)| {
+            let i = i as usize;
+            *smp = donor.at([x[i], y[i], z[i]]);
+        });
+}
+
+fn impose(level: &mut Level, donor: &Donor) {
+    list_buffers(level);
+    sample_buffers(level, donor);
+    let state = &mut level.solver.state;
+    for (&i, smp) in level.buffers.iter().zip(&level.samples) {
         if smp.shepard <= 0.0 {
             continue;
         }
+        let i = i as usize;
         state.rho[i] = smp.rho;
         state.vx[i] = smp.v[0] as f32;
         state.vy[i] = smp.v[1] as f32;
@@ -301,6 +357,23 @@ fn impose(state: &mut State, donor: &Donor) {
 /// donor still left the walls out).
 fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbalance: &mut f64) {
     let mut changes = Changes::default();
+    // The other level's Shepard sum at each buffer particle, in parallel: whether it is dry.
+    list_buffers(level);
+    {
+        let s = &level.solver.state;
+        let (x, y, z) = (&s.x, &s.y, &s.z);
+        level.wet.resize(level.buffers.len(), 0.0);
+        level
+            .wet
+            .par_iter_mut()
+            .zip(level.buffers.par_iter())
+            .with_min_len(SAMPLE_CHUNK)
+            .for_each(|(w, &i)| {
+                let i = i as usize;
+                *w = other.shepard([x[i], y[i], z[i]]);
+            });
+    }
+    let mut wet = level.buffers.iter().zip(&level.wet).peekable();
     let s = &level.solver.state;
     for i in 0..s.len() {
         let role = s.role[i];
@@ -325,7 +398,7 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
                 level.tally.mass_in += m;
                 *imbalance += m;
             }
-            Role::LevelBuffer if past || other.at(p).shepard < DRY => {
+            Role::LevelBuffer if past || shepard_at(&mut wet, i) < DRY => {
                 changes.remove(i);
                 level.tally.removed += 1;
             }
@@ -334,8 +407,15 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
     }
     let dp = level.solver.dp;
     for e in &mut level.emitters {
+        level.samples.resize(e.nodes.len(), Sample::default());
+        level
+            .samples
+            .par_iter_mut()
+            .zip(e.nodes.par_iter())
+            .with_min_len(SAMPLE_CHUNK)
+            .for_each(|(smp, node)| *smp = other.at(*node));
         for (n, node) in e.nodes.iter().enumerate() {
-            let smp = other.at(*node);
+            let smp = level.samples[n];
             if smp.shepard < WET {
                 e.acc[n] = 0.5 * dp;
                 continue;
@@ -361,6 +441,24 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
         }
     }
     level.solver.apply_changes(&mut changes);
+}
+
+/// The other level's Shepard sum at buffer particle `i`, from the list of (index, sum) in index
+/// order that the exchange walks with its particles.
+fn shepard_at<'a>(
+    wet: &mut std::iter::Peekable<impl Iterator<Item = (&'a u32, &'a f64)>>,
+    i: usize,
+) -> f64 {
+    while let Some(&(&j, &w)) = wet.peek() {
+        if j as usize == i {
+            return w;
+        }
+        if j as usize > i {
+            break;
+        }
+        wet.next();
+    }
+    unreachable!("every buffer particle has its sum")
 }
 
 /// The emitter planes of a level: one per interface side, at its shell's far side, its nodes
