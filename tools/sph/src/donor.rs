@@ -31,6 +31,9 @@ pub const WET: f64 = 0.5;
 /// must not come and go with its noise.
 pub const DRY: f64 = 0.25;
 
+/// The donor's cells per kernel support.
+const CELLS_PER_SUPPORT: i64 = 2;
+
 /// The donor's values at a point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
@@ -46,7 +49,7 @@ pub struct Donor {
     dim3: bool,
     kernel: Wendland,
     rho0: f64,
-    /// The cell list: cells of 2h from `lo`, `n` of them per axis (y: 1 in 2D).
+    /// The cell list: cells of half the support 2h from `lo`, `n` of them per axis (y: 1 in 2D).
     lo: [f64; 3],
     cell: f64,
     n: [usize; 3],
@@ -65,7 +68,9 @@ impl Donor {
     /// An empty donor for a level of kernel `kernel` over the box [lo, hi] (the band the other
     /// level's buffer can reach, grown by a support).
     pub fn new(dim3: bool, kernel: Wendland, rho0: f64, lo: [f64; 3], hi: [f64; 3]) -> Donor {
-        let cell = kernel.support();
+        // Cells of half a support, two a side around a point's: 125 cells of (s/2)^3 hold 58 %
+        // of the candidates 27 cells of s^3 do, for the same 4.2 s^3 of support.
+        let cell = kernel.support() / CELLS_PER_SUPPORT as f64;
         let n = std::array::from_fn(|k| {
             if k == 1 && !dim3 {
                 1
@@ -170,7 +175,8 @@ impl Donor {
                 0..=0
             } else {
                 let c = ((p[k] - self.lo[k]) / self.cell).floor() as i64;
-                (c - 1).max(0)..=(c + 1).min(self.n[k] as i64 - 1)
+                let w = CELLS_PER_SUPPORT;
+                (c - w).max(0)..=(c + w).min(self.n[k] as i64 - 1)
             }
         })
     }
