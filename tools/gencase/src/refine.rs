@@ -194,25 +194,9 @@ fn refill(
         .map(|i| index(fine.position[i]))
         .collect();
     let mass = fine_case.fluid.rho0 * df.powi(fine.dimension as i32);
-    let old = std::mem::take(fine);
-    *fine = ParticleSet {
-        dimension: old.dimension,
-        dp: old.dp,
-        h: old.h,
-        ..Default::default()
-    };
-    for i in (0..old.len()).filter(|&i| old.kind[i] != ParticleKind::Fluid) {
-        fine.push(
-            old.position[i],
-            old.velocity[i],
-            old.density[i],
-            old.mass[i],
-            old.kind[i],
-            old.body[i],
-            old.normal[i],
-            old.surface[i],
-        );
-    }
+    cut(fine, iface, |kind, _| {
+        (kind != ParticleKind::Fluid).then_some(kind)
+    });
     let ny = if dim3 { ratio } else { 1 };
     for c in (0..coarse.len()).filter(|&c| coarse.kind[c] == ParticleKind::Fluid) {
         let pc = coarse.position[c];

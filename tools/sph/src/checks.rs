@@ -274,12 +274,8 @@ impl Checks {
         Ok(())
     }
 
-    pub fn table(&self) -> Table<'_> {
-        self.table_named("")
-    }
-
-    /// The table as checks<suffix>.csv (a level's of two, model.rs).
-    pub fn table_named(&self, suffix: &str) -> Table<'_> {
+    /// The table as checks<suffix>.csv (suffix "" for one level, a level's of two: model.rs).
+    pub fn table(&self, suffix: &str) -> Table<'_> {
         Table {
             file: format!("checks{suffix}.csv"),
             header: &self.header,

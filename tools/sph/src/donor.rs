@@ -184,40 +184,14 @@ impl Donor {
     /// The Shepard sum sum V W at `p` alone (the wet share of its support), without the
     /// interpolation `at` solves for: what the exchange needs to know a buffer particle is dry.
     pub fn shepard(&self, p: [f64; 3]) -> f64 {
-        let s2 = self.kernel.support().powi(2);
-        let [sx, sy, sz] = self.around(p);
         let mut sum = 0.0;
-        for cz in sz {
-            for cy in sy.clone() {
-                for cx in sx.clone() {
-                    let cell = ((cz as usize * self.n[1]) + cy as usize) * self.n[0] + cx as usize;
-                    let (a, b) = (self.start[cell] as usize, self.start[cell + 1] as usize);
-                    for j in a..b {
-                        let dy = if self.dim3 {
-                            self.pos[j][1] - p[1]
-                        } else {
-                            0.0
-                        };
-                        let r2 = (self.pos[j][0] - p[0]).powi(2)
-                            + dy * dy
-                            + (self.pos[j][2] - p[2]).powi(2);
-                        if r2 < s2 {
-                            sum += self.vol[j] * self.kernel.w(r2.sqrt());
-                        }
-                    }
-                }
-            }
-        }
+        self.near(p, |j, _, r| sum += self.vol[j] * self.kernel.w(r));
         sum
     }
 
-    /// The donor's density and velocity at `p`; a point with no donor particle within its
-    /// support gets rho0, zero velocity and a Shepard sum of 0.
-    pub fn at(&self, p: [f64; 3]) -> Sample {
-        // Sums: [W, W d (3), G d (3), G d d^T (6: xx xy xz yy yz zz)] and per field f (rho - rho0,
-        // vx, vy, vz): W f, G d f (3).
-        let mut m = [0.0f64; 13];
-        let mut f = [[0.0f64; 4]; 4];
+    /// Visits each copied particle j within the support of `p`, in the cells' order, with
+    /// d = r_j - p (y 0 in 2D) and its length.
+    fn near(&self, p: [f64; 3], mut visit: impl FnMut(usize, [f64; 3], f64)) {
         let s2 = self.kernel.support().powi(2);
         let [sx, sy, sz] = self.around(p);
         for cz in sz {
@@ -236,40 +210,50 @@ impl Donor {
                             self.pos[j][2] - p[2],
                         ];
                         let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                        if r2 >= s2 {
-                            continue;
-                        }
-                        let r = r2.sqrt();
-                        let vw = self.vol[j] * self.kernel.w(r);
-                        // grad W = F r_ab with r_ab = r - r_j = -d: grad W = -F d, so G = -F.
-                        let vg = -self.vol[j] * self.kernel.f(r);
-                        m[0] += vw;
-                        for k in 0..3 {
-                            m[1 + k] += vw * d[k];
-                            m[4 + k] += vg * d[k];
-                        }
-                        m[7] += vg * d[0] * d[0];
-                        m[8] += vg * d[0] * d[1];
-                        m[9] += vg * d[0] * d[2];
-                        m[10] += vg * d[1] * d[1];
-                        m[11] += vg * d[1] * d[2];
-                        m[12] += vg * d[2] * d[2];
-                        let vals = [
-                            self.rho[j] - self.rho0,
-                            self.vel[j][0],
-                            self.vel[j][1],
-                            self.vel[j][2],
-                        ];
-                        for (q, &v) in vals.iter().enumerate() {
-                            f[q][0] += vw * v;
-                            for k in 0..3 {
-                                f[q][1 + k] += vg * d[k] * v;
-                            }
+                        if r2 < s2 {
+                            visit(j, d, r2.sqrt());
                         }
                     }
                 }
             }
         }
+    }
+
+    /// The donor's density and velocity at `p`; a point with no donor particle within its
+    /// support gets rho0, zero velocity and a Shepard sum of 0.
+    pub fn at(&self, p: [f64; 3]) -> Sample {
+        // Sums: [W, W d (3), G d (3), G d d^T (6: xx xy xz yy yz zz)] and per field f (rho - rho0,
+        // vx, vy, vz): W f, G d f (3).
+        let mut m = [0.0f64; 13];
+        let mut f = [[0.0f64; 4]; 4];
+        self.near(p, |j, d, r| {
+            let vw = self.vol[j] * self.kernel.w(r);
+            // grad W = F r_ab with r_ab = r - r_j = -d: grad W = -F d, so G = -F.
+            let vg = -self.vol[j] * self.kernel.f(r);
+            m[0] += vw;
+            for k in 0..3 {
+                m[1 + k] += vw * d[k];
+                m[4 + k] += vg * d[k];
+            }
+            m[7] += vg * d[0] * d[0];
+            m[8] += vg * d[0] * d[1];
+            m[9] += vg * d[0] * d[2];
+            m[10] += vg * d[1] * d[1];
+            m[11] += vg * d[1] * d[2];
+            m[12] += vg * d[2] * d[2];
+            let vals = [
+                self.rho[j] - self.rho0,
+                self.vel[j][0],
+                self.vel[j][1],
+                self.vel[j][2],
+            ];
+            for (q, &v) in vals.iter().enumerate() {
+                f[q][0] += vw * v;
+                for k in 0..3 {
+                    f[q][1 + k] += vg * d[k] * v;
+                }
+            }
+        });
         let shepard = m[0];
         if shepard <= 0.0 {
             return Sample {

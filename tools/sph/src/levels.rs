@@ -311,26 +311,35 @@ fn list_buffers(level: &mut Level) {
     );
 }
 
-/// Samples `donor` at each buffer particle in parallel (each point alone: the same bits
-/// whatever the threads), into `level.samples`.
-fn sample_buffers(level: &mut Level, donor: &Donor) {
-    let s = &level.solver.state;
-    let (x, y, z) = (&s.x, &s.y, &s.z);
-    level.samples.resize(level.buffers.len(), Sample::default());
-    level
-        .samples
-        .par_iter_mut()
-        .zip(level.buffers.par_iter())
+/// `out[k] = value(point(k))` for k < n, in parallel (each point alone: the same bits whatever
+/// the threads); `out` keeps its capacity between steps.
+fn sample_each<T: Clone + Default + Send>(
+    out: &mut Vec<T>,
+    n: usize,
+    point: impl Fn(usize) -> [f64; 3] + Sync,
+    value: impl Fn([f64; 3]) -> T + Sync,
+) {
+    out.resize(n, T::default());
+    out.par_iter_mut()
+        .enumerate()
         .with_min_len(SAMPLE_CHUNK)
-        .for_each(|(smp, &i)| {
-            let i = i as usize;
-            *smp = donor.at([x[i], y[i], z[i]]);
-        });
+        .for_each(|(k, o)| *o = value(point(k)));
+}
+
+/// Where buffer particle k of `buffers` is in `state`.
+fn buffer_point(state: &State, buffers: &[u32]) -> impl Fn(usize) -> [f64; 3] + Sync {
+    move |k| {
+        let i = buffers[k] as usize;
+        [state.x[i], state.y[i], state.z[i]]
+    }
 }
 
 fn impose(level: &mut Level, donor: &Donor) {
     list_buffers(level);
-    sample_buffers(level, donor);
+    let point = buffer_point(&level.solver.state, &level.buffers);
+    sample_each(&mut level.samples, level.buffers.len(), point, |p| {
+        donor.at(p)
+    });
     let state = &mut level.solver.state;
     for (&i, smp) in level.buffers.iter().zip(&level.samples) {
         if smp.shepard <= 0.0 {
@@ -359,20 +368,10 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
     let mut changes = Changes::default();
     // The other level's Shepard sum at each buffer particle, in parallel: whether it is dry.
     list_buffers(level);
-    {
-        let s = &level.solver.state;
-        let (x, y, z) = (&s.x, &s.y, &s.z);
-        level.wet.resize(level.buffers.len(), 0.0);
-        level
-            .wet
-            .par_iter_mut()
-            .zip(level.buffers.par_iter())
-            .with_min_len(SAMPLE_CHUNK)
-            .for_each(|(w, &i)| {
-                let i = i as usize;
-                *w = other.shepard([x[i], y[i], z[i]]);
-            });
-    }
+    let point = buffer_point(&level.solver.state, &level.buffers);
+    sample_each(&mut level.wet, level.buffers.len(), point, |p| {
+        other.shepard(p)
+    });
     let mut wet = level.buffers.iter().zip(&level.wet).peekable();
     let s = &level.solver.state;
     for i in 0..s.len() {
@@ -407,13 +406,13 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
     }
     let dp = level.solver.dp;
     for e in &mut level.emitters {
-        level.samples.resize(e.nodes.len(), Sample::default());
-        level
-            .samples
-            .par_iter_mut()
-            .zip(e.nodes.par_iter())
-            .with_min_len(SAMPLE_CHUNK)
-            .for_each(|(smp, node)| *smp = other.at(*node));
+        let nodes = &e.nodes;
+        sample_each(
+            &mut level.samples,
+            nodes.len(),
+            |k| nodes[k],
+            |p| other.at(p),
+        );
         for (n, node) in e.nodes.iter().enumerate() {
             let smp = level.samples[n];
             if smp.shepard < WET {

@@ -420,7 +420,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         Outcome::BlowUp(_) => "blowup",
     };
     if let Outcome::BlowUp(b) = &outcome {
-        output::write_snapshot(dir, "snap_blowup", &model.parts(), true)?;
+        output::write_snapshot(dir, "snap_blowup", None, &model.parts(), true)?;
         eprintln!("sph: {b}; wrote {}", dir.join("snap_blowup.vtk").display());
     }
     log(&model, status, particle_steps, wall)?;

@@ -379,7 +379,7 @@ impl Model {
     pub fn write_tables(&self, dir: &Path, checks: &[Checks]) -> Result<()> {
         for (k, p) in self.parts().iter().enumerate() {
             let tables = p.effects.iter().flat_map(|e| e.tables());
-            let chk = checks.get(k).map(|c| c.table_named(p.suffix));
+            let chk = checks.get(k).map(|c| c.table(p.suffix));
             crate::output::write_table_list(dir, tables.chain(chk))?;
         }
         if let Model::Two {

@@ -1,6 +1,6 @@
 //! Run outputs: snapshots (particle file + VTK), effect tables, the run log, checkpoints.
 
-use crate::effects::{Effect, EffectState, Table};
+use crate::effects::{EffectState, Table};
 use crate::model::{Model, Part};
 use crate::solver::{DtStats, Solver};
 use crate::state::State;
@@ -232,7 +232,7 @@ pub fn write_indexed_snapshot(
 ) -> Result<()> {
     let folder = dir.join(SNAPSHOTS);
     std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
-    write_snapshot(&folder, &format!("snap_{index:05}"), parts, vtk)?;
+    write_snapshot(&folder, "snap", Some(index), parts, vtk)?;
     let s = parts[0].solver;
     let times = folder.join("times.csv");
     let mut rows: Vec<(u64, f64)> = Vec::new();
@@ -317,22 +317,26 @@ pub fn write_gauges_vtk(dir: &Path, case: &flume_schema::Case) -> Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
-/// Writes `NAME.bin` and, if asked, `NAME.vtk` (with pressure). Two levels: the fine level's
-/// `NAME_fine.bin` too (`snap_00012` -> `snap_fine_00012` for an indexed one, the index last),
-/// and the VTK holds both levels with a `level` field (0 coarse, 1 fine).
-pub fn write_snapshot(dir: &Path, name: &str, parts: &[Part<'_>], vtk: bool) -> Result<()> {
+/// Writes `STEM[_NNNNN].bin` and, if asked, `STEM[_NNNNN].vtk` (with pressure), the index
+/// where one is given. Two levels: the fine level's `STEM_fine[_NNNNN].bin` too, and the VTK
+/// holds both levels with a `level` field (0 coarse, 1 fine).
+pub fn write_snapshot(
+    dir: &Path,
+    stem: &str,
+    index: Option<u64>,
+    parts: &[Part<'_>],
+    vtk: bool,
+) -> Result<()> {
+    let name = |suffix: &str| match index {
+        Some(k) => format!("{stem}{suffix}_{k:05}"),
+        None => format!("{stem}{suffix}"),
+    };
     let mut all: Option<ParticleSet> = None;
     let (mut pressure, mut level) = (Vec::new(), Vec::new());
     for (k, part) in parts.iter().enumerate() {
         let s = part.solver;
         let set = snapshot_set(s);
-        let file = match name.rsplit_once('_') {
-            Some((stem, index)) if index.bytes().all(|b| b.is_ascii_digit()) => {
-                format!("{stem}{}_{index}", part.suffix)
-            }
-            _ => format!("{name}{}", part.suffix),
-        };
-        let bin = dir.join(format!("{file}.bin"));
+        let bin = dir.join(format!("{}.bin", name(part.suffix)));
         set.write_bin(&bin)
             .map_err(|e| anyhow::anyhow!("writing {e}"))?;
         if vtk {
@@ -345,7 +349,7 @@ pub fn write_snapshot(dir: &Path, name: &str, parts: &[Part<'_>], vtk: bool) -> 
         }
     }
     if let Some(set) = all {
-        let path = dir.join(format!("{name}.vtk"));
+        let path = dir.join(format!("{}.vtk", name("")));
         let mut extra: Vec<(&str, &[f32])> = vec![("pressure", &pressure)];
         if parts.len() > 1 {
             extra.push(("level", &level));
@@ -354,21 +358,6 @@ pub fn write_snapshot(dir: &Path, name: &str, parts: &[Part<'_>], vtk: bool) -> 
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
-}
-
-/// Writes every effect's table (gauges.csv, ...) and the stability checks' (checks.csv).
-pub fn write_tables(
-    dir: &Path,
-    effects: &[Box<dyn Effect>],
-    checks: Option<&crate::checks::Checks>,
-) -> Result<()> {
-    write_table_list(
-        dir,
-        effects
-            .iter()
-            .flat_map(|e| e.tables())
-            .chain(checks.map(|c| c.table())),
-    )
 }
 
 /// Writes each table into `dir`, atomically.

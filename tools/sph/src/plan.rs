@@ -125,13 +125,12 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
         .collect::<Result<Vec<_>>>()?;
     // Two levels (`[refine]`): both counted, the step the fine level's (they step together), the
     // hull's draft and beam in the fine dp (the bodies are the fine level's).
-    let (set, fine) = if case.refine.is_some() {
+    let (mut all, fine) = if case.refine.is_some() {
         let (c, f) = gencase::refine::split(case, &surfaces, Default::default())?;
         (c.particles, Some(f.particles))
     } else {
         (gencase::scene::build(case, &surfaces)?.particles, None)
     };
-    let mut all = set.clone();
     if let Some(f) = &fine {
         all.append(f);
     }

@@ -43,10 +43,7 @@ impl Gauges {
     /// Some of the case's gauges, their elevations searched upwards from `bottom` [m] (a level
     /// whose water starts above the domain's bottom, levels.rs).
     pub fn of(gauges: Vec<Gauge>, case: &Case, dp: f64, bottom: f64) -> Gauges {
-        let mut header = vec!["time_s".to_string()];
-        for g in &gauges {
-            header.extend(columns(g));
-        }
+        let header = header(&gauges);
         Gauges {
             gauges,
             dp,
@@ -129,6 +126,13 @@ impl Gauges {
         }
         top
     }
+}
+
+/// The header of gauges.csv for these gauges: time, then each one's columns.
+fn header(gauges: &[Gauge]) -> Vec<String> {
+    std::iter::once("time_s".to_string())
+        .chain(gauges.iter().flat_map(columns))
+        .collect()
 }
 
 /// A gauge's columns in gauges.csv.
@@ -221,13 +225,12 @@ impl LevelGauges {
         } else {
             case.domain.z[0]
         };
-        let all = Gauges::new(case, dp[0]);
         Ok(LevelGauges {
             coarse: Gauges::of(pick(Owner::Coarse), case, dp[0], case.domain.z[0]),
             fine: Gauges::of(pick(Owner::Fine), case, dp[1], bottom),
             gauges: case.gauge.clone(),
             owner,
-            header: all.header,
+            header: header(&case.gauge),
             rows: Vec::new(),
         })
     }
