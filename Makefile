@@ -2,6 +2,7 @@
 #
 #   make run                       the main job: case 1 end to end at the preview resolution (30 min)
 #   make RES=default rao-all       the five seakeeping cases to the RAO table (RES=preview|default|fine)
+#   make REFINE=2 run              the same with a fine box around the hull at dp / 2 (two resolutions)
 #   make dambreak                  the 2D dam break against Martin and Moyce (2 minutes)
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
@@ -156,7 +157,12 @@ DP_fine_case3 ?= 0.0185
 DP_fine_case4 ?= 0.011
 DP_fine_case5 ?= 0.0078
 $(if $(filter $(RES),preview default fine),,$(error RES=$(RES): give preview, default or fine))
-MDIR := $(RUNS)/$(RES)
+# REFINE=<ratio>: each near field with a fine box around the hull at dp / ratio (gencase
+# near-field --refine; the dp above is the coarse level's), in $(RUNS)/$(RES)_refine<ratio>/
+# and $(RUNS)/sweep/<case>/dp<dp>_c<coefh>_refine<ratio>/.
+REFINE ?=
+REFINE_SUFFIX := $(if $(REFINE),_refine$(REFINE))
+MDIR := $(RUNS)/$(RES)$(REFINE_SUFFIX)
 dp_of = $(DP_$(RES)_$(1))
 flume_of = $(MDIR)/dp$(call dp_of,$(1))
 # The cases of one dp, of all five whatever MISSION holds: a flume does not change with it.
@@ -165,7 +171,7 @@ group_of = $(foreach c,$(SEAKEEPING),$(if $(filter $(1),$(call dp_of,$(c))),$(c)
 # the ramp $(6) s, $(7) periods after the wave's front, $(8) of them cut by motion, depth $(9).
 define NEAR_RULES
 $(1)/cases/calm.toml: $(2:%=cases/%.toml) | build
-	$(BIN)/gencase near-field $$^ --dp $(3) --coefh $(4) --wave-start $(5) --ramp $(6) --periods $(7) $(if $(9),--below $(9)) -o $$(@D)
+	$(BIN)/gencase near-field $$^ --dp $(3) --coefh $(4) --wave-start $(5) --ramp $(6) --periods $(7) $(if $(9),--below $(9)) $(if $(REFINE),--refine $(REFINE)) -o $$(@D)
 $(1)/calm/run.csv: $(1)/cases/calm.toml | build
 	$(MAKE) --no-print-directory CASES=$$(<D) RUNS=$(1) $$@
 $(2:%=$(1)/%/motion.csv): $(1)/%/motion.csv: $(1)/calm/run.csv | build
@@ -187,11 +193,11 @@ CASE ?= case3
 SWEEP_case1 ?= 0.05:1.0 0.04:1.0 0.04:1.5 0.03:1.5
 SWEEP_case3 ?= 0.037:1.0 0.0295:1.0 0.0295:1.5 0.025:1.5
 SWEEP_POINTS = $(SWEEP_$(CASE))
-point_dir = $(RUNS)/sweep/$(CASE)/dp$(word 1,$(subst :, ,$(1)))_c$(word 2,$(subst :, ,$(1)))
+point_dir = $(RUNS)/sweep/$(CASE)/dp$(word 1,$(subst :, ,$(1)))_c$(word 2,$(subst :, ,$(1)))$(REFINE_SUFFIX)
 $(foreach p,$(SWEEP_POINTS),$(call near_rules,$(call point_dir,$(p)),$(CASE),$(word 1,$(subst :, ,$(p))),$(word 2,$(subst :, ,$(p)))))
 sweep: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv) | build
 	$(BIN)/rao sweep $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)) \
-	  -o $(RUNS)/sweep/$(CASE)/sweep.csv --plot $(RUNS)/sweep/$(CASE)/sweep.png
+	  -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png
 
 # What the mission will cost before it runs: sph plan of each flume's calm water and each case.
 plan: $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml)) | build

@@ -600,6 +600,13 @@ pub struct NearField {
     /// least 0.15 m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub buffer: Option<f64>,
+    /// A fine box around the hull at the near field's dp / `refine` (a `[refine]` of that
+    /// ratio); 0, the default: one resolution throughout.
+    pub refine: u32,
+    /// The fine box's water around the hull at rest, ahead of the bow, behind the transom,
+    /// beside the chine and below the keel, in kernel supports 2h of the coarse level; the box
+    /// reaches the domain's top (an elevation gauge through it reads the fine level).
+    pub refine_margin: f64,
 }
 
 impl Default for NearField {
@@ -616,6 +623,8 @@ impl Default for NearField {
             behind: 1.1,
             outlet_zone: 0.5,
             buffer: None,
+            refine: 0,
+            refine_margin: 1.0,
         }
     }
 }

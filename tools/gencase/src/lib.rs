@@ -137,6 +137,12 @@ pub enum Command {
         /// particles; docs/near_field.md).
         #[arg(long)]
         below: Option<f64>,
+        /// A fine box around the hull at dp / RATIO (2, 3 or 4), over the source's
+        /// [near_field] refine (default 0: one resolution): --dp is the coarse level's; the
+        /// box holds refine_margin coarse kernel supports of water around the hull at rest
+        /// (default 1) up to the domain's top (docs/near_field.md).
+        #[arg(long, value_name = "RATIO")]
+        refine: Option<u32>,
         /// Simulated time [s] (default: the wave's full height, its front's passage over the
         /// transom, then --periods encounter periods).
         #[arg(long)]
@@ -270,6 +276,7 @@ fn near_field_cases(
     dp: Option<f64>,
     coefh: Option<f64>,
     below: Option<f64>,
+    refine: Option<u32>,
     opts: &near_field::Options,
 ) -> Result<()> {
     let mut cases: Vec<Case> = paths
@@ -282,6 +289,11 @@ fn near_field_cases(
         }
         for c in &mut cases {
             c.near_field.get_or_insert_with(Default::default).below = b;
+        }
+    }
+    if let Some(ratio) = refine {
+        for c in &mut cases {
+            c.near_field.get_or_insert_with(Default::default).refine = ratio;
         }
     }
     let dp = dp.unwrap_or(cases[0].resolution.dp);
@@ -528,6 +540,7 @@ pub fn run(args: &Args) -> Result<()> {
             no_hull,
             twin_2d,
             below,
+            refine,
             end,
             periods,
             wave_start,
@@ -541,7 +554,7 @@ pub fn run(args: &Args) -> Result<()> {
                 wave_start: *wave_start,
                 ramp: *ramp,
             };
-            return near_field_cases(cases, output, *dp, *coefh, *below, &opts);
+            return near_field_cases(cases, output, *dp, *coefh, *below, *refine, &opts);
         }
         None => {}
     }

@@ -23,7 +23,7 @@
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::case::{
-    Axis, BoundaryMethod, Checks, Gauge, GaugeKind, Inlet, NearField, Outlet, RelaxTarget,
+    Axis, BoundaryMethod, Checks, Gauge, GaugeKind, Inlet, NearField, Outlet, Refine, RelaxTarget,
     Relaxation, Side, Walls, ZoneEnd,
 };
 use flume_schema::mesh::Mesh;
@@ -129,6 +129,9 @@ pub struct Layout {
     /// The bottom zone's z range; empty when the spec has none.
     pub bottom_zone: Option<[f64; 2]>,
     pub side_zone: Option<[f64; 2]>,
+    /// The fine box around the hull (`[near_field] refine`), its sides on the coarse lattice's
+    /// cell faces; none at one resolution.
+    pub refine: Option<Refine>,
     /// Where the hull's bow, CG and transom go.
     pub x_bow: f64,
     pub x_cg: f64,
@@ -243,6 +246,17 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
         .map(|w| w.height)
         .fold(0.0, f64::max);
     let top = whole((hull.top + 0.2).max(2.0 * crest) + depth) - depth;
+    let refine = refine_box(
+        &spec,
+        support,
+        [x_bow, x_transom],
+        &hull,
+        [buffer, current_zone[0]],
+        wall,
+        floor,
+        [depth, top],
+        dp,
+    )?;
     Ok(Layout {
         spec,
         hull,
@@ -258,10 +272,82 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
         current_zone,
         bottom_zone,
         side_zone,
+        refine,
         x_bow,
         x_cg,
         x_transom,
     })
+}
+
+/// The fine box of `[near_field] refine`: the hull at rest (its bow and transom at `x_hull`)
+/// and `refine_margin` coarse kernel supports of water around it, from the centre plane to the
+/// domain's top, each side moved outwards onto the coarse lattice's cell faces (the domain's
+/// corner (0, 0, -depth) plus whole dp) so gencase need not move it. Refused where the box would
+/// reach into the inlet's buffer or the outlet's current zone (`x_free`), or leave less than a
+/// coarse support of coarse water before the side's zone or mirror plane (`wall`) or above the
+/// bottom's zone (`floor`): there the coarse level's buffer would have no fluid of its own.
+#[allow(clippy::too_many_arguments)]
+fn refine_box(
+    spec: &NearField,
+    support: f64,
+    x_hull: [f64; 2],
+    hull: &HullAtRest,
+    x_free: [f64; 2],
+    wall: f64,
+    floor: f64,
+    [depth, top]: [f64; 2],
+    dp: f64,
+) -> Result<Option<Refine>> {
+    if spec.refine == 0 {
+        return Ok(None);
+    }
+    if !(2..=4).contains(&spec.refine) {
+        bail!(
+            "near_field.refine = {}: the fine box's ratio is 2, 3 or 4 (0: none)",
+            spec.refine
+        );
+    }
+    if !(spec.refine_margin.is_finite() && spec.refine_margin >= 1.0) {
+        bail!(
+            "near_field.refine_margin = {}: at least 1 coarse kernel support, so the coarse level's buffer inside the box (a support deep) stays off the hull",
+            spec.refine_margin
+        );
+    }
+    let m = spec.refine_margin * support;
+    let down = |v: f64, o: f64| o + ((v - o) / dp + 1e-9).floor() * dp;
+    let up = |v: f64, o: f64| o + ((v - o) / dp - 1e-9).ceil() * dp;
+    let snap = |v: f64| (v * 1e9).round() / 1e9;
+    let x = [snap(down(x_hull[0] - m, 0.0)), snap(up(x_hull[1] + m, 0.0))];
+    let y = [0.0, snap(up(0.5 * hull.beam + m, 0.0))];
+    let z = [snap(down(-hull.draft - m, -depth)), top];
+    if x[0] < x_free[0] + support || x[1] > x_free[1] {
+        bail!(
+            "the fine box x = [{:.4}, {:.4}] ({} coarse supports around the hull) reaches within a support of the inlet's buffer (to {:.4}) or into the current zone (from {:.4}): lower near_field.refine_margin or raise ahead / behind",
+            x[0],
+            x[1],
+            spec.refine_margin,
+            x_free[0],
+            x_free[1]
+        );
+    }
+    if y[1] > wall - support {
+        bail!(
+            "the fine box's side y = {:.4} leaves less than a coarse kernel support ({support:.4} m) of coarse water before the side (its zone or mirror plane at y = {wall:.4}): lower near_field.refine_margin or raise beside",
+            y[1]
+        );
+    }
+    if z[0] < floor + support {
+        bail!(
+            "the fine box's bottom z = {:.4} leaves less than a coarse kernel support ({support:.4} m) of coarse water above the bottom (its zone's top at z = {floor:.4}): lower near_field.refine_margin or raise below",
+            z[0]
+        );
+    }
+    Ok(Some(Refine {
+        x,
+        y: Some(y),
+        z: Some(z),
+        ratio: spec.refine,
+    }))
 }
 
 /// Options of a near-field case beyond its layout.
@@ -330,6 +416,7 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
     c.domain.y = Some([0.0, lay.width]);
     c.domain.z = [-lay.depth, lay.top];
     c.domain.still_water = true;
+    c.refine = lay.refine.clone();
     c.fluid_block.clear();
     c.sponge.clear();
     c.walls = Some(Walls {
@@ -480,6 +567,9 @@ fn twin_2d(c: &mut Case, lay: &Layout) {
     c.symmetry_y0 = false;
     c.mirror_y_max = false;
     c.domain.y = None;
+    if let Some(r) = c.refine.as_mut() {
+        r.y = None;
+    }
     c.relaxation.retain(|z| z.axis != Axis::Y);
     c.name = c.name.replace("_nohull", "_twin2d");
     c.description = format!(
@@ -587,6 +677,18 @@ pub fn to_toml(c: &Case, src: &Case, lay: &Layout) -> Result<String> {
             z[0], z[1], s.bottom_zone
         ))
     ));
+    if let Some(f) = &c.refine {
+        line(format!(
+            "Fine box at dp {} m (ratio {}): x [{:.4}, {:.4}], z from {:.4} to the top{}: {} coarse supports around the hull.",
+            lay.dp / f.ratio as f64,
+            f.ratio,
+            f.x[0],
+            f.x[1],
+            f.z.map_or(-lay.depth, |z| z[0]),
+            f.y.map_or(String::new(), |y| format!(", y to {:.4}", y[1])),
+            s.refine_margin
+        ));
+    }
     out.push_str(&c.to_toml().context("writing the near-field case as TOML")?);
     Ok(out)
 }

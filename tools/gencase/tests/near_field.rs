@@ -427,3 +427,100 @@ fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
     assert!(!ok);
     assert!(err.contains("particles per wave height"), "{err}");
 }
+
+#[test]
+fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("near");
+    let c1 = root().join("cases/case1.toml");
+    let (dp, coefh) = (0.05, 1.0);
+    let (ok, err) = gencase(&[
+        "near-field",
+        s(&c1),
+        "-o",
+        s(&out),
+        "--dp",
+        "0.05",
+        "--coefh",
+        "1.0",
+        "--below",
+        "1.0",
+        "--refine",
+        "2",
+    ]);
+    assert!(ok, "{err}");
+    let n = Case::load(&out.join("case1.toml")).unwrap();
+    let r = n.refine.clone().expect("a [refine] box");
+    assert_eq!(r.ratio, 2);
+    // The sides on the coarse lattice's cell faces: gencase will not move them.
+    let (b, given) = (n.refine_box().unwrap(), n.refine_box_given().unwrap());
+    for k in 0..3 {
+        for side in 0..2 {
+            assert!(
+                (b[k][side] - given[k][side]).abs() < 1e-9,
+                "{b:?} {given:?}"
+            );
+        }
+    }
+    let support = 2.0 * coefh * 3f64.sqrt() * dp;
+    let hull = HullAtRest::of(&n).unwrap();
+    // At least one coarse support of water around the hull at rest (the default margin), and
+    // less than one more dp (each side moved outwards to the next face).
+    let margins = [
+        hull.x_bow - b[0][0],
+        b[0][1] - hull.x_transom,
+        b[1][1] - 0.5 * hull.beam,
+        -hull.draft - b[2][0],
+    ];
+    for m in margins {
+        assert!(m >= support - 1e-9 && m < support + dp, "{margins:?}");
+    }
+    // From the centre plane to the top: the elevation gauges through it read the fine level.
+    assert_eq!(b[1][0], 0.0);
+    assert_eq!(b[2][1], n.domain.z[1]);
+    // Particleised: the hull in the fine level only.
+    let parts = dir.path().join("parts");
+    let (ok, err) = gencase(&[s(&out.join("case1.toml")), "-o", s(&parts)]);
+    assert!(ok, "{err}");
+    assert!(!err.contains("moved"), "{err}");
+    let summary = std::fs::read_to_string(parts.join("summary.csv")).unwrap();
+    let row = |k: &str| -> f64 {
+        summary
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{k},")))
+            .unwrap_or_else(|| panic!("{k} in {summary}"))
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(row("particles_body"), 0.0);
+    assert!(row("fine_particles_body") > 1000.0);
+    // Refused: a margin that lets the coarse buffer onto the hull, a ratio the levels do not
+    // take, a box that leaves no coarse water before the side's mirror plane.
+    let text = std::fs::read_to_string(&c1).unwrap().replace(
+        "hull/c2s_parametric.stl",
+        s(&root().join("cases/hull/c2s_parametric.stl")),
+    );
+    for (extra, flag, want) in [
+        ("refine_margin = 0.5", "2", "near_field.refine_margin"),
+        ("", "5", "near_field.refine = 5"),
+        ("refine_margin = 3.0", "2", "raise beside"),
+    ] {
+        let src = dir.path().join("src.toml");
+        std::fs::write(&src, format!("{text}\n[near_field]\n{extra}\n")).unwrap();
+        let (ok, err) = gencase(&[
+            "near-field",
+            s(&src),
+            "-o",
+            s(&dir.path().join("o")),
+            "--dp",
+            "0.05",
+            "--coefh",
+            "1.0",
+            "--below",
+            "1.0",
+            "--refine",
+            flag,
+        ]);
+        assert!(!ok && err.contains(want), "{extra} --refine {flag}: {err}");
+    }
+}
