@@ -20,6 +20,7 @@
 use crate::kernel::Wendland;
 use crate::roles::Role;
 use crate::state::State;
+use crate::y_images::YBoundary;
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 /// |det| of the moment matrix under which the Shepard mean is used (mDBC's, English et al.).
@@ -62,6 +63,9 @@ pub struct Donor {
     // Scratch for the counting sort.
     cell_of: Vec<u32>,
     order: Vec<u32>,
+    /// The level's periodic y or mirror planes (y_images.rs): a point within a support of one
+    /// also sums the images of the particles beyond it, as the level's own pair loop does.
+    y_boundary: YBoundary,
 }
 
 impl Donor {
@@ -92,7 +96,18 @@ impl Donor {
             vol: Vec::new(),
             cell_of: Vec::new(),
             order: Vec::new(),
+            y_boundary: YBoundary::None,
         }
+    }
+
+    /// The level's y boundary, whose images the sums include (none by default).
+    pub fn with_y_boundary(mut self, y_boundary: YBoundary) -> Donor {
+        self.y_boundary = if self.dim3 {
+            y_boundary
+        } else {
+            YBoundary::None
+        };
+        self
     }
 
     fn cell_index(&self, p: [f64; 3]) -> Option<usize> {
@@ -185,13 +200,41 @@ impl Donor {
     /// interpolation `at` solves for: what the exchange needs to know a buffer particle is dry.
     pub fn shepard(&self, p: [f64; 3]) -> f64 {
         let mut sum = 0.0;
-        self.near(p, |j, _, r| sum += self.vol[j] * self.kernel.w(r));
+        self.near(p, |j, _, r, _| sum += self.vol[j] * self.kernel.w(r));
         sum
     }
 
     /// Visits each copied particle j within the support of `p`, in the cells' order, with
-    /// d = r_j - p (y 0 in 2D) and its length.
-    fn near(&self, p: [f64; 3], mut visit: impl FnMut(usize, [f64; 3], f64)) {
+    /// d = r_j - p (y 0 in 2D), its length and the sign its y velocity is seen with (1); then
+    /// each image within the support (y_images.rs): through a mirror at y = a, particle j seen
+    /// at y' = 2a - y_j is near p where j is near p* = (x, 2a - y, z), with d's y and the
+    /// velocity's y reversed; through the period L, j at y_j -+ L where j is near y +- L.
+    fn near(&self, p: [f64; 3], mut visit: impl FnMut(usize, [f64; 3], f64, f64)) {
+        let s = self.kernel.support();
+        self.walk(p, 1.0, &mut visit);
+        match self.y_boundary {
+            YBoundary::None => {}
+            YBoundary::Mirror { lo, hi } => {
+                for a in [lo, hi] {
+                    if (p[1] - a).abs() < s {
+                        self.walk([p[0], 2.0 * a - p[1], p[2]], -1.0, &mut visit);
+                    }
+                }
+            }
+            YBoundary::Periodic { y0, y1 } => {
+                let l = y1 - y0;
+                if p[1] - y0 < s {
+                    self.walk([p[0], p[1] + l, p[2]], 1.0, &mut visit);
+                }
+                if y1 - p[1] < s {
+                    self.walk([p[0], p[1] - l, p[2]], 1.0, &mut visit);
+                }
+            }
+        }
+    }
+
+    /// `near`'s walk around one point, each d's y times `ysign`.
+    fn walk(&self, p: [f64; 3], ysign: f64, visit: &mut impl FnMut(usize, [f64; 3], f64, f64)) {
         let s2 = self.kernel.support().powi(2);
         let [sx, sy, sz] = self.around(p);
         for cz in sz {
@@ -203,7 +246,7 @@ impl Donor {
                         let d = [
                             self.pos[j][0] - p[0],
                             if self.dim3 {
-                                self.pos[j][1] - p[1]
+                                ysign * (self.pos[j][1] - p[1])
                             } else {
                                 0.0
                             },
@@ -211,7 +254,7 @@ impl Donor {
                         ];
                         let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                         if r2 < s2 {
-                            visit(j, d, r2.sqrt());
+                            visit(j, d, r2.sqrt(), ysign);
                         }
                     }
                 }
@@ -226,7 +269,7 @@ impl Donor {
         // vx, vy, vz): W f, G d f (3).
         let mut m = [0.0f64; 13];
         let mut f = [[0.0f64; 4]; 4];
-        self.near(p, |j, d, r| {
+        self.near(p, |j, d, r, sy| {
             let vw = self.vol[j] * self.kernel.w(r);
             // grad W = F r_ab with r_ab = r - r_j = -d: grad W = -F d, so G = -F.
             let vg = -self.vol[j] * self.kernel.f(r);
@@ -244,7 +287,7 @@ impl Donor {
             let vals = [
                 self.rho[j] - self.rho0,
                 self.vel[j][0],
-                self.vel[j][1],
+                sy * self.vel[j][1],
                 self.vel[j][2],
             ];
             for (q, &v) in vals.iter().enumerate() {
@@ -378,5 +421,30 @@ mod tests {
                 assert_eq!(d.shepard(q).to_bits(), d.at(q).shepard.to_bits());
             }
         }
+    }
+
+    /// Beside a mirror plane (the near field's symmetry plane) the support is whole again with
+    /// the images: the Shepard sum is 1 where without them it is about 0.6, and a field even in
+    /// y (vx = 1 + z) is still interpolated exactly.
+    #[test]
+    fn a_mirror_plane_completes_the_support_beside_it() {
+        let (_, bare) = lattice(true, 0.04);
+        let (_, d) = lattice(true, 0.04);
+        let d = d.with_y_boundary(YBoundary::Mirror {
+            lo: 0.0,
+            hi: f64::INFINITY,
+        });
+        let p = [0.21, 0.01, 0.17];
+        let (a, b) = (bare.at(p), d.at(p));
+        assert!(a.shepard < 0.8, "{}", a.shepard);
+        assert!((b.shepard - 1.0).abs() < 0.02, "{}", b.shepard);
+        assert!(
+            b.corrected && (b.v[0] - (1.0 + p[2])).abs() < 1e-5,
+            "{:?}",
+            b.v
+        );
+        // Far from the plane the images add nothing.
+        let q = [0.21, 0.2, 0.17];
+        assert_eq!(bare.at(q), d.at(q));
     }
 }

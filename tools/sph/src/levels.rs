@@ -42,6 +42,15 @@ use rayon::prelude::*;
 
 /// The least points one thread of the coupling's parallel samplings takes.
 const SAMPLE_CHUNK: usize = 64;
+/// The flux correction (`Levels::correction`): the far-side nodes' inflow scaled by 1 + c with
+/// c = -imbalance / (CORRECTION_TIME x the last step's inflow), so a standing imbalance is made
+/// up over this time [s]. It is applied a shell's crossing time (w / u, about 0.05 s at 3.5 m/s)
+/// before it shows in the imbalance: a time several crossings long keeps that loop from
+/// overshooting.
+const CORRECTION_TIME: f64 = 0.2;
+/// The bound of c: the inflow made at most this fraction more or less (a still level's noise,
+/// whose inflow is near zero, cannot drive it further).
+const CORRECTION_MAX: f64 = 0.1;
 use gencase::refine::Interface;
 use std::time::{Duration, Instant};
 
@@ -105,6 +114,10 @@ impl Level {
     }
 }
 
+/// What `Levels::save` keeps beside its rows: the imbalance, two tallies of six, the
+/// correction, the last inflow and the next record's time.
+const SAVED_SCALARS: usize = 16;
+
 /// The two levels and their interface.
 pub struct Levels {
     pub coarse: Level,
@@ -113,8 +126,18 @@ pub struct Levels {
     /// The total fluid mass the conversions of both levels added [kg, or kg/m in 2D]: zero where
     /// the flux each level's buffer carries in matches what the other's fluid lets out.
     pub imbalance: f64,
+    /// The flux correction c of the last step (CORRECTION_TIME) and the inflow [kg/s, or kg/m/s
+    /// in 2D] the far-side nodes of both levels met in it, from which the next step's c is set.
+    pub correction: f64,
+    inflow: f64,
     /// Wall time of the coupling's passes (donor refills, imposing, exchange).
     pub coupling_time: Duration,
+    /// levels.csv: time, each level's fluid mass, the imbalance and the correction, every
+    /// `interval` of simulated time (the case's gauge interval).
+    history: Vec<Vec<f64>>,
+    header: Vec<String>,
+    interval: f64,
+    next_record: f64,
 }
 
 impl Levels {
@@ -144,7 +167,8 @@ impl Levels {
                     }
                 }
             }
-            let donor = Donor::new(solver.dim3, solver.kernel, rho0, lo, hi);
+            let donor = Donor::new(solver.dim3, solver.kernel, rho0, lo, hi)
+                .with_y_boundary(solver.y_boundary);
             let mass = lattice_mass(&solver.state)
                 .unwrap_or((rho0 * solver.dp.powi(if solver.dim3 { 3 } else { 2 })) as f32);
             Level {
@@ -166,12 +190,64 @@ impl Levels {
             fine: make(fine, depths[1], true),
             interface,
             imbalance: 0.0,
+            correction: 0.0,
+            inflow: 0.0,
             coupling_time: Duration::ZERO,
+            history: Vec::new(),
+            header: [
+                "t_s",
+                "coarse_fluid_mass",
+                "fine_fluid_mass",
+                "conversion_imbalance",
+                "flux_correction",
+            ]
+            .map(String::from)
+            .to_vec(),
+            interval: 0.0,
+            next_record: 0.0,
         }
     }
 
-    /// The coupling's state for a checkpoint: the imbalance, then each level's tally and its
-    /// emitters' accumulators (the solvers and effects are saved by their own).
+    /// Records levels.csv every `interval` s of simulated time (0: every step).
+    pub fn record_every(&mut self, interval: f64) {
+        self.interval = interval;
+    }
+
+    /// levels.csv's table.
+    pub fn table(&self) -> crate::effects::Table<'_> {
+        crate::effects::Table {
+            file: "levels.csv".into(),
+            header: &self.header,
+            rows: &self.history,
+        }
+    }
+
+    fn record(&mut self) {
+        let t = self.time();
+        if t + 1e-12 < self.next_record {
+            return;
+        }
+        let m = self.fluid_mass();
+        self.history
+            .push(vec![t, m[0], m[1], self.imbalance, self.correction]);
+        self.next_record = if self.interval > 0.0 {
+            crate::output::next_multiple(t, self.interval)
+        } else {
+            t
+        };
+    }
+
+    /// The flux correction for the next exchange, from the imbalance and the last inflow.
+    fn next_correction(&self) -> f64 {
+        if self.inflow <= 0.0 {
+            return 0.0;
+        }
+        (-self.imbalance / (CORRECTION_TIME * self.inflow)).clamp(-CORRECTION_MAX, CORRECTION_MAX)
+    }
+
+    /// The coupling's state for a checkpoint: the imbalance, each level's tally, the correction,
+    /// the last inflow and the next record's time; the rows each level's emitters' accumulators,
+    /// then levels.csv's (the solvers and effects are saved by their own).
     pub fn save(&self) -> EffectState {
         let mut scalars = vec![self.imbalance];
         let mut rows = Vec::new();
@@ -187,6 +263,8 @@ impl Levels {
             ]);
             rows.extend(l.emitters.iter().map(|e| e.acc.clone()));
         }
+        scalars.extend([self.correction, self.inflow, self.next_record]);
+        rows.extend(self.history.iter().cloned());
         EffectState { rows, scalars }
     }
 
@@ -195,12 +273,14 @@ impl Levels {
     pub fn restore(&mut self, state: &EffectState) -> Result<(), String> {
         let (s, rows) = (&state.scalars, &state.rows);
         let emitters = self.coarse.emitters.len() + self.fine.emitters.len();
-        if s.len() != 13 || rows.len() != emitters {
+        // A checkpoint from before the flux correction (its 13 numbers): the correction and
+        // levels.csv start afresh where it resumes.
+        let before_correction = s.len() == SAVED_SCALARS - 3;
+        if !(s.len() == SAVED_SCALARS || before_correction) || rows.len() < emitters {
             return Err(format!(
-                "its coupling holds {} numbers and {} emitter planes, the levels {} and {emitters}",
+                "its coupling holds {} numbers and {} rows, the levels {SAVED_SCALARS} and at least {emitters} emitter planes",
                 s.len(),
                 rows.len(),
-                13
             ));
         }
         self.imbalance = s[0];
@@ -226,6 +306,14 @@ impl Levels {
                 }
                 e.acc.clone_from(acc);
             }
+        }
+        if before_correction {
+            (self.correction, self.inflow, self.next_record) = (0.0, 0.0, 0.0);
+            self.history.clear();
+        } else {
+            let [c, inflow, next] = [s[13], s[14], s[15]];
+            (self.correction, self.inflow, self.next_record) = (c, inflow, next);
+            self.history = planes.cloned().collect();
         }
         Ok(())
     }
@@ -266,9 +354,16 @@ impl Levels {
         let t = Instant::now();
         self.refill();
         let iface = self.interface;
-        let i = &mut self.imbalance;
-        exchange(&mut self.coarse, &self.fine.donor, &iface, dt, i);
-        exchange(&mut self.fine, &self.coarse.donor, &iface, dt, i);
+        let c = self.next_correction();
+        let mut flow = Flow {
+            imbalance: self.imbalance,
+            correction: c,
+            inflow: 0.0,
+        };
+        exchange(&mut self.coarse, &self.fine.donor, &iface, dt, &mut flow);
+        exchange(&mut self.fine, &self.coarse.donor, &iface, dt, &mut flow);
+        (self.imbalance, self.correction, self.inflow) = (flow.imbalance, c, flow.inflow);
+        self.record();
         self.coupling_time += t.elapsed();
         Ok(dt)
     }
@@ -364,8 +459,17 @@ fn impose(level: &mut Level, donor: &Donor) {
 /// over [1, 3] s then reached 0.095 m/s against 0.031 without the hold, and the pressure beside
 /// the interface differed by 0.26 % of rho g depth against 0.06 % (0.8 m/s and 1 % while the
 /// donor still left the walls out).
-fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbalance: &mut f64) {
+/// What the exchange of both levels in a step carries: the imbalance the conversions add to,
+/// the correction c its far-side nodes' inflow is scaled by (1 + c) and the inflow they met.
+struct Flow {
+    imbalance: f64,
+    correction: f64,
+    inflow: f64,
+}
+
+fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: &mut Flow) {
     let mut changes = Changes::default();
+    let imbalance = &mut flow.imbalance;
     // The other level's Shepard sum at each buffer particle, in parallel: whether it is dry.
     list_buffers(level);
     let point = buffer_point(&level.solver.state, &level.buffers);
@@ -373,6 +477,7 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
         other.shepard(p)
     });
     let mut wet = level.buffers.iter().zip(&level.wet).peekable();
+    let mut converted = 0.0;
     let s = &level.solver.state;
     for i in 0..s.len() {
         let role = s.role[i];
@@ -390,18 +495,25 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
                 level.tally.became_buffer += 1;
                 level.tally.mass_out += m;
                 *imbalance -= m;
+                converted -= m;
             }
             Role::LevelBuffer if inside => {
                 changes.set_role(i, Role::Fluid);
                 level.tally.became_fluid += 1;
                 level.tally.mass_in += m;
                 *imbalance += m;
+                converted += m;
             }
             Role::LevelBuffer if past || shepard_at(&mut wet, i) < DRY => {
                 changes.remove(i);
                 level.tally.removed += 1;
             }
             _ => {}
+        }
+    }
+    if converted != 0.0 {
+        for fx in &mut level.effects {
+            fx.fluid_converted(converted);
         }
     }
     let dp = level.solver.dp;
@@ -420,8 +532,13 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, imbala
                 continue;
             }
             // Not clamped at 0, which would rectify a still level's noise into inflow; floored a
-            // dp back so a long outflow does not delay the next inflow.
-            let u = smp.v[e.axis] * e.into;
+            // dp back so a long outflow does not delay the next inflow. An inflow is scaled by
+            // the correction (Levels::correction), which makes up what the conversions lost.
+            let mut u = smp.v[e.axis] * e.into;
+            if u > 0.0 {
+                flow.inflow += u / dp * level.mass as f64;
+                u *= 1.0 + flow.correction;
+            }
             e.acc[n] = (e.acc[n] + u * dt).max(-dp);
             while e.acc[n] >= dp {
                 e.acc[n] -= dp;

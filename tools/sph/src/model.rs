@@ -132,6 +132,7 @@ impl Model {
             )?))
         };
         let mut levels = Levels::new(iface, (cs, ce), (fs, fe), depths);
+        levels.record_every(case.output.gauge_interval);
         for l in [&mut levels.coarse, &mut levels.fine] {
             l.solver.name_effects(&l.effects);
         }
@@ -370,6 +371,7 @@ impl Model {
                 "conversion_imbalance".into(),
                 format!("{}", levels.imbalance),
             ));
+            out.push(("flux_correction".into(), format!("{}", levels.correction)));
         }
         out
     }
@@ -382,11 +384,9 @@ impl Model {
             let chk = checks.get(k).map(|c| c.table(p.suffix));
             crate::output::write_table_list(dir, tables.chain(chk))?;
         }
-        if let Model::Two {
-            gauges: Some(g), ..
-        } = self
-        {
-            crate::output::write_table_list(dir, std::iter::once(g.table()))?;
+        if let Model::Two { levels, gauges } = self {
+            let tables = gauges.iter().map(|g| g.table());
+            crate::output::write_table_list(dir, tables.chain(std::iter::once(levels.table())))?;
         }
         Ok(())
     }

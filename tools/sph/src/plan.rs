@@ -22,6 +22,13 @@ use std::path::{Path, PathBuf};
 /// near-field flume checks (docs/performance.md, "Planning a run").
 pub const RUN_OVER_BENCH: f64 = 0.64;
 
+/// Two levels: what a level buffer particle's coupling costs a step (its interpolation from the
+/// other level's fluid, the exchange's dry test and far-side nodes), in particle-steps of the
+/// pair loop and the rest: the preview's case-1 near field with a fine box at 0.025 m spent 44 %
+/// of its step in the coupling with 13 576 of its 59 595 particles in the buffers, so (0.44 /
+/// 0.56) x 59 595 / 13 576 = 3.45 (docs/performance.md, "Two resolutions").
+pub const LEVEL_BUFFER_COST: f64 = 3.45;
+
 /// sph plan: particles, memory, steps and wall time of a case before it runs.
 ///
 /// Builds the case's particles as gencase would (bodies included), takes the time step from
@@ -192,10 +199,18 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
             )),
             Some((ps, bytes)) => {
                 let rate = ps * RUN_OVER_BENCH;
-                let secs = n as f64 * steps / rate;
+                let buffers = set.count(ParticleKind::LevelBuffer) as f64;
+                let secs = (n as f64 + LEVEL_BUFFER_COST * buffers) * steps / rate;
                 wall_time = Some(secs);
                 rows.push(("bench_particle_steps_per_s".into(), format!("{ps:.4e}")));
                 rows.push(("expected_particle_steps_per_s".into(), format!("{rate:.4e}")));
+                if buffers > 0.0 {
+                    // The rate is the pair loop's; the coupling adds its buffers' cost on top.
+                    rows.push((
+                        "level_buffer_cost_particle_steps".into(),
+                        format!("{LEVEL_BUFFER_COST}"),
+                    ));
+                }
                 rows.push(("expected_wall_time_s".into(), format!("{secs:.0}")));
                 rows.push(("expected_wall_time".into(), human(secs)));
                 rows.push((

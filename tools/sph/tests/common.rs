@@ -162,3 +162,15 @@ pub fn sph(case: &Path, dir: &Path, extra: &[&str]) -> Output {
         .output()
         .unwrap()
 }
+
+/// A 2D flume `length` long and 0.3 m deep, mDBC bottom (free-slip: no boundary layer, so the
+/// current is uniform in theory), inlet and outlet 0.1 m deep, the current u0, no wave.
+pub fn current_text(length: f64, dp: f64, u0: f64, end: f64) -> String {
+    format!(
+        "version = 1\nname = \"current2d\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = 1.5\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.01\n[domain]\nx = [0.0, {length}]\nz = [-0.3, 0.1]\n\
+         [time]\nend = {end}\n[output]\ngauge_interval = 0.05\n\
+         [walls]\nsides = [\"bottom\"]\nmethod = \"mdbc\"\nfree_slip = [\"bottom\"]\n\
+         [current]\nu0 = {u0}\n[inlet]\nlength = 0.1\n[outlet]\nlength = 0.1\n"
+    )
+}

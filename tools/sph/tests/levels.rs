@@ -209,3 +209,96 @@ fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
         assert!(((m[0] + m[1]) / water - 1.0).abs() < 0.005, "t {t}: {m:?}");
     }
 }
+
+/// A uniform current through a fine box: the open 2D flume of tests/open_boundary.rs (0.3 m
+/// deep, free-slip bottom) 2 m long at dp 0.02 m, U0 3 m/s (c0 30 m/s), with `[refine] x =
+/// [0.6, 1.3], z = [-0.2, 0.1]` at 0.01 m: water enters the box through its upstream side,
+/// leaves through its downstream one, and runs along its bottom. Bounds, over 1.2 s (the water
+/// crosses the box five times):
+/// - the conversions' imbalance, the water the two levels' exchange made or lost: its mean over
+///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured +0.6 particles with
+///   the flux correction of levels.rs, -13.4 without it, when the exchange lost 1.0 % of the
+///   water through the box), and never more than 20 (a coarse column, 15, crosses at once;
+///   measured 13.5, 32 without the correction) after the first 0.2 s;
+/// - the coarse level's open boundaries balance exactly with its conversions (the stability
+///   checks' tolerance, 1e-9: each row of mass.csv);
+/// - the current in the box (its fine fluid, a fine support clear of the interfaces, the
+///   bottom interface's and the surface's) within 3 % of U0 at the end.
+#[test]
+fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
+    let text = format!(
+        "{}[refine]\nx = [0.6, 1.3]\nz = [-0.2, 0.1]\n",
+        current_text(2.0, 0.02, 3.0, 1.2).replace("c0 = 20.0", "c0 = 30.0")
+    );
+    let case = case(&text);
+    let (coarse, fine) = split(&case, &[], Default::default()).unwrap();
+    let fc = fine_case(&case);
+    let c = Solver::new(&case, &coarse.particles).unwrap();
+    let f = Solver::new(&fc, &fine.particles).unwrap();
+    let dir = std::env::temp_dir();
+    let ce = sph::effects::assemble(&case, &c, &dir).unwrap();
+    let mut fine_only = fc.clone();
+    (fine_only.inlet, fine_only.outlet) = (None, None);
+    let fe = sph::effects::assemble(&fine_only, &f, &dir).unwrap();
+    let mut lv = Levels::new(
+        Interface::of(&case).unwrap(),
+        (c, ce),
+        (f, fe),
+        [buffer_depth(&case), buffer_depth(&fc)],
+    );
+    let m_c = lv.coarse.solver.state.mass[0] as f64;
+    let (mut worst, mut sum, mut spent) = (0.0f64, 0.0, 0.0);
+    sph::on_pool(|| {
+        while lv.time() < 1.2 {
+            let dt = lv.advance().unwrap_or_else(|b| panic!("{b}"));
+            if lv.time() > 0.2 {
+                worst = worst.max(lv.imbalance.abs());
+            }
+            if lv.time() > 0.6 {
+                (sum, spent) = (sum + lv.imbalance * dt, spent + dt);
+            }
+        }
+    });
+    let mean = sum / spent;
+    let (header, rows) = table_of(&lv.coarse.effects, "mass.csv");
+    let imb = header.iter().position(|h| h == "imbalance_kg").unwrap();
+    let fm = header.iter().position(|h| h == "fluid_mass_kg").unwrap();
+    for r in &rows {
+        assert!(
+            r[imb].abs() < 1e-9 * r[fm],
+            "coarse open boundaries off their balance at t = {}: {} kg/m",
+            r[0],
+            r[imb]
+        );
+    }
+    let t = (&lv.coarse.tally, &lv.fine.tally);
+    eprintln!(
+        "imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; correction {:+.4}; coarse {:?}, fine {:?}",
+        worst / m_c,
+        mean / m_c,
+        lv.imbalance,
+        lv.correction,
+        t.0,
+        t.1
+    );
+    assert!(mean.abs() < 3.0 * m_c, "imbalance's mean {mean} kg/m");
+    assert!(worst < 20.0 * m_c, "imbalance up to {worst} kg/m");
+    // The current in the box.
+    let s = &lv.fine.solver;
+    let h = s.kernel.h as f64;
+    let st = &s.state;
+    let (mut worst_u, mut n) = (0.0f64, 0);
+    for i in 0..st.len() {
+        let (x, z) = (st.x[i], st.z[i]);
+        if st.role[i] != Role::Fluid || x < 0.6 + 2.0 * h || x > 1.3 - 2.0 * h {
+            continue;
+        }
+        if z < -0.2 + 2.0 * h || z > -2.0 * h {
+            continue;
+        }
+        worst_u = worst_u.max((st.vx[i] as f64 / 3.0 - 1.0).abs());
+        n += 1;
+    }
+    eprintln!("the box's current: |u - U0| / U0 up to {worst_u:.4} over {n} particles");
+    assert!(n > 500 && worst_u < 0.03, "{worst_u} over {n}");
+}

@@ -62,7 +62,7 @@ fn a_two_level_run_writes_both_levels_and_resumes_to_the_same_bits() {
     assert_eq!((ca.step, ca.time.to_bits()), (cb.step, cb.time.to_bits()));
     assert_eq!(ca.levels, cb.levels, "bitwise the same levels");
     assert_eq!(ca.coupling, cb.coupling, "the same coupling and gauges");
-    for f in ["gauges.csv", "checks.csv", "checks_fine.csv"] {
+    for f in ["gauges.csv", "checks.csv", "checks_fine.csv", "levels.csv"] {
         assert_eq!(
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),
@@ -106,6 +106,15 @@ fn a_two_level_run_writes_both_levels_and_resumes_to_the_same_bits() {
         get("coarse_particles") + get("fine_particles")
     );
     assert!(get("time_effect_level_coupling_s") > 0.0);
+    // levels.csv: both levels' water every gauge interval, their sum the run log's.
+    let lv = Table::read(&a.join("levels.csv")).unwrap();
+    let (c, f) = (
+        lv.f64_column("coarse_fluid_mass").unwrap(),
+        lv.f64_column("fine_fluid_mass").unwrap(),
+    );
+    let n = c.len() - 1;
+    assert!(n >= 1, "{} rows", n + 1);
+    assert!((c[n] + f[n] - get("fluid_mass")).abs() < 1e-6 * get("fluid_mass"));
     let snaps = a.join("snapshots");
     for f in ["snap_00000.bin", "snap_fine_00000.bin", "snap_00000.vtk"] {
         assert!(snaps.join(f).exists(), "{f}");

@@ -81,6 +81,10 @@ pub trait Effect: Send {
     fn check(&self) -> Option<String> {
         None
     }
+    /// Fluid mass that the coupling of two levels (levels.rs) turned into this level's fluid
+    /// (positive) or out of it (negative) between steps: the open boundaries' balance counts it
+    /// with its start, since it neither entered nor left through them.
+    fn fluid_converted(&mut self, _mass: f64) {}
 }
 
 /// The effects of a scene, in the order their hooks run: bodies first (they move their

@@ -374,6 +374,10 @@ impl Effect for OpenBoundaries {
         }
     }
 
+    fn fluid_converted(&mut self, mass: f64) {
+        self.mass0 += mass;
+    }
+
     fn restore(&mut self, s: EffectState) {
         self.tally = Tally::from_slice(&s.scalars[..Tally::LEN]);
         self.mass0 = s.scalars[Tally::LEN];
