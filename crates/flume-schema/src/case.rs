@@ -604,8 +604,10 @@ pub struct NearField {
     /// ratio); 0, the default: one resolution throughout.
     pub refine: u32,
     /// The fine box's water around the hull at rest, ahead of the bow, behind the transom,
-    /// beside the chine and below the keel, in kernel supports 2h of the coarse level; the box
-    /// reaches the domain's top (an elevation gauge through it reads the fine level).
+    /// beside the chine and below the keel, in kernel supports 2h of the coarse level (at
+    /// least the coarse buffer's depth and a fine support); the box reaches the domain's top
+    /// (an elevation gauge through it reads the fine level), and the side's mirror plane where
+    /// less than a coarse support of coarse water would be left beside it.
     pub refine_margin: f64,
 }
 
@@ -624,7 +626,7 @@ impl Default for NearField {
             outlet_zone: 0.5,
             buffer: None,
             refine: 0,
-            refine_margin: 1.0,
+            refine_margin: 1.7,
         }
     }
 }

@@ -140,7 +140,7 @@ pub enum Command {
         /// A fine box around the hull at dp / RATIO (2, 3 or 4), over the source's
         /// [near_field] refine (default 0: one resolution): --dp is the coarse level's; the
         /// box holds refine_margin coarse kernel supports of water around the hull at rest
-        /// (default 1) up to the domain's top (docs/near_field.md).
+        /// (default 1.7) up to the domain's top (docs/near_field.md).
         #[arg(long, value_name = "RATIO")]
         refine: Option<u32>,
         /// Simulated time [s] (default: the wave's full height, its front's passage over the

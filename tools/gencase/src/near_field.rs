@@ -252,7 +252,7 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
         [x_bow, x_transom],
         &hull,
         [buffer, current_zone[0]],
-        wall,
+        [wall, width],
         floor,
         [depth, top],
         dp,
@@ -282,10 +282,14 @@ pub fn size(cases: &[Case], dp: f64, coefh: f64) -> Result<Layout> {
 /// The fine box of `[near_field] refine`: the hull at rest (its bow and transom at `x_hull`)
 /// and `refine_margin` coarse kernel supports of water around it, from the centre plane to the
 /// domain's top, each side moved outwards onto the coarse lattice's cell faces (the domain's
-/// corner (0, 0, -depth) plus whole dp) so gencase need not move it. Refused where the box would
-/// reach into the inlet's buffer or the outlet's current zone (`x_free`), or leave less than a
-/// coarse support of coarse water before the side's zone or mirror plane (`wall`) or above the
-/// bottom's zone (`floor`): there the coarse level's buffer would have no fluid of its own.
+/// corner (0, 0, -depth) plus whole dp) so gencase need not move it. The margin must hold the
+/// coarse level's buffer (w_c, its support in whole dp, inside the box's faces) and a fine
+/// support beyond it: the buffer's far side makes coarse particles from the fine water's
+/// velocity there, which the hull's own particles must not enter. A side that would leave less
+/// than a coarse support of coarse water before the side's zone or mirror plane (`[wall,
+/// width]`) goes to the mirror plane: no interface there. Refused where the box would reach
+/// into the inlet's buffer or the outlet's current zone (`x_free`), or leave less than a coarse
+/// support of coarse water above the bottom's zone (`floor`).
 #[allow(clippy::too_many_arguments)]
 fn refine_box(
     spec: &NearField,
@@ -293,7 +297,7 @@ fn refine_box(
     x_hull: [f64; 2],
     hull: &HullAtRest,
     x_free: [f64; 2],
-    wall: f64,
+    [wall, width]: [f64; 2],
     floor: f64,
     [depth, top]: [f64; 2],
     dp: f64,
@@ -307,9 +311,11 @@ fn refine_box(
             spec.refine
         );
     }
-    if !(spec.refine_margin.is_finite() && spec.refine_margin >= 1.0) {
+    let buffer = (support / dp - 1e-9).ceil() * dp;
+    let least = (buffer + support / spec.refine as f64) / support;
+    if !(spec.refine_margin.is_finite() && spec.refine_margin >= least) {
         bail!(
-            "near_field.refine_margin = {}: at least 1 coarse kernel support, so the coarse level's buffer inside the box (a support deep) stays off the hull",
+            "near_field.refine_margin = {}: at least {least:.3} coarse kernel supports here, the coarse level's buffer inside the box ({buffer:.4} m) and a fine support beyond it, so the buffer's far side does not reach the hull",
             spec.refine_margin
         );
     }
@@ -318,7 +324,10 @@ fn refine_box(
     let up = |v: f64, o: f64| o + ((v - o) / dp - 1e-9).ceil() * dp;
     let snap = |v: f64| (v * 1e9).round() / 1e9;
     let x = [snap(down(x_hull[0] - m, 0.0)), snap(up(x_hull[1] + m, 0.0))];
-    let y = [0.0, snap(up(0.5 * hull.beam + m, 0.0))];
+    let mut y = [0.0, snap(up(0.5 * hull.beam + m, 0.0))];
+    if y[1] > wall - support {
+        y[1] = width;
+    }
     let z = [snap(down(-hull.draft - m, -depth)), top];
     if x[0] < x_free[0] + support || x[1] > x_free[1] {
         bail!(
@@ -328,12 +337,6 @@ fn refine_box(
             spec.refine_margin,
             x_free[0],
             x_free[1]
-        );
-    }
-    if y[1] > wall - support {
-        bail!(
-            "the fine box's side y = {:.4} leaves less than a coarse kernel support ({support:.4} m) of coarse water before the side (its zone or mirror plane at y = {wall:.4}): lower near_field.refine_margin or raise beside",
-            y[1]
         );
     }
     if z[0] < floor + support {

@@ -464,20 +464,27 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     }
     let support = 2.0 * coefh * 3f64.sqrt() * dp;
     let hull = HullAtRest::of(&n).unwrap();
-    // At least one coarse support of water around the hull at rest (the default margin), and
-    // less than one more dp (each side moved outwards to the next face).
+    // The default margin, 1.7 coarse supports of water around the hull at rest (the coarse
+    // buffer, 4 dp = 0.2 m, and a fine support, 0.087 m, need 1.66), and less than one more dp
+    // (each side moved outwards to the next face).
     let margins = [
         hull.x_bow - b[0][0],
         b[0][1] - hull.x_transom,
-        b[1][1] - 0.5 * hull.beam,
         -hull.draft - b[2][0],
     ];
     for m in margins {
-        assert!(m >= support - 1e-9 && m < support + dp, "{margins:?}");
+        assert!(
+            m >= 1.7 * support - 1e-9 && m < 1.7 * support + dp,
+            "{margins:?}"
+        );
     }
-    // From the centre plane to the top: the elevation gauges through it read the fine level.
+    // From the centre plane to the top (the elevation gauges through it read the fine level),
+    // and to the side's mirror plane, which 1.7 supports beside the chine would leave under a
+    // coarse support away: no interface there.
     assert_eq!(b[1][0], 0.0);
     assert_eq!(b[2][1], n.domain.z[1]);
+    assert!((b[1][1] - n.domain.y.unwrap()[1]).abs() < 1e-9);
+    assert_eq!(n.refine_interfaces()[1], [false, false]);
     // Particleised: the hull in the fine level only.
     let parts = dir.path().join("parts");
     let (ok, err) = gencase(&[s(&out.join("case1.toml")), "-o", s(&parts)]);
@@ -494,16 +501,16 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     };
     assert_eq!(row("particles_body"), 0.0);
     assert!(row("fine_particles_body") > 1000.0);
-    // Refused: a margin that lets the coarse buffer onto the hull, a ratio the levels do not
-    // take, a box that leaves no coarse water before the side's mirror plane.
+    // Refused: a margin that lets the coarse buffer's far side onto the hull, a ratio the levels
+    // do not take, a box that leaves no coarse water above the bottom's zone.
     let text = std::fs::read_to_string(&c1).unwrap().replace(
         "hull/c2s_parametric.stl",
         s(&root().join("cases/hull/c2s_parametric.stl")),
     );
     for (extra, flag, want) in [
-        ("refine_margin = 0.5", "2", "near_field.refine_margin"),
+        ("refine_margin = 1.5", "2", "near_field.refine_margin"),
         ("", "5", "near_field.refine = 5"),
-        ("refine_margin = 3.0", "2", "raise beside"),
+        ("refine_margin = 3.0", "2", "raise below"),
     ] {
         let src = dir.path().join("src.toml");
         std::fs::write(&src, format!("{text}\n[near_field]\n{extra}\n")).unwrap();

@@ -43,10 +43,12 @@ use rayon::prelude::*;
 /// The least points one thread of the coupling's parallel samplings takes.
 const SAMPLE_CHUNK: usize = 64;
 /// The flux correction (`Levels::correction`): the far-side nodes' inflow scaled by 1 + c with
-/// c = -imbalance / (CORRECTION_TIME x the last step's inflow), so a standing imbalance is made
-/// up over this time [s]. It is applied a shell's crossing time (w / u, about 0.05 s at 3.5 m/s)
-/// before it shows in the imbalance: a time several crossings long keeps that loop from
-/// overshooting.
+/// c = -(I / T + J / (4 T^2)) / F, I the imbalance, J its integral over time, F the last step's
+/// inflow and T this time [s]: an imbalance is made up over about T, and the integral takes
+/// the standing share away (the proportional term alone left the 2D flume's water 20 kg/m short
+/// under waves, where the exchange's own deficit is 3 % of its inflow); 4 T^2 damps the pair
+/// critically. It is applied a shell's crossing time (w / u, about 0.05 s at 3.5 m/s) before it
+/// shows in the imbalance: a T several crossings long keeps that loop from overshooting.
 const CORRECTION_TIME: f64 = 0.2;
 /// The bound of c: the inflow made at most this fraction more or less (a still level's noise,
 /// whose inflow is near zero, cannot drive it further).
@@ -115,8 +117,8 @@ impl Level {
 }
 
 /// What `Levels::save` keeps beside its rows: the imbalance, two tallies of six, the
-/// correction, the last inflow and the next record's time.
-const SAVED_SCALARS: usize = 16;
+/// correction, the last inflow, the next record's time and the imbalance's integral.
+const SAVED_SCALARS: usize = 17;
 
 /// The two levels and their interface.
 pub struct Levels {
@@ -130,6 +132,8 @@ pub struct Levels {
     /// in 2D] the far-side nodes of both levels met in it, from which the next step's c is set.
     pub correction: f64,
     inflow: f64,
+    /// The imbalance's integral over time [kg s] (held while c is at its bound).
+    integral: f64,
     /// Wall time of the coupling's passes (donor refills, imposing, exchange).
     pub coupling_time: Duration,
     /// levels.csv: time, each level's fluid mass, the imbalance and the correction, every
@@ -192,6 +196,7 @@ impl Levels {
             imbalance: 0.0,
             correction: 0.0,
             inflow: 0.0,
+            integral: 0.0,
             coupling_time: Duration::ZERO,
             history: Vec::new(),
             header: [
@@ -237,12 +242,20 @@ impl Levels {
         };
     }
 
-    /// The flux correction for the next exchange, from the imbalance and the last inflow.
-    fn next_correction(&self) -> f64 {
+    /// The flux correction for the next exchange, from the imbalance, its integral and the last
+    /// inflow; the integral grows by the imbalance over `dt` unless c is held at its bound
+    /// (which would wind it up).
+    fn next_correction(&mut self, dt: f64) -> f64 {
         if self.inflow <= 0.0 {
             return 0.0;
         }
-        (-self.imbalance / (CORRECTION_TIME * self.inflow)).clamp(-CORRECTION_MAX, CORRECTION_MAX)
+        let t = CORRECTION_TIME;
+        let c = |j: f64| -(self.imbalance / t + j / (4.0 * t * t)) / self.inflow;
+        let j = self.integral + self.imbalance * dt;
+        if c(j).abs() <= CORRECTION_MAX {
+            self.integral = j;
+        }
+        c(self.integral).clamp(-CORRECTION_MAX, CORRECTION_MAX)
     }
 
     /// The coupling's state for a checkpoint: the imbalance, each level's tally, the correction,
@@ -263,7 +276,12 @@ impl Levels {
             ]);
             rows.extend(l.emitters.iter().map(|e| e.acc.clone()));
         }
-        scalars.extend([self.correction, self.inflow, self.next_record]);
+        scalars.extend([
+            self.correction,
+            self.inflow,
+            self.next_record,
+            self.integral,
+        ]);
         rows.extend(self.history.iter().cloned());
         EffectState { rows, scalars }
     }
@@ -274,9 +292,12 @@ impl Levels {
         let (s, rows) = (&state.scalars, &state.rows);
         let emitters = self.coarse.emitters.len() + self.fine.emitters.len();
         // A checkpoint from before the flux correction (its 13 numbers): the correction and
-        // levels.csv start afresh where it resumes.
-        let before_correction = s.len() == SAVED_SCALARS - 3;
-        if !(s.len() == SAVED_SCALARS || before_correction) || rows.len() < emitters {
+        // levels.csv start afresh where it resumes; from before its integral (16): that does.
+        let before_correction = s.len() == SAVED_SCALARS - 4;
+        let before_integral = s.len() == SAVED_SCALARS - 1;
+        if !(s.len() == SAVED_SCALARS || before_correction || before_integral)
+            || rows.len() < emitters
+        {
             return Err(format!(
                 "its coupling holds {} numbers and {} rows, the levels {SAVED_SCALARS} and at least {emitters} emitter planes",
                 s.len(),
@@ -309,10 +330,12 @@ impl Levels {
         }
         if before_correction {
             (self.correction, self.inflow, self.next_record) = (0.0, 0.0, 0.0);
+            self.integral = 0.0;
             self.history.clear();
         } else {
             let [c, inflow, next] = [s[13], s[14], s[15]];
             (self.correction, self.inflow, self.next_record) = (c, inflow, next);
+            self.integral = if before_integral { 0.0 } else { s[16] };
             self.history = planes.cloned().collect();
         }
         Ok(())
@@ -354,7 +377,7 @@ impl Levels {
         let t = Instant::now();
         self.refill();
         let iface = self.interface;
-        let c = self.next_correction();
+        let c = self.next_correction(dt);
         let mut flow = Flow {
             imbalance: self.imbalance,
             correction: c,

@@ -216,8 +216,8 @@ fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
 /// leaves through its downstream one, and runs along its bottom. Bounds, over 1.2 s (the water
 /// crosses the box five times):
 /// - the conversions' imbalance, the water the two levels' exchange made or lost: its mean over
-///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured +0.6 particles with
-///   the flux correction of levels.rs, -13.4 without it, when the exchange lost 1.0 % of the
+///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured +1.3 particles with
+///   the flux correction of levels.rs, +0.6 with its proportional term alone, -13.4 without it, when the exchange lost 1.0 % of the
 ///   water through the box), and never more than 20 (a coarse column, 15, crosses at once;
 ///   measured 13.5, 32 without the correction) after the first 0.2 s;
 /// - the coarse level's open boundaries balance exactly with its conversions (the stability
