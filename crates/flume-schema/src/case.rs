@@ -560,6 +560,10 @@ pub struct Refine {
     /// dp of the coarse level over dp of the fine one.
     #[serde(default = "d_refine_ratio")]
     pub ratio: u32,
+    /// The exchange's flux correction (sph's levels.rs, docs/solver.md): off by default, since
+    /// one correction for all faces piled water into the box of a 2D wave flume.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub flux_correction: bool,
 }
 fn d_refine_ratio() -> u32 {
     2

@@ -350,6 +350,7 @@ fn refine_box(
         y: Some(y),
         z: Some(z),
         ratio: spec.refine,
+        flux_correction: false,
     }))
 }
 

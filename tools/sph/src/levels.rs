@@ -129,8 +129,10 @@ pub struct Levels {
     /// the flux each level's buffer carries in matches what the other's fluid lets out.
     pub imbalance: f64,
     /// The flux correction c of the last step (CORRECTION_TIME) and the inflow [kg/s, or kg/m/s
-    /// in 2D] the far-side nodes of both levels met in it, from which the next step's c is set.
+    /// in 2D] the far-side nodes of both levels met in it, from which the next step's c is set;
+    /// c stays 0 unless `correct_flux` (the case's `[refine] flux_correction`).
     pub correction: f64,
+    correct_flux: bool,
     inflow: f64,
     /// The imbalance's integral over time [kg s] (held while c is at its bound).
     integral: f64,
@@ -195,6 +197,7 @@ impl Levels {
             interface,
             imbalance: 0.0,
             correction: 0.0,
+            correct_flux: false,
             inflow: 0.0,
             integral: 0.0,
             coupling_time: Duration::ZERO,
@@ -211,6 +214,11 @@ impl Levels {
             interval: 0.0,
             next_record: 0.0,
         }
+    }
+
+    /// Turns the flux correction on or off (off by default).
+    pub fn correct_flux(&mut self, on: bool) {
+        self.correct_flux = on;
     }
 
     /// Records levels.csv every `interval` s of simulated time (0: every step).
@@ -246,7 +254,7 @@ impl Levels {
     /// inflow; the integral grows by the imbalance over `dt` unless c is held at its bound
     /// (which would wind it up).
     fn next_correction(&mut self, dt: f64) -> f64 {
-        if self.inflow <= 0.0 {
+        if !self.correct_flux || self.inflow <= 0.0 {
             return 0.0;
         }
         let t = CORRECTION_TIME;

@@ -133,6 +133,7 @@ impl Model {
         };
         let mut levels = Levels::new(iface, (cs, ce), (fs, fe), depths);
         levels.record_every(case.output.gauge_interval);
+        levels.correct_flux(case.refine.as_ref().is_some_and(|r| r.flux_correction));
         for l in [&mut levels.coarse, &mut levels.fine] {
             l.solver.name_effects(&l.effects);
         }

@@ -246,6 +246,7 @@ fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
         (f, fe),
         [buffer_depth(&case), buffer_depth(&fc)],
     );
+    lv.correct_flux(true);
     let m_c = lv.coarse.solver.state.mass[0] as f64;
     let (mut worst, mut sum, mut spent) = (0.0f64, 0.0, 0.0);
     sph::on_pool(|| {
