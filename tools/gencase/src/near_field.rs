@@ -311,11 +311,12 @@ fn refine_box(
             spec.refine
         );
     }
-    let buffer = (support / dp - 1e-9).ceil() * dp;
-    let least = (buffer + support / spec.refine as f64) / support;
+    // The coarse level's buffer depth, as refine::buffer_depth will make it.
+    let shell = crate::scene::layers_for(support, dp) as f64 * dp;
+    let least = (shell + support / spec.refine as f64) / support;
     if !(spec.refine_margin.is_finite() && spec.refine_margin >= least) {
         bail!(
-            "near_field.refine_margin = {}: at least {least:.3} coarse kernel supports here, the coarse level's buffer inside the box ({buffer:.4} m) and a fine support beyond it, so the buffer's far side does not reach the hull",
+            "near_field.refine_margin = {}: at least {least:.3} coarse kernel supports here, the coarse level's buffer inside the box ({shell:.4} m) and a fine support beyond it, so the buffer's far side does not reach the hull",
             spec.refine_margin
         );
     }

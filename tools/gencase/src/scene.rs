@@ -151,7 +151,12 @@ impl DomainCells {
 
 /// Number of boundary layers that completes a kernel support 2h.
 pub fn layers(case: &Case) -> usize {
-    (case.support() / case.resolution.dp - 1e-9).ceil() as usize
+    layers_for(case.support(), case.resolution.dp)
+}
+
+/// The same for a support and a dp (a level's buffer is as many dp deep: refine.rs).
+pub fn layers_for(support: f64, dp: f64) -> usize {
+    (support / dp - 1e-9).ceil() as usize
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {

@@ -35,6 +35,26 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// `gencase near-field CASES... -o OUT FLAGS...`.
+fn near_field(cases: &[&Path], out: &Path, flags: &[&str]) -> (bool, String) {
+    let mut args = vec!["near-field"];
+    args.extend(cases.iter().map(|c| s(c)));
+    args.extend(["-o", s(out)]);
+    args.extend(flags);
+    gencase(&args)
+}
+
+/// The text of the repository's case `name` with its hull's STL path made absolute, so it can
+/// be written elsewhere with a section added.
+fn source_text(name: &str) -> String {
+    std::fs::read_to_string(root().join(format!("cases/{name}.toml")))
+        .unwrap()
+        .replace(
+            "hull/c2s_parametric.stl",
+            s(&root().join("cases/hull/c2s_parametric.stl")),
+        )
+}
+
 #[test]
 fn the_near_field_of_two_paper_cases_is_one_flume_laid_out_as_documented() {
     let dir = tempfile::tempdir().unwrap();
@@ -332,12 +352,8 @@ fn the_2d_twin_is_the_hull_less_flume_s_section_at_the_same_kernel_width() {
 #[test]
 fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(root().join("cases/case3.toml"))
-        .unwrap()
-        .replace(
-            "hull/c2s_parametric.stl",
-            s(&root().join("cases/hull/c2s_parametric.stl")),
-        );
+    let o = dir.path().join("o");
+    let text = source_text("case3");
     // Too shallow: the bottom zone's top within two supports of the keel.
     let shallow = dir.path().join("shallow.toml");
     std::fs::write(
@@ -345,30 +361,15 @@ fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
         format!("{text}\n[near_field]\nbelow = 0.3\nbottom_zone = 0.2\n"),
     )
     .unwrap();
-    let (ok, err) = gencase(&[
-        "near-field",
-        s(&shallow),
-        "-o",
-        s(&dir.path().join("o")),
-        "--dp",
-        "0.03",
-    ]);
+    let (ok, err) = near_field(&[&shallow], &o, &["--dp", "0.03"]);
     assert!(!ok);
     assert!(
         err.contains("within two kernel supports") && err.contains("keel"),
         "{err}"
     );
     // The same depth given on the command line, over the source's [near_field].
-    let (ok, err) = gencase(&[
-        "near-field",
-        s(&root().join("cases/case3.toml")),
-        "-o",
-        s(&dir.path().join("o")),
-        "--dp",
-        "0.03",
-        "--below",
-        "0.3",
-    ]);
+    let c3 = root().join("cases/case3.toml");
+    let (ok, err) = near_field(&[&c3], &o, &["--dp", "0.03", "--below", "0.3"]);
     assert!(!ok && err.contains("keel"), "{err}");
     // A zone weight out of the range a relaxation zone takes, named for its field.
     let flat = dir.path().join("flat.toml");
@@ -377,19 +378,12 @@ fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
         format!("{text}\n[near_field]\nwave_zone_psi = 0.0\n"),
     )
     .unwrap();
-    let (ok, err) = gencase(&["near-field", s(&flat), "-o", s(&dir.path().join("o"))]);
+    let (ok, err) = near_field(&[&flat], &o, &[]);
     assert!(!ok && err.contains("near_field.wave_zone_psi"), "{err}");
     // Too narrow for its hull.
     let narrow = dir.path().join("narrow.toml");
     std::fs::write(&narrow, format!("{text}\n[near_field]\nbeside = 0.6\n")).unwrap();
-    let (ok, err) = gencase(&[
-        "near-field",
-        s(&narrow),
-        "-o",
-        s(&dir.path().join("o")),
-        "--dp",
-        "0.03",
-    ]);
+    let (ok, err) = near_field(&[&narrow], &o, &["--dp", "0.03"]);
     assert!(!ok);
     assert!(err.contains("raise near_field.beside"), "{err}");
     // Two cases with different hulls share no flume.
@@ -402,28 +396,13 @@ fn a_near_field_that_cannot_hold_its_hull_is_refused_with_the_reason() {
         ),
     )
     .unwrap();
-    let (ok, err) = gencase(&[
-        "near-field",
-        s(&root().join("cases/case3.toml")),
-        s(&other),
-        "-o",
-        s(&dir.path().join("o")),
-        "--dp",
-        "0.03",
-    ]);
+    let (ok, err) = near_field(&[&c3, &other], &o, &["--dp", "0.03"]);
     assert!(!ok);
     assert!(err.contains("hulls differ"), "{err}");
     // A resolution the wave cannot take is the schema's refusal, named for the written case
     // (case 3 sized with case 1, whose longer wave makes the flume deep enough for dp 0.04).
-    let (ok, err) = gencase(&[
-        "near-field",
-        s(&root().join("cases/case1.toml")),
-        s(&root().join("cases/case3.toml")),
-        "-o",
-        s(&dir.path().join("o")),
-        "--dp",
-        "0.04",
-    ]);
+    let c1 = root().join("cases/case1.toml");
+    let (ok, err) = near_field(&[&c1, &c3], &o, &["--dp", "0.04"]);
     assert!(!ok);
     assert!(err.contains("particles per wave height"), "{err}");
 }
@@ -434,20 +413,12 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     let out = dir.path().join("near");
     let c1 = root().join("cases/case1.toml");
     let (dp, coefh) = (0.05, 1.0);
-    let (ok, err) = gencase(&[
-        "near-field",
-        s(&c1),
-        "-o",
-        s(&out),
-        "--dp",
-        "0.05",
-        "--coefh",
-        "1.0",
-        "--below",
-        "1.0",
-        "--refine",
-        "2",
-    ]);
+    // The preview's near field of case 1 (coefh 1.0, 1/kappa deep) with a fine box at dp / 2.
+    let preview = [
+        "--dp", "0.05", "--coefh", "1.0", "--below", "1.0", "--refine",
+    ];
+    let flags = |ratio| [&preview[..], &[ratio]].concat();
+    let (ok, err) = near_field(&[&c1], &out, &flags("2"));
     assert!(ok, "{err}");
     let n = Case::load(&out.join("case1.toml")).unwrap();
     let r = n.refine.clone().expect("a [refine] box");
@@ -503,10 +474,7 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     assert!(row("fine_particles_body") > 1000.0);
     // Refused: a margin that lets the coarse buffer's far side onto the hull, a ratio the levels
     // do not take, a box that leaves no coarse water above the bottom's zone.
-    let text = std::fs::read_to_string(&c1).unwrap().replace(
-        "hull/c2s_parametric.stl",
-        s(&root().join("cases/hull/c2s_parametric.stl")),
-    );
+    let text = source_text("case1");
     for (extra, flag, want) in [
         ("refine_margin = 1.5", "2", "near_field.refine_margin"),
         ("", "5", "near_field.refine = 5"),
@@ -514,20 +482,7 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     ] {
         let src = dir.path().join("src.toml");
         std::fs::write(&src, format!("{text}\n[near_field]\n{extra}\n")).unwrap();
-        let (ok, err) = gencase(&[
-            "near-field",
-            s(&src),
-            "-o",
-            s(&dir.path().join("o")),
-            "--dp",
-            "0.05",
-            "--coefh",
-            "1.0",
-            "--below",
-            "1.0",
-            "--refine",
-            flag,
-        ]);
+        let (ok, err) = near_field(&[&src], &dir.path().join("o"), &flags(flag));
         assert!(!ok && err.contains(want), "{extra} --refine {flag}: {err}");
     }
 }

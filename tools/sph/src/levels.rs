@@ -38,7 +38,9 @@ use crate::hooks::Changes;
 use crate::roles::Role;
 use crate::solver::{BlowUp, Solver};
 use crate::state::{Particle, State};
+use gencase::refine::Interface;
 use rayon::prelude::*;
+use std::time::{Duration, Instant};
 
 /// The least points one thread of the coupling's parallel samplings takes.
 const SAMPLE_CHUNK: usize = 64;
@@ -53,8 +55,6 @@ const CORRECTION_TIME: f64 = 0.2;
 /// The bound of c: the inflow made at most this fraction more or less (a still level's noise,
 /// whose inflow is near zero, cannot drive it further).
 const CORRECTION_MAX: f64 = 0.1;
-use gencase::refine::Interface;
-use std::time::{Duration, Instant};
 
 /// One level: its solver, its effects and the donor that shows its fluid to the other level.
 pub struct Level {
@@ -479,17 +479,6 @@ fn impose(level: &mut Level, donor: &Donor) {
     }
 }
 
-/// A level's conversions, removals and creations after a step (`other` shows the other level).
-/// Each conversion changes the total fluid mass by its particle's mass (in: +m, out: -m), summed
-/// into `imbalance`.
-///
-/// Holding a conversion back while `imbalance` is over half a coarse particle (which would keep
-/// the total exact to that at any time) was tried and not kept: a fluid particle held past the
-/// interface overlaps the buffer that already stands for that water, a buffer particle held
-/// inside leaves a hole in the fluid: in a still 2D tank (tests/levels.rs) the fastest particle
-/// over [1, 3] s then reached 0.095 m/s against 0.031 without the hold, and the pressure beside
-/// the interface differed by 0.26 % of rho g depth against 0.06 % (0.8 m/s and 1 % while the
-/// donor still left the walls out).
 /// What the exchange of both levels in a step carries: the imbalance the conversions add to,
 /// the correction c its far-side nodes' inflow is scaled by (1 + c) and the inflow they met.
 struct Flow {
@@ -498,9 +487,19 @@ struct Flow {
     inflow: f64,
 }
 
+/// A level's conversions, removals and creations after a step (`other` shows the other level).
+/// Each conversion changes the total fluid mass by its particle's mass (in: +m, out: -m), summed
+/// into `flow.imbalance` and told to the level's effects (`Effect::fluid_converted`).
+///
+/// Holding a conversion back while `imbalance` is over half a coarse particle (which would keep
+/// the total exact to that at any time) was tried and not kept: a fluid particle held past the
+/// interface overlaps the buffer that already stands for that water, a buffer particle held
+/// inside leaves a hole in the fluid: in a still 2D tank (tests/levels.rs) the fastest particle
+/// over [1, 3] s then reached 0.095 m/s against 0.031 without the hold, and the pressure beside
+/// the interface differed by 0.26 % of rho g depth against 0.06 % (0.8 m/s and 1 % while the
+/// donor still left the walls out).
 fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: &mut Flow) {
     let mut changes = Changes::default();
-    let imbalance = &mut flow.imbalance;
     // The other level's Shepard sum at each buffer particle, in parallel: whether it is dry.
     list_buffers(level);
     let point = buffer_point(&level.solver.state, &level.buffers);
@@ -525,14 +524,12 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
                 changes.set_role(i, Role::LevelBuffer);
                 level.tally.became_buffer += 1;
                 level.tally.mass_out += m;
-                *imbalance -= m;
                 converted -= m;
             }
             Role::LevelBuffer if inside => {
                 changes.set_role(i, Role::Fluid);
                 level.tally.became_fluid += 1;
                 level.tally.mass_in += m;
-                *imbalance += m;
                 converted += m;
             }
             Role::LevelBuffer if past || shepard_at(&mut wet, i) < DRY => {
@@ -542,6 +539,7 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
             _ => {}
         }
     }
+    flow.imbalance += converted;
     if converted != 0.0 {
         for fx in &mut level.effects {
             fx.fluid_converted(converted);
