@@ -560,8 +560,9 @@ pub struct Refine {
     /// dp of the coarse level over dp of the fine one.
     #[serde(default = "d_refine_ratio")]
     pub ratio: u32,
-    /// The exchange's flux correction (sph's levels.rs, docs/solver.md): off by default, since
-    /// one correction for all faces piled water into the box of a 2D wave flume.
+    /// The exchange's flux correction, side by side of the box (sph's levels.rs,
+    /// docs/solver.md): off by default, since in a 2D wave flume it keeps the water but not
+    /// the wave (one correction for all sides, until 2026-12-18, piled water into the box).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub flux_correction: bool,
 }

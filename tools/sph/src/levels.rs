@@ -44,13 +44,14 @@ use std::time::{Duration, Instant};
 
 /// The least points one thread of the coupling's parallel samplings takes.
 const SAMPLE_CHUNK: usize = 64;
-/// The flux correction (`Levels::correction`): the far-side nodes' inflow scaled by 1 + c with
-/// c = -(I / T + J / (4 T^2)) / F, I the imbalance, J its integral over time, F the last step's
-/// inflow and T this time [s]: an imbalance is made up over about T, and the integral takes
-/// the standing share away (the proportional term alone left the 2D flume's water 20 kg/m short
-/// under waves, where the exchange's own deficit is 3 % of its inflow); 4 T^2 damps the pair
-/// critically. It is applied a shell's crossing time (w / u, about 0.05 s at 3.5 m/s) before it
-/// shows in the imbalance: a T several crossings long keeps that loop from overshooting.
+/// The flux correction (`Side::correction`), side by side of the interface: the far-side nodes'
+/// inflow scaled by 1 + c with c = -(I / T + J / (4 T^2)) / F, I the side's imbalance, J its
+/// integral over time, F the inflow its far-side nodes met in the last step and T this time
+/// [s]: an imbalance is made up over about T, and the integral takes the standing share away
+/// (the proportional term alone left the 2D flume's water 20 kg/m short under waves, where the
+/// exchange's own deficit is 3 % of its inflow); 4 T^2 damps the pair critically. It is
+/// applied a shell's crossing time (w / u, about 0.05 s at 3.5 m/s) before it shows in the
+/// imbalance: a T several crossings long keeps that loop from overshooting.
 const CORRECTION_TIME: f64 = 0.2;
 /// The bound of c: the inflow made at most this fraction more or less (a still level's noise,
 /// whose inflow is near zero, cannot drive it further).
@@ -116,9 +117,72 @@ impl Level {
     }
 }
 
-/// What `Levels::save` keeps beside its rows: the imbalance, two tallies of six, the
-/// correction, the last inflow, the next record's time and the imbalance's integral.
-const SAVED_SCALARS: usize = 17;
+/// What `Levels::save` keeps beside its rows: the imbalance, two tallies of six and the next
+/// record's time, then SIDE_SCALARS for each interface side.
+const SAVED_SCALARS: usize = 14;
+const SIDE_SCALARS: usize = 4;
+
+/// One interface side's account, for the flux correction: what the conversions of both levels
+/// there added to the water, its integral, the inflow its far-side nodes (both levels') met in
+/// the last exchange and the correction c they scale it by. A conversion belongs to the side
+/// its particle is farthest beyond (the one that sets s); the corner strips are the side's
+/// whose far-side plane covers them.
+///
+/// Side by side since 2026-12-18: one c for the whole interface made the fine level's inflow
+/// at the upstream side up to 8 % larger for what the coarse buffer missed at the downstream
+/// one (the 2D flume's box filled by 144 kg/m). A level's own particles crossing back and
+/// forth at a side cancel in its sum.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Side {
+    pub imbalance: f64,
+    integral: f64,
+    inflow: f64,
+    pub correction: f64,
+}
+
+impl Side {
+    /// c for the next exchange, from the imbalance, its integral and the last inflow; the
+    /// integral grows by the imbalance over `dt` unless c is held at its bound (which would
+    /// wind it up).
+    fn next_correction(&mut self, dt: f64) -> f64 {
+        if self.inflow <= 0.0 {
+            return 0.0;
+        }
+        let t = CORRECTION_TIME;
+        let c = |j: f64| -(self.imbalance / t + j / (4.0 * t * t)) / self.inflow;
+        let j = self.integral + self.imbalance * dt;
+        if c(j).abs() <= CORRECTION_MAX {
+            self.integral = j;
+        }
+        c(self.integral).clamp(-CORRECTION_MAX, CORRECTION_MAX)
+    }
+}
+
+/// The interface's open sides in the emitters' order (axis, then low before high), named
+/// `x_lo`, `z_hi`, ... in levels.csv and run.csv.
+fn open_sides(iface: &Interface) -> Vec<(usize, usize)> {
+    (0..3)
+        .flat_map(|k| (0..2).map(move |side| (k, side)))
+        .filter(|&(k, side)| iface.open[k][side])
+        .collect()
+}
+
+/// The index among `open_sides` of the side `p` is farthest beyond (the one whose distance is
+/// Interface::s).
+fn side_of(sides: &[(usize, usize)], iface: &Interface, p: [f64; 3]) -> usize {
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (n, &(k, side)) in sides.iter().enumerate() {
+        let d = if side == 0 {
+            iface.bounds[k][0] - p[k]
+        } else {
+            p[k] - iface.bounds[k][1]
+        };
+        if d > best.0 {
+            best = (d, n);
+        }
+    }
+    best.1
+}
 
 /// The two levels and their interface.
 pub struct Levels {
@@ -128,18 +192,15 @@ pub struct Levels {
     /// The total fluid mass the conversions of both levels added [kg, or kg/m in 2D]: zero where
     /// the flux each level's buffer carries in matches what the other's fluid lets out.
     pub imbalance: f64,
-    /// The flux correction c of the last step (CORRECTION_TIME) and the inflow [kg/s, or kg/m/s
-    /// in 2D] the far-side nodes of both levels met in it, from which the next step's c is set;
-    /// c stays 0 unless `correct_flux` (the case's `[refine] flux_correction`).
-    pub correction: f64,
+    /// Each open side's account and flux correction (in `open_sides` order); c stays 0 unless
+    /// `correct_flux` (the case's `[refine] flux_correction`).
+    pub sides: Vec<Side>,
+    side_axes: Vec<(usize, usize)>,
     correct_flux: bool,
-    inflow: f64,
-    /// The imbalance's integral over time [kg s] (held while c is at its bound).
-    integral: f64,
     /// Wall time of the coupling's passes (donor refills, imposing, exchange).
     pub coupling_time: Duration,
-    /// levels.csv: time, each level's fluid mass, the imbalance and the correction, every
-    /// `interval` of simulated time (the case's gauge interval).
+    /// levels.csv: time, each level's fluid mass, the imbalance, each side's and its correction,
+    /// every `interval` of simulated time (the case's gauge interval).
     history: Vec<Vec<f64>>,
     header: Vec<String>,
     interval: f64,
@@ -178,7 +239,7 @@ impl Levels {
             let mass = lattice_mass(&solver.state)
                 .unwrap_or((rho0 * solver.dp.powi(if solver.dim3 { 3 } else { 2 })) as f32);
             Level {
-                emitters: emitters(&interface, &solver, depth, fine),
+                emitters: emitters(&interface, solver.dp, solver.dim3, depth, fine),
                 solver,
                 effects,
                 donor,
@@ -191,26 +252,43 @@ impl Levels {
                 wet: Vec::new(),
             }
         };
+        let side_axes = open_sides(&interface);
+        let coarse = make(coarse, depths[0], false);
+        let fine = make(fine, depths[1], true);
+        for l in [&coarse, &fine] {
+            // Each side's emitter plane is its level's emitter of the same index.
+            debug_assert!(
+                l.emitters
+                    .iter()
+                    .map(|e| e.axis)
+                    .eq(side_axes.iter().map(|a| a.0))
+            );
+        }
+        let names: Vec<String> = side_axes
+            .iter()
+            .map(|&(k, side)| format!("{}_{}", ["x", "y", "z"][k], ["lo", "hi"][side]))
+            .collect();
+        let mut header: Vec<String> = [
+            "t_s",
+            "coarse_fluid_mass",
+            "fine_fluid_mass",
+            "conversion_imbalance",
+        ]
+        .map(String::from)
+        .to_vec();
+        header.extend(names.iter().map(|n| format!("imbalance_{n}")));
+        header.extend(names.iter().map(|n| format!("flux_correction_{n}")));
         Levels {
-            coarse: make(coarse, depths[0], false),
-            fine: make(fine, depths[1], true),
+            coarse,
+            fine,
             interface,
             imbalance: 0.0,
-            correction: 0.0,
+            sides: vec![Side::default(); side_axes.len()],
+            side_axes,
             correct_flux: false,
-            inflow: 0.0,
-            integral: 0.0,
             coupling_time: Duration::ZERO,
             history: Vec::new(),
-            header: [
-                "t_s",
-                "coarse_fluid_mass",
-                "fine_fluid_mass",
-                "conversion_imbalance",
-                "flux_correction",
-            ]
-            .map(String::from)
-            .to_vec(),
+            header,
             interval: 0.0,
             next_record: 0.0,
         }
@@ -241,8 +319,10 @@ impl Levels {
             return;
         }
         let m = self.fluid_mass();
-        self.history
-            .push(vec![t, m[0], m[1], self.imbalance, self.correction]);
+        let mut row = vec![t, m[0], m[1], self.imbalance];
+        row.extend(self.sides.iter().map(|s| s.imbalance));
+        row.extend(self.sides.iter().map(|s| s.correction));
+        self.history.push(row);
         self.next_record = if self.interval > 0.0 {
             crate::output::next_multiple(t, self.interval)
         } else {
@@ -250,24 +330,16 @@ impl Levels {
         };
     }
 
-    /// The flux correction for the next exchange, from the imbalance, its integral and the last
-    /// inflow; the integral grows by the imbalance over `dt` unless c is held at its bound
-    /// (which would wind it up).
-    fn next_correction(&mut self, dt: f64) -> f64 {
-        if !self.correct_flux || self.inflow <= 0.0 {
-            return 0.0;
-        }
-        let t = CORRECTION_TIME;
-        let c = |j: f64| -(self.imbalance / t + j / (4.0 * t * t)) / self.inflow;
-        let j = self.integral + self.imbalance * dt;
-        if c(j).abs() <= CORRECTION_MAX {
-            self.integral = j;
-        }
-        c(self.integral).clamp(-CORRECTION_MAX, CORRECTION_MAX)
+    /// The interface's open sides, as levels.csv names them (`x_lo`, ...), in `sides` order.
+    pub fn side_names(&self) -> Vec<String> {
+        self.header[4..4 + self.sides.len()]
+            .iter()
+            .map(|h| h["imbalance_".len()..].to_string())
+            .collect()
     }
 
-    /// The coupling's state for a checkpoint: the imbalance, each level's tally, the correction,
-    /// the last inflow and the next record's time; the rows each level's emitters' accumulators,
+    /// The coupling's state for a checkpoint: the imbalance, each level's tally, the next
+    /// record's time and each side's account; the rows each level's emitters' accumulators,
     /// then levels.csv's (the solvers and effects are saved by their own).
     pub fn save(&self) -> EffectState {
         let mut scalars = vec![self.imbalance];
@@ -284,12 +356,10 @@ impl Levels {
             ]);
             rows.extend(l.emitters.iter().map(|e| e.acc.clone()));
         }
-        scalars.extend([
-            self.correction,
-            self.inflow,
-            self.next_record,
-            self.integral,
-        ]);
+        scalars.push(self.next_record);
+        for s in &self.sides {
+            scalars.extend([s.imbalance, s.integral, s.inflow, s.correction]);
+        }
         rows.extend(self.history.iter().cloned());
         EffectState { rows, scalars }
     }
@@ -299,15 +369,12 @@ impl Levels {
     pub fn restore(&mut self, state: &EffectState) -> Result<(), String> {
         let (s, rows) = (&state.scalars, &state.rows);
         let emitters = self.coarse.emitters.len() + self.fine.emitters.len();
-        // A checkpoint from before the flux correction (its 13 numbers): the correction and
-        // levels.csv start afresh where it resumes; from before its integral (16): that does.
-        let before_correction = s.len() == SAVED_SCALARS - 4;
-        let before_integral = s.len() == SAVED_SCALARS - 1;
-        if !(s.len() == SAVED_SCALARS || before_correction || before_integral)
-            || rows.len() < emitters
-        {
+        // Checkpoints from before 2026-12-18 (13, 16 or 17 numbers) are refused: their
+        // emitter planes lacked their last row and column.
+        let scalars = SAVED_SCALARS + SIDE_SCALARS * self.sides.len();
+        if s.len() != scalars || rows.len() < emitters {
             return Err(format!(
-                "its coupling holds {} numbers and {} rows, the levels {SAVED_SCALARS} and at least {emitters} emitter planes",
+                "its coupling holds {} numbers and {} rows, the levels {scalars} and at least {emitters} emitter planes (a checkpoint from before 2026-12-18: start the run again)",
                 s.len(),
                 rows.len(),
             ));
@@ -328,7 +395,7 @@ impl Levels {
                 let acc = planes.next().expect("counted");
                 if acc.len() != e.acc.len() {
                     return Err(format!(
-                        "an emitter plane of {} nodes for the level's {}",
+                        "an emitter plane of {} nodes for the level's {} (a checkpoint from before 2026-12-18, whose planes lacked their last row and column: start the run again)",
                         acc.len(),
                         e.acc.len()
                     ));
@@ -336,16 +403,20 @@ impl Levels {
                 e.acc.clone_from(acc);
             }
         }
-        if before_correction {
-            (self.correction, self.inflow, self.next_record) = (0.0, 0.0, 0.0);
-            self.integral = 0.0;
-            self.history.clear();
-        } else {
-            let [c, inflow, next] = [s[13], s[14], s[15]];
-            (self.correction, self.inflow, self.next_record) = (c, inflow, next);
-            self.integral = if before_integral { 0.0 } else { s[16] };
-            self.history = planes.cloned().collect();
+        self.next_record = s[13];
+        for (side, v) in self
+            .sides
+            .iter_mut()
+            .zip(s[SAVED_SCALARS..].chunks(SIDE_SCALARS))
+        {
+            *side = Side {
+                imbalance: v[0],
+                integral: v[1],
+                inflow: v[2],
+                correction: v[3],
+            };
         }
+        self.history = planes.cloned().collect();
         Ok(())
     }
 
@@ -385,15 +456,22 @@ impl Levels {
         let t = Instant::now();
         self.refill();
         let iface = self.interface;
-        let c = self.next_correction(dt);
+        for side in &mut self.sides {
+            side.correction = if self.correct_flux {
+                side.next_correction(dt)
+            } else {
+                0.0
+            };
+            side.inflow = 0.0;
+        }
         let mut flow = Flow {
             imbalance: self.imbalance,
-            correction: c,
-            inflow: 0.0,
+            sides: &mut self.sides,
+            axes: &self.side_axes,
         };
         exchange(&mut self.coarse, &self.fine.donor, &iface, dt, &mut flow);
         exchange(&mut self.fine, &self.coarse.donor, &iface, dt, &mut flow);
-        (self.imbalance, self.correction, self.inflow) = (flow.imbalance, c, flow.inflow);
+        self.imbalance = flow.imbalance;
         self.record();
         self.coupling_time += t.elapsed();
         Ok(dt)
@@ -480,11 +558,12 @@ fn impose(level: &mut Level, donor: &Donor) {
 }
 
 /// What the exchange of both levels in a step carries: the imbalance the conversions add to,
-/// the correction c its far-side nodes' inflow is scaled by (1 + c) and the inflow they met.
-struct Flow {
+/// and each side's account (its imbalance, the correction c its far-side nodes' inflow is
+/// scaled by, 1 + c, and the inflow they met).
+struct Flow<'a> {
     imbalance: f64,
-    correction: f64,
-    inflow: f64,
+    sides: &'a mut [Side],
+    axes: &'a [(usize, usize)],
 }
 
 /// A level's conversions, removals and creations after a step (`other` shows the other level).
@@ -498,7 +577,7 @@ struct Flow {
 /// over [1, 3] s then reached 0.095 m/s against 0.031 without the hold, and the pressure beside
 /// the interface differed by 0.26 % of rho g depth against 0.06 % (0.8 m/s and 1 % while the
 /// donor still left the walls out).
-fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: &mut Flow) {
+fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: &mut Flow<'_>) {
     let mut changes = Changes::default();
     // The other level's Shepard sum at each buffer particle, in parallel: whether it is dry.
     list_buffers(level);
@@ -525,12 +604,14 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
                 level.tally.became_buffer += 1;
                 level.tally.mass_out += m;
                 converted -= m;
+                flow.sides[side_of(flow.axes, iface, p)].imbalance -= m;
             }
             Role::LevelBuffer if inside => {
                 changes.set_role(i, Role::Fluid);
                 level.tally.became_fluid += 1;
                 level.tally.mass_in += m;
                 converted += m;
+                flow.sides[side_of(flow.axes, iface, p)].imbalance += m;
             }
             Role::LevelBuffer if past || shepard_at(&mut wet, i) < DRY => {
                 changes.remove(i);
@@ -546,7 +627,7 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
         }
     }
     let dp = level.solver.dp;
-    for e in &mut level.emitters {
+    for (e, side) in level.emitters.iter_mut().zip(flow.sides.iter_mut()) {
         let nodes = &e.nodes;
         sample_each(
             &mut level.samples,
@@ -562,11 +643,11 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
             }
             // Not clamped at 0, which would rectify a still level's noise into inflow; floored a
             // dp back so a long outflow does not delay the next inflow. An inflow is scaled by
-            // the correction (Levels::correction), which makes up what the conversions lost.
+            // the side's correction (Side::correction), which makes up what its conversions lost.
             let mut u = smp.v[e.axis] * e.into;
             if u > 0.0 {
-                flow.inflow += u / dp * level.mass as f64;
-                u *= 1.0 + flow.correction;
+                side.inflow += u / dp * level.mass as f64;
+                u *= 1.0 + side.correction;
             }
             e.acc[n] = (e.acc[n] + u * dt).max(-dp);
             while e.acc[n] >= dp {
@@ -609,8 +690,7 @@ fn shepard_at<'a>(
 /// The emitter planes of a level: one per interface side, at its shell's far side, its nodes
 /// on the level's lattice across the side (a side of axis k covers the corner strips of the
 /// axes after k, so each corner has one plane).
-fn emitters(iface: &Interface, solver: &Solver, depth: f64, fine: bool) -> Vec<Emitter> {
-    let dp = solver.dp;
+fn emitters(iface: &Interface, dp: f64, dim3: bool, depth: f64, fine: bool) -> Vec<Emitter> {
     let b = iface.bounds;
     let mut out = Vec::new();
     for k in 0..3 {
@@ -630,7 +710,7 @@ fn emitters(iface: &Interface, solver: &Solver, depth: f64, fine: bool) -> Vec<E
             // The node ranges along the other axes.
             let mut ranges: [Vec<f64>; 3] = [vec![0.0], vec![0.0], vec![0.0]];
             for (m, range) in ranges.iter_mut().enumerate() {
-                if m == k || (m == 1 && !solver.dim3) {
+                if m == k || (m == 1 && !dim3) {
                     continue;
                 }
                 let grow = |open: bool| if open && m > k { depth } else { 0.0 };
@@ -645,7 +725,11 @@ fn emitters(iface: &Interface, solver: &Solver, depth: f64, fine: bool) -> Vec<E
                         b[m][1] - if iface.open[m][1] { depth } else { 0.0 },
                     )
                 };
-                let n = ((hi - lo) / dp - 1e-9).floor().max(0.0) as usize;
+                // A node a cell of dp (the sides lie on the lattice's faces): until 2026-12-18 the
+                // rounding here was down, so every plane lost its last row and column, in the 3D
+                // near field the column beside the mirror plane, 1/28 of the fine level's inflow
+                // and 1/14 of the coarse one's.
+                let n = ((hi - lo) / dp + 1e-9).floor().max(0.0) as usize;
                 *range = (0..n).map(|j| lo + (j as f64 + 0.5) * dp).collect();
             }
             let mut nodes = Vec::new();
@@ -669,4 +753,78 @@ fn emitters(iface: &Interface, solver: &Solver, depth: f64, fine: bool) -> Vec<E
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A conversion belongs to the side its particle is farthest beyond, in the emitters' order.
+    #[test]
+    fn a_point_belongs_to_the_side_it_is_farthest_beyond() {
+        let iface = Interface {
+            bounds: [[0.65, 2.85], [0.0, 0.7], [-0.4, 0.5]],
+            open: [[true, true], [false, false], [true, false]],
+        };
+        let sides = open_sides(&iface);
+        assert_eq!(sides, [(0, 0), (0, 1), (2, 0)]);
+        let at = |p| side_of(&sides, &iface, p);
+        assert_eq!(at([0.6, 0.3, -0.1]), 0);
+        assert_eq!(at([0.7, 0.3, -0.1]), 0, "inside, nearest the upstream side");
+        assert_eq!(at([2.9, 0.69, -0.1]), 1);
+        assert_eq!(at([1.5, 0.3, -0.45]), 2);
+        // Beyond a corner, the larger distance.
+        assert_eq!(at([2.86, 0.3, -0.42]), 2);
+        assert_eq!(at([2.88, 0.3, -0.41]), 1);
+    }
+
+    /// Each far-side plane's nodes, a cell of dp each, tile the plane's rectangle exactly: the
+    /// interface's sides and the buffers' depths are whole dp, so a node short is a row of the
+    /// level's inflow missing (as it was until 2026-12-18: 0.7 m / 0.025 m is 28 cells, and the
+    /// rounding made 27). The near field's box: x sides open, y from the symmetry plane to the
+    /// mirror plane, z open at the bottom only; in 2D the same without y.
+    #[test]
+    fn the_far_side_nodes_tile_each_plane() {
+        for dim3 in [true, false] {
+            let iface = Interface {
+                bounds: [[0.65, 2.85], [0.0, 0.7000000000000001], [-0.4, 0.5]],
+                open: [[true, true], [false, false], [true, false]],
+            };
+            for (dp, depth, fine) in [(0.025, 0.1, true), (0.05, 0.2, false)] {
+                let planes = emitters(&iface, dp, dim3, depth, fine);
+                assert_eq!(planes.len(), 3);
+                for e in &planes {
+                    // The plane's extent along each other axis: the box's side, grown by the
+                    // fine shell's depth at the open sides of the later axes (the corner strips)
+                    // or shrunk by the coarse shell's at every open side.
+                    let mut area = 1.0;
+                    for m in 0..3 {
+                        if m == e.axis || (m == 1 && !dim3) {
+                            continue;
+                        }
+                        let grow = |side: usize| match (iface.open[m][side], fine) {
+                            (false, _) => 0.0,
+                            (true, true) if m > e.axis => depth,
+                            (true, true) => 0.0,
+                            (true, false) => -depth,
+                        };
+                        let lo = iface.bounds[m][0] - grow(0);
+                        let hi = iface.bounds[m][1] + grow(1);
+                        area *= hi - lo;
+                        for n in &e.nodes {
+                            assert!(n[m] > lo && n[m] < hi, "{n:?} outside [{lo}, {hi}]");
+                        }
+                    }
+                    let cell = if dim3 { dp * dp } else { dp };
+                    let cells = area / cell;
+                    assert!(
+                        (e.nodes.len() as f64 - cells).abs() < 1e-6,
+                        "dim3 {dim3}, dp {dp}, axis {}: {} nodes for {cells} cells",
+                        e.axis,
+                        e.nodes.len()
+                    );
+                }
+            }
+        }
+    }
 }

@@ -372,7 +372,12 @@ impl Model {
                 "conversion_imbalance".into(),
                 format!("{}", levels.imbalance),
             ));
-            out.push(("flux_correction".into(), format!("{}", levels.correction)));
+            for (name, side) in levels.side_names().into_iter().zip(&levels.sides) {
+                out.push((
+                    format!("flux_correction_{name}"),
+                    format!("{}", side.correction),
+                ));
+            }
         }
         out
     }

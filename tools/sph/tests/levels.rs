@@ -216,10 +216,11 @@ fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
 /// leaves through its downstream one, and runs along its bottom. Bounds, over 1.2 s (the water
 /// crosses the box five times):
 /// - the conversions' imbalance, the water the two levels' exchange made or lost: its mean over
-///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured +1.3 particles with
-///   the flux correction of levels.rs, +0.6 with its proportional term alone, -13.4 without it, when the exchange lost 1.0 % of the
-///   water through the box), and never more than 20 (a coarse column, 15, crosses at once;
-///   measured 13.5, 32 without the correction) after the first 0.2 s;
+///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured -2.6 particles with
+///   the flux correction of levels.rs side by side, +1.3 with one correction for the whole
+///   interface, -13.4 without it, when the exchange lost 1.0 % of the water through the box,
+///   at its upstream side), and never more than 20 (a coarse column, 15, crosses at once;
+///   measured 12.2, 32 without the correction) after the first 0.2 s;
 /// - the coarse level's open boundaries balance exactly with its conversions (the stability
 ///   checks' tolerance, 1e-9: each row of mass.csv);
 /// - the current in the box (its fine fluid, a fine support clear of the interfaces, the
@@ -274,11 +275,12 @@ fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
     }
     let t = (&lv.coarse.tally, &lv.fine.tally);
     eprintln!(
-        "imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; correction {:+.4}; coarse {:?}, fine {:?}",
+        "imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; sides {:?}: {:?}; coarse {:?}, fine {:?}",
         worst / m_c,
         mean / m_c,
         lv.imbalance,
-        lv.correction,
+        lv.side_names(),
+        lv.sides,
         t.0,
         t.1
     );
