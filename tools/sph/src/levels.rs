@@ -586,7 +586,9 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
         other.shepard(p)
     });
     let mut wet = level.buffers.iter().zip(&level.wet).peekable();
+    let mut dry = |i: usize| shepard_at(&mut wet, i) < DRY;
     let mut converted = 0.0;
+    let axes = flow.axes;
     let s = &level.solver.state;
     for i in 0..s.len() {
         let role = s.role[i];
@@ -613,7 +615,7 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
                 converted += m;
                 flow.sides[side_of(flow.axes, iface, p)].imbalance += m;
             }
-            Role::LevelBuffer if past || shepard_at(&mut wet, i) < DRY => {
+            Role::LevelBuffer if past || (!crossing_in(level, iface, axes, i, si) && dry(i)) => {
                 changes.remove(i);
                 level.tally.removed += 1;
             }
@@ -667,6 +669,35 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
         }
     }
     level.solver.apply_changes(&mut changes);
+}
+
+/// Whether buffer particle `i`, at interface coordinate `s`, is about to become its level's
+/// fluid: within a dp of the interface and moving across it into the level's region. Such a
+/// particle is not removed as dry. Beside the interface the other level's water ends (beyond
+/// it is this level's fluid), so the other level's Shepard sum there is cut by the interface as
+/// well as by the surface: the fine buffer's top row in the 3D near field went under DRY within
+/// its last 25 mm before it crossed and half of it was removed, 3 % of the box's inflow, and in
+/// a current through a 2D box (tests/levels.rs) the upstream side lost 1 % of its water so. A
+/// buffer particle leaving the interface (the level's own water that has just crossed out, at a
+/// dam break's front) is still removed where the other level is dry: kept, it stood in the
+/// front's way with the velocity of no water, and the front reached the coarse level 2-5 % late
+/// (the other tries, docs/solver.md).
+fn crossing_in(
+    level: &Level,
+    iface: &Interface,
+    axes: &[(usize, usize)],
+    i: usize,
+    s: f64,
+) -> bool {
+    if s.abs() >= level.solver.dp {
+        return false;
+    }
+    let st = &level.solver.state;
+    let (k, side) = axes[side_of(axes, iface, [st.x[i], st.y[i], st.z[i]])];
+    let v = [st.vx[i], st.vy[i], st.vz[i]][k] as f64;
+    // ds/dt: the velocity along the side's outward normal.
+    let ds = if side == 0 { -v } else { v };
+    if level.fine { ds < 0.0 } else { ds > 0.0 }
 }
 
 /// The other level's Shepard sum at buffer particle `i`, from the list of (index, sum) in index

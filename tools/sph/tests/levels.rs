@@ -56,7 +56,8 @@ fn band_error(s: &Solver, x: [f64; 2], z: [f64; 2], depth: f64) -> (f64, usize) 
 ///   [2, 3] s, within 1 % of rho g depth (the bound; measured 0.2 %);
 /// - no flow: the fastest fluid particle over [1, 3] s under 0.05 m/s (3 % of sqrt(g depth); the
 ///   same tank at one resolution stays under 0.02, and an early coupling that held conversions
-///   back sloshed at 0.8 m/s);
+///   back sloshed at 0.8 m/s; measured 0.045, a top-row particle beside the interface, 0.031
+///   until 2026-12-18, when a buffer particle crossing in there could still be removed as dry);
 /// - each level's fluid mass is its start plus what its buffer turned fluid minus what its fluid
 ///   turned buffer (1e-12 relative, f64 sums in another order); the total within 1 % (measured
 ///   +0.38 % over 3 s: the flux-based exchange is not exact yet, docs/solver.md) and each
@@ -216,17 +217,24 @@ fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
 /// leaves through its downstream one, and runs along its bottom. Bounds, over 1.2 s (the water
 /// crosses the box five times):
 /// - the conversions' imbalance, the water the two levels' exchange made or lost: its mean over
-///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured -2.6 particles with
-///   the flux correction of levels.rs side by side, +1.3 with one correction for the whole
-///   interface, -13.4 without it, when the exchange lost 1.0 % of the water through the box,
-///   at its upstream side), and never more than 20 (a coarse column, 15, crosses at once;
-///   measured 12.2, 32 without the correction) after the first 0.2 s;
+///   [0.6, 1.2] s within 3 coarse particles of zero (1.2 kg/m; measured +0.6 particles, and +0.2
+///   with the flux correction of levels.rs; until 2026-12-18, when the fine buffer's top row
+///   was removed as dry before it crossed and the upstream side lost 1.0 % of the water, -13.4
+///   without the correction and -2.6 with it), and never more than 20 (a coarse column, 15,
+///   crosses at once; measured 8.0, 7.0 with the correction; 32 and 12.2 before) after the
+///   first 0.2 s, without the correction (the default) and with it;
 /// - the coarse level's open boundaries balance exactly with its conversions (the stability
 ///   checks' tolerance, 1e-9: each row of mass.csv);
 /// - the current in the box (its fine fluid, a fine support clear of the interfaces, the
 ///   bottom interface's and the surface's) within 3 % of U0 at the end.
 #[test]
 fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
+    for correct in [false, true] {
+        current_through_the_box(correct);
+    }
+}
+
+fn current_through_the_box(correct: bool) {
     let text = format!(
         "{}[refine]\nx = [0.6, 1.3]\nz = [-0.2, 0.1]\n",
         current_text(2.0, 0.02, 3.0, 1.2).replace("c0 = 20.0", "c0 = 30.0")
@@ -247,7 +255,7 @@ fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
         (f, fe),
         [buffer_depth(&case), buffer_depth(&fc)],
     );
-    lv.correct_flux(true);
+    lv.correct_flux(correct);
     let m_c = lv.coarse.solver.state.mass[0] as f64;
     let (mut worst, mut sum, mut spent) = (0.0f64, 0.0, 0.0);
     sph::on_pool(|| {
@@ -275,7 +283,7 @@ fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
     }
     let t = (&lv.coarse.tally, &lv.fine.tally);
     eprintln!(
-        "imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; sides {:?}: {:?}; coarse {:?}, fine {:?}",
+        "correction {correct}: imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; sides {:?}: {:?}; coarse {:?}, fine {:?}",
         worst / m_c,
         mean / m_c,
         lv.imbalance,
