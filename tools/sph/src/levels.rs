@@ -16,12 +16,13 @@
 //! - **conversion** (after the step, between steps): a level's fluid particle that crosses the
 //!   interface out of its region becomes its buffer, a buffer particle that crosses in becomes
 //!   its fluid; a buffer particle past its shell's far side, or where the other level has no
-//!   water (its Shepard sum under donor::DRY), is removed;
+//!   water (its Shepard sum under donor::DRY) unless it is about to cross in, is removed;
 //! - **creation**: where the other level's water flows into a shell across its far side, the
 //!   shell is renewed there as the inlet's is (effects/open_boundary.rs): a node of the level's
 //!   lattice on that plane accumulates the inflow v . d dt (d into the shell) while the other
 //!   level is wet there (its sum at least donor::WET), and makes a buffer particle each time it
-//!   reaches dp.
+//!   reaches dp while the water flows in; a particle removed past the far side gives its dp
+//!   back to its node, which makes it again when the water returns.
 //!
 //! So mass moves between the levels by flux: what one level's fluid loses across the
 //! interface the other's gains as its buffer, moving with the same velocity, crosses in. Each
@@ -98,8 +99,42 @@ struct Emitter {
     /// Into the shell along the axis: +1 or -1.
     into: f64,
     nodes: Vec<[f64; 3]>,
-    /// Inflow [m] since each node's last particle, in [0, dp).
+    /// The nodes' lattice: along each axis the first node's coordinate and the count (1 along
+    /// `axis`), x slowest and z fastest in `nodes`.
+    first: [f64; 3],
+    count: [usize; 3],
+    /// Inflow [m] since each node's last particle, in [-dp, dp) (more where particles removed
+    /// past the far side gave theirs back, `Emitter::give_back`).
     acc: Vec<f64>,
+}
+
+impl Emitter {
+    /// A buffer particle at `p` was removed past the shell's far side: its node (the nearest
+    /// on the plane) gets its dp back, so it makes the particle again once the other level's
+    /// water flows in there. The nodes count the net inflow where they stand, a particle goes
+    /// when it crosses: under a wave's orbits a row beside the far side went out and came back
+    /// each period, was removed on the way out and never made again. In case 3's 2D flume that
+    /// was the top row of the coarse buffer's strip along the box's bottom, half a coarse dp
+    /// under its far side where the orbits move 0.6 dp up and down: it reached the downstream
+    /// side with a quarter of its water, the side's whole loss (70 kg/m a second, 2026-12-18).
+    /// In a steady outflow the node's sum sits at its floor, -dp, and a dp given back does not
+    /// lift it to a particle; it keeps at most one particle owed (the sum at most 2 dp), so a
+    /// long outflow whose removals outrun the nodes' count cannot pile up particles that a
+    /// later inflow would make at once in one place.
+    fn give_back(&mut self, p: [f64; 3], dp: f64) {
+        if self.acc.is_empty() {
+            return;
+        }
+        let mut idx = [0usize; 3];
+        for m in 0..3 {
+            if self.count[m] > 1 {
+                let j = ((p[m] - self.first[m]) / dp).round().max(0.0) as usize;
+                idx[m] = j.min(self.count[m] - 1);
+            }
+        }
+        let n = (idx[0] * self.count[1] + idx[1]) * self.count[2] + idx[2];
+        self.acc[n] = (self.acc[n] + dp).min(2.0 * dp);
+    }
 }
 
 impl Level {
@@ -618,6 +653,9 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
             Role::LevelBuffer if past || (!crossing_in(level, iface, axes, i, si) && dry(i)) => {
                 changes.remove(i);
                 level.tally.removed += 1;
+                if past {
+                    level.emitters[side_of(axes, iface, p)].give_back(p, level.solver.dp);
+                }
             }
             _ => {}
         }
@@ -651,8 +689,9 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
                 side.inflow += u / dp * level.mass as f64;
                 u *= 1.0 + side.correction;
             }
+            // Particles only while the water flows in: a dp given back by a removal waits for it.
             e.acc[n] = (e.acc[n] + u * dt).max(-dp);
-            while e.acc[n] >= dp {
+            while u > 0.0 && e.acc[n] >= dp {
                 e.acc[n] -= dp;
                 let mut r = *node;
                 r[e.axis] = e.at + e.into * e.acc[n];
@@ -774,7 +813,11 @@ fn emitters(iface: &Interface, dp: f64, dim3: bool, depth: f64, fine: bool) -> V
                 }
             }
             let acc = vec![0.5 * dp; nodes.len()];
+            let first = std::array::from_fn(|m| ranges[m].first().copied().unwrap_or(0.0));
+            let count = std::array::from_fn(|m| ranges[m].len());
             out.push(Emitter {
+                first,
+                count,
                 axis: k,
                 at,
                 into,
