@@ -42,16 +42,30 @@ impl Interface {
     /// s(p): negative inside the box, positive beyond an interface side (module header).
     #[inline]
     pub fn s(&self, p: [f64; 3]) -> f64 {
-        let mut s = f64::NEG_INFINITY;
+        self.side(p).0
+    }
+
+    /// s(p) and the side that sets it, (axis, 0 low or 1 high): the one `p` is farthest beyond
+    /// (inside the box, the nearest); the first of equals in x, y, z and low-high order.
+    #[inline]
+    pub fn side(&self, p: [f64; 3]) -> (f64, (usize, usize)) {
+        let mut best = (f64::NEG_INFINITY, (0, 0));
         for k in 0..3 {
-            if self.open[k][0] {
-                s = s.max(self.bounds[k][0] - p[k]);
-            }
-            if self.open[k][1] {
-                s = s.max(p[k] - self.bounds[k][1]);
+            for side in 0..2 {
+                if !self.open[k][side] {
+                    continue;
+                }
+                let d = if side == 0 {
+                    self.bounds[k][0] - p[k]
+                } else {
+                    p[k] - self.bounds[k][1]
+                };
+                if d > best.0 {
+                    best = (d, (k, side));
+                }
             }
         }
-        s
+        best
     }
 }
 

@@ -202,21 +202,17 @@ fn open_sides(iface: &Interface) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// The index among `open_sides` of the side `p` is farthest beyond (the one whose distance is
-/// Interface::s).
-fn side_of(sides: &[(usize, usize)], iface: &Interface, p: [f64; 3]) -> usize {
-    let mut best = (f64::NEG_INFINITY, 0);
-    for (n, &(k, side)) in sides.iter().enumerate() {
-        let d = if side == 0 {
-            iface.bounds[k][0] - p[k]
-        } else {
-            p[k] - iface.bounds[k][1]
-        };
-        if d > best.0 {
-            best = (d, n);
-        }
-    }
-    best.1
+/// A side's name in levels.csv and run.csv: `x_lo`, `z_hi`, ...
+fn side_name((k, side): (usize, usize)) -> String {
+    format!("{}_{}", ["x", "y", "z"][k], ["lo", "hi"][side])
+}
+
+/// The index among `open_sides` of a side that Interface::side gave.
+fn side_index(sides: &[(usize, usize)], side: (usize, usize)) -> usize {
+    sides
+        .iter()
+        .position(|&a| a == side)
+        .expect("Interface::side gives an open side")
 }
 
 /// The two levels and their interface.
@@ -299,10 +295,7 @@ impl Levels {
                     .eq(side_axes.iter().map(|a| a.0))
             );
         }
-        let names: Vec<String> = side_axes
-            .iter()
-            .map(|&(k, side)| format!("{}_{}", ["x", "y", "z"][k], ["lo", "hi"][side]))
-            .collect();
+        let names: Vec<String> = side_axes.iter().map(|&a| side_name(a)).collect();
         let mut header: Vec<String> = [
             "t_s",
             "coarse_fluid_mass",
@@ -367,10 +360,7 @@ impl Levels {
 
     /// The interface's open sides, as levels.csv names them (`x_lo`, ...), in `sides` order.
     pub fn side_names(&self) -> Vec<String> {
-        self.header[4..4 + self.sides.len()]
-            .iter()
-            .map(|h| h["imbalance_".len()..].to_string())
-            .collect()
+        self.side_axes.iter().map(|&a| side_name(a)).collect()
     }
 
     /// The coupling's state for a checkpoint: the imbalance, each level's tally, the next
@@ -438,7 +428,7 @@ impl Levels {
                 e.acc.clone_from(acc);
             }
         }
-        self.next_record = s[13];
+        self.next_record = s[SAVED_SCALARS - 1];
         for (side, v) in self
             .sides
             .iter_mut()
@@ -623,15 +613,17 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
     let mut wet = level.buffers.iter().zip(&level.wet).peekable();
     let mut dry = |i: usize| shepard_at(&mut wet, i) < DRY;
     let mut converted = 0.0;
-    let axes = flow.axes;
+    let (axes, dp, fine) = (flow.axes, level.solver.dp, level.fine);
     let s = &level.solver.state;
+    let crossing =
+        |i: usize, si, side| crossing_in(fine, dp, si, side, [s.vx[i], s.vy[i], s.vz[i]]);
     for i in 0..s.len() {
         let role = s.role[i];
         if role != Role::Fluid && role != Role::LevelBuffer {
             continue;
         }
         let p = [s.x[i], s.y[i], s.z[i]];
-        let si = iface.s(p);
+        let (si, side) = iface.side(p);
         let inside = level.region(si);
         let m = s.mass[i] as f64;
         let past = level.past_shell(si);
@@ -641,20 +633,20 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
                 level.tally.became_buffer += 1;
                 level.tally.mass_out += m;
                 converted -= m;
-                flow.sides[side_of(flow.axes, iface, p)].imbalance -= m;
+                flow.sides[side_index(axes, side)].imbalance -= m;
             }
             Role::LevelBuffer if inside => {
                 changes.set_role(i, Role::Fluid);
                 level.tally.became_fluid += 1;
                 level.tally.mass_in += m;
                 converted += m;
-                flow.sides[side_of(flow.axes, iface, p)].imbalance += m;
+                flow.sides[side_index(axes, side)].imbalance += m;
             }
-            Role::LevelBuffer if past || (!crossing_in(level, iface, axes, i, si) && dry(i)) => {
+            Role::LevelBuffer if past || (!crossing(i, si, side) && dry(i)) => {
                 changes.remove(i);
                 level.tally.removed += 1;
                 if past {
-                    level.emitters[side_of(axes, iface, p)].give_back(p, level.solver.dp);
+                    level.emitters[side_index(axes, side)].give_back(p, dp);
                 }
             }
             _ => {}
@@ -666,7 +658,6 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
             fx.fluid_converted(converted);
         }
     }
-    let dp = level.solver.dp;
     for (e, side) in level.emitters.iter_mut().zip(flow.sides.iter_mut()) {
         let nodes = &e.nodes;
         sample_each(
@@ -710,8 +701,9 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
     level.solver.apply_changes(&mut changes);
 }
 
-/// Whether buffer particle `i`, at interface coordinate `s`, is about to become its level's
-/// fluid: within a dp of the interface and moving across it into the level's region. Such a
+/// Whether a buffer particle of the fine or coarse level (`fine`, spacing `dp`) at interface
+/// coordinate `s`, set by `side`, moving at `v`, is about to become its level's fluid: within a
+/// dp of the interface and moving across it into the level's region. Such a
 /// particle is not removed as dry. Beside the interface the other level's water ends (beyond
 /// it is this level's fluid), so the other level's Shepard sum there is cut by the interface as
 /// well as by the surface: the fine buffer's top row in the 3D near field went under DRY within
@@ -721,22 +713,13 @@ fn exchange(level: &mut Level, other: &Donor, iface: &Interface, dt: f64, flow: 
 /// dam break's front) is still removed where the other level is dry: kept, it stood in the
 /// front's way with the velocity of no water, and the front reached the coarse level 2-5 % late
 /// (the other tries, docs/solver.md).
-fn crossing_in(
-    level: &Level,
-    iface: &Interface,
-    axes: &[(usize, usize)],
-    i: usize,
-    s: f64,
-) -> bool {
-    if s.abs() >= level.solver.dp {
+fn crossing_in(fine: bool, dp: f64, s: f64, (k, side): (usize, usize), v: [f32; 3]) -> bool {
+    if s.abs() >= dp {
         return false;
     }
-    let st = &level.solver.state;
-    let (k, side) = axes[side_of(axes, iface, [st.x[i], st.y[i], st.z[i]])];
-    let v = [st.vx[i], st.vy[i], st.vz[i]][k] as f64;
     // ds/dt: the velocity along the side's outward normal.
-    let ds = if side == 0 { -v } else { v };
-    if level.fine { ds < 0.0 } else { ds > 0.0 }
+    let ds = if side == 0 { -v[k] } else { v[k] } as f64;
+    if fine { ds < 0.0 } else { ds > 0.0 }
 }
 
 /// The other level's Shepard sum at buffer particle `i`, from the list of (index, sum) in index
@@ -842,7 +825,7 @@ mod tests {
         };
         let sides = open_sides(&iface);
         assert_eq!(sides, [(0, 0), (0, 1), (2, 0)]);
-        let at = |p| side_of(&sides, &iface, p);
+        let at = |p| side_index(&sides, iface.side(p).1);
         assert_eq!(at([0.6, 0.3, -0.1]), 0);
         assert_eq!(at([0.7, 0.3, -0.1]), 0, "inside, nearest the upstream side");
         assert_eq!(at([2.9, 0.69, -0.1]), 1);
