@@ -31,7 +31,8 @@ use surface::Surface;
 ///                      body particles inside each hull's STL with surface points and normals;
 ///   DIR/particles.vtk  a ParaView preview with kind, body, density, normal, velocity;
 ///   DIR/summary.csv    counts per kind, dp, h, domain, mesh and particle volume of each body,
-///                      and the time taken.
+///                      where the still water's top row ends (z = 0 only where the depth
+///                      is a whole number of dp: a note says so otherwise) and the time taken.
 /// A case with [refine] (two resolutions, docs/solver.md) has two levels: particles.bin holds
 /// the coarse one (fluid outside the box, its buffer inside), particles_fine.bin and
 /// particles_fine.vtk the fine one at dp / ratio (fluid inside the box, its buffer outside,
@@ -413,6 +414,13 @@ fn dump(path: &Path) -> Result<()> {
 }
 
 /// The rows of summary.csv.
+/// Where the still water's lattice rows end (scene::Lattice::still_water_top), if it has any.
+fn still_top(case: &Case) -> Option<f64> {
+    case.domain
+        .still_water
+        .then(|| scene::Lattice::new(case).still_water_top())
+}
+
 pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(String, String)> {
     let set = &scene.particles;
     let d = &case.domain;
@@ -614,6 +622,22 @@ pub fn run(args: &Args) -> Result<()> {
                 .map(|(q, v)| (format!("{prefix}{q}"), v)),
         );
         report(level_case, scene, seconds, &bin);
+    }
+    // The levels' water is the coarse lattice's (a fine level is made of its cells): one row.
+    let top = still_top(&case);
+    rows.push((
+        "still_water_top_m".into(),
+        top.map_or(String::new(), |z| z.to_string()),
+    ));
+    if let Some(top) = top.filter(|z| z.abs() > 1e-6 * case.resolution.dp) {
+        eprintln!(
+            "gencase: note: the still water's depth {:.6} m is {:.3} dp, not a whole number: its top row ends at z = {:+.4} m ({:+.2} dp), not at the still level z = 0; a domain.z[0] of {:.6} m would put it there",
+            -case.domain.z[0],
+            -case.domain.z[0] / case.resolution.dp,
+            top,
+            top / case.resolution.dp,
+            -(-case.domain.z[0] / case.resolution.dp).round().max(1.0) * case.resolution.dp
+        );
     }
     let summary = args.output.join("summary.csv");
     write_atomic(&summary, |w| Quantities::write(&rows, w))

@@ -88,6 +88,15 @@ impl Lattice {
         let b = ((hi - self.origin[k]) / self.dp - 0.5 + 1e-9).floor() as i64 + 1;
         (a, b.max(a))
     }
+
+    /// Where the still water's lattice rows end: the top face of the highest row whose centre
+    /// lies at or under z = 0 (the rule the fill and the inlet's rows follow). It is z = 0 only
+    /// where the depth is a whole number of dp; elsewhere the water stands up to dp / 2 above or
+    /// below the still level it is meant to have (0.033 m over 2 m: +13 mm).
+    pub fn still_water_top(&self) -> f64 {
+        let (_, b) = self.range(2, self.origin[2], 0.0);
+        self.origin[2] + b as f64 * self.dp
+    }
 }
 
 /// The domain as lattice cells: indices 0..cells[k] along each axis (0..1 for y in 2D).

@@ -188,3 +188,44 @@ fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
         assert!(err.contains(wanted), "{refine}: {err}");
     }
 }
+
+/// Still water fills the lattice rows whose centres lie at or under z = 0, so its top stands on
+/// the still level only where the depth is a whole number of dp: case 3's 2 m flume at dp 0.033
+/// m (60.6 dp) holds 61 rows, up to +0.013 m, and gencase says so with the bottom that would
+/// put it at 0; at 0.02 m (100 dp) the rows end at 0 and nothing is said.
+#[test]
+fn the_still_waters_top_row_is_reported_where_it_misses_the_still_level() {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/flume2d_case3.toml");
+    for (dp, top) in [(0.033, 61.0 * 0.033 - 2.0), (0.02, 0.0)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_gencase"))
+            .arg(&case)
+            .arg("-o")
+            .arg(dir.path())
+            .args(["--dp", &dp.to_string(), "--no-vtk"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        let q = Quantities::read(&dir.path().join("summary.csv")).unwrap();
+        let got = q.f64("still_water_top_m").unwrap().unwrap();
+        assert!(
+            (got - top).abs() < 1e-9,
+            "dp {dp}: top {got}, expected {top}"
+        );
+        let set = ParticleSet::read(&dir.path().join("particles.bin")).unwrap();
+        let highest = (0..set.len())
+            .filter(|&i| set.kind[i] == ParticleKind::Fluid)
+            .map(|i| set.position[i][2])
+            .fold(f64::MIN, f64::max);
+        assert!(
+            (highest + 0.5 * dp - top).abs() < 1e-6,
+            "dp {dp}: top row at {highest}"
+        );
+        let noted = err.contains("not at the still level");
+        assert_eq!(noted, top != 0.0, "dp {dp}: {err}");
+        if noted {
+            assert!(err.contains("domain.z[0] of -2.013000 m"), "{err}");
+        }
+    }
+}
