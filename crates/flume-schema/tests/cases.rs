@@ -223,7 +223,7 @@ fn inconsistent_frequency_and_wavenumber_are_refused() {
 fn other_physically_unusable_input_is_refused() {
     let t = replaced("version = 1", "version = 2");
     expect_err(&t, "version", "case version 1", "version = 2");
-    let t = replaced("z = [-2.0, 0.6]", "z = [-2.0, 0.6]\ny = [0.0, 1.0]");
+    let t = replaced("z = [-1.98, 0.6]", "z = [-1.98, 0.6]\ny = [0.0, 1.0]");
     expect_err(&t, "domain.y", "2D case", "y = [0.0, 1.0]");
     // The first "length" is the inlet's.
     let t = replaced("length = 0.15", "length = 0.02");
@@ -319,15 +319,22 @@ fn wave_accepts_any_consistent_parameter_pair() {
     // Period only, finite depth: kappa solves omega^2 = g kappa tanh(kappa d).
     let c = with("period = 1.5\nheight = 0.05\ndispersion = \"finite\"\n");
     let w = c.resolved_wave().unwrap();
+    // The base flume is 1.98 m deep (a whole number of its dps).
+    let depth = 1.98;
     let om = 2.0 * std::f64::consts::PI / 1.5;
-    assert!((g * w.kappa * (w.kappa * 2.0).tanh() - om * om).abs() < 1e-10);
-    assert_eq!(w.depth, 2.0, "depth defaults to the flume's");
+    assert!((g * w.kappa * (w.kappa * depth).tanh() - om * om).abs() < 1e-10);
+    assert_eq!(w.depth, depth, "depth defaults to the flume's");
     // Wavelength only, deep: omega = sqrt(g kappa).
     let c = with("wavelength = 3.0\nheight = 0.05\ndispersion = \"deep\"\n");
     let w = c.resolved_wave().unwrap();
     assert!((w.omega_gen - (g * 2.0 * std::f64::consts::PI / 3.0).sqrt()).abs() < 1e-12);
     // Frequency and wavelength together, consistent.
-    let k = dispersion_kappa(2.0 * std::f64::consts::PI * 0.8, 2.0, g, Dispersion::Finite);
+    let k = dispersion_kappa(
+        2.0 * std::f64::consts::PI * 0.8,
+        depth,
+        g,
+        Dispersion::Finite,
+    );
     let c = with(&format!(
         "frequency = 0.8\nwavelength = {}\nheight = 0.05\n",
         2.0 * std::f64::consts::PI / k

@@ -190,13 +190,13 @@ fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
 }
 
 /// Still water fills the lattice rows whose centres lie at or under z = 0, so its top stands on
-/// the still level only where the depth is a whole number of dp: case 3's 2 m flume at dp 0.033
-/// m (60.6 dp) holds 61 rows, up to +0.013 m, and gencase says so with the bottom that would
-/// put it at 0; at 0.02 m (100 dp) the rows end at 0 and nothing is said.
+/// the still level only where the depth is a whole number of dp: case 3's 1.98 m flume at dp
+/// 0.025 m (79.2 dp) holds 79 rows, up to -0.005 m, and gencase says so with the bottom that
+/// would put it at 0; at 0.033 m (60 dp) the rows end at 0 and nothing is said.
 #[test]
 fn the_still_waters_top_row_is_reported_where_it_misses_the_still_level() {
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/flume2d_case3.toml");
-    for (dp, top) in [(0.033, 61.0 * 0.033 - 2.0), (0.02, 0.0)] {
+    for (dp, top) in [(0.025, 79.0 * 0.025 - 1.98), (0.033, 0.0)] {
         let dir = tempfile::tempdir().unwrap();
         let out = Command::new(env!("CARGO_BIN_EXE_gencase"))
             .arg(&case)
@@ -225,7 +225,7 @@ fn the_still_waters_top_row_is_reported_where_it_misses_the_still_level() {
         let noted = err.contains("not at the still level");
         assert_eq!(noted, top != 0.0, "dp {dp}: {err}");
         if noted {
-            assert!(err.contains("domain.z[0] of -2.013000 m"), "{err}");
+            assert!(err.contains("domain.z[0] of -1.975000 m"), "{err}");
         }
     }
 }

@@ -184,7 +184,7 @@ fn finite_depth_grid_meets_the_bottom_condition() {
     .replace("omega_gen = 5.026\n", "");
     let c = Case::from_str_at(&text, Path::new("finite.toml")).unwrap();
     let (wv, g) = wave_and_grid(&c);
-    assert_eq!(wv.depth, 2.0);
+    assert_eq!(wv.depth, -c.domain.z[0]);
     for k in 0..g.nt {
         for i in 0..g.nx() {
             assert!(g.w[g.idx(k, i, 0)].abs() < 1e-12);
