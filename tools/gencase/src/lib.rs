@@ -413,7 +413,6 @@ fn dump(path: &Path) -> Result<()> {
         .context("writing CSV to standard output")
 }
 
-/// The rows of summary.csv.
 /// Where the still water's lattice rows end (scene::Lattice::still_water_top), if it has any.
 fn still_top(case: &Case) -> Option<f64> {
     case.domain
@@ -421,6 +420,7 @@ fn still_top(case: &Case) -> Option<f64> {
         .then(|| scene::Lattice::new(case).still_water_top())
 }
 
+/// The rows of summary.csv.
 pub fn summary_rows(case: &Case, scene: &scene::Scene, seconds: f64) -> Vec<(String, String)> {
     let set = &scene.particles;
     let d = &case.domain;
