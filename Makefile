@@ -3,12 +3,14 @@
 #   make run                       the main job: case 1 end to end at the preview resolution (30 min)
 #   make RES=default rao-all       the five seakeeping cases to the RAO table (RES=preview|default|fine)
 #   make REFINE=2 run              the same with a fine box around the hull at dp / 2 (two resolutions)
+#   make REFINE=2 TIME_STEP_RATIO=2 run   ... with the coarse level stepping at twice the fine dt
 #   make dambreak                  the 2D dam break against Martin and Moyce (2 minutes)
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
 #   make hull-rest                 the hull settling in still water against hydrostatics (35 min)
 #   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
 #   make flume2d-refine            case 3's flume with a fine box over its gauges, against one dp
+#   make waves2d-box               a floating box in waves with a fine box around it, against one dp
 #   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make plan                      what rao-all will cost at RES, before it runs (sph plan)
@@ -60,8 +62,12 @@ else
 BIN := target/release
 endif
 OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
+# sph alone: TIME_STEP_RATIO=2 steps a two-level case's coarse level once while its fine level
+# steps twice (the case's [refine] time_step_ratio; docs/solver.md, "Two resolutions").
+TIME_STEP_RATIO ?=
+SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d flume2d-refine sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d flume2d-refine waves2d-box sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -90,14 +96,16 @@ resume_of = $(if $(shell test $(1)/checkpoint.bin -nt $(1)/particles.bin && echo
 start_of = $(or $(call resume_of,$(1)),$(if $(START_FROM),--start-from $(START_FROM)))
 # END: stop at this simulated time instead of the case's (sph --end).
 $(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
-	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(if $(END),--end $(END)) $(call start_of,$(@D))
+	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(SPH_OVERRIDE) $(if $(END),--end $(END)) $(call start_of,$(@D))
 
 # MOTION_ARGS: how motion cuts the transient (by default detected, from the wave's full height).
 # MOTION_POINTS: the points whose vertical acceleration motion reports beside the CG's: the
-# C2s bow at 0.9 L_WL from the transom, (0.9 - 0.394) L_WL ahead of the CG.
+# C2s bow at 0.9 L_WL from the transom, (0.9 - 0.394) L_WL ahead of the CG. MOTION_BODY: the
+# body whose series motion reads (body_<name>.csv).
 MOTION_POINTS ?= --point bow:0.7286
+MOTION_BODY ?= hull
 $(RUNS)/%/motion.csv: $(RUNS)/%/run.csv $(RUNS)/%/wave.csv | build
-	$(BIN)/motion $(@D)/body_hull.csv --case $(CASES)/$*.toml -o $@ --plot $(@D)/motion.png $(MOTION_POINTS) $(MOTION_ARGS)
+	$(BIN)/motion $(@D)/body_$(MOTION_BODY).csv --case $(CASES)/$*.toml -o $@ --plot $(@D)/motion.png $(MOTION_POINTS) $(MOTION_ARGS)
 	$(BIN)/rao cost $(@D)
 
 # Dam-break surge front against Martin and Moyce (1952).
@@ -159,9 +167,10 @@ DP_fine_case5 ?= 0.0078
 $(if $(filter $(RES),preview default fine),,$(error RES=$(RES): give preview, default or fine))
 # REFINE=<ratio>: each near field with a fine box around the hull at dp / ratio (gencase
 # near-field --refine; the dp above is the coarse level's), in $(RUNS)/$(RES)_refine<ratio>/
-# and $(RUNS)/sweep/<case>/dp<dp>_c<coefh>_refine<ratio>/.
+# and $(RUNS)/sweep/<case>/dp<dp>_c<coefh>_refine<ratio>/; with TIME_STEP_RATIO=<n> (the coarse
+# level stepping once every n fine steps) _refine<ratio>_tsr<n>.
 REFINE ?=
-REFINE_SUFFIX := $(if $(REFINE),_refine$(REFINE))
+REFINE_SUFFIX := $(if $(REFINE),_refine$(REFINE)$(if $(TIME_STEP_RATIO),_tsr$(TIME_STEP_RATIO)))
 MDIR := $(RUNS)/$(RES)$(REFINE_SUFFIX)
 dp_of = $(DP_$(RES)_$(1))
 flume_of = $(MDIR)/dp$(call dp_of,$(1))
@@ -249,13 +258,37 @@ flume2d: build
 REFINE_DP ?= 0.033
 REFINE_HALF := $(shell awk 'BEGIN { print $(REFINE_DP) / 2 }')
 REFINE_LEVELS ?= refine coarse fine
+# REFINE_TSR=2: the two-level run with multiple time stepping (its own folder, dp<dp>_tsr2/;
+# the one-level runs are the same).
+REFINE_TSR ?=
 refine_runs = $(RUNS)/refine/dp$(REFINE_DP)
+refine_two = $(refine_runs)$(if $(REFINE_TSR),_tsr$(REFINE_TSR))
 flume2d-refine: build
-	$(if $(filter refine,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_DP) RUNS=$(refine_runs) WAVES_ARGS="--min-periods 4" $(refine_runs)/flume2d_case3_refine/waves.csv)
-	$(if $(filter coarse,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_DP) END=6 RUNS=$(refine_runs)/coarse WAVES_ARGS="--min-periods 4" $(refine_runs)/coarse/flume2d_case3/waves.csv)
-	$(if $(filter fine,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_HALF) END=6 RUNS=$(refine_runs)/fine WAVES_ARGS="--min-periods 4" $(refine_runs)/fine/flume2d_case3/waves.csv)
-	@for r in $(REFINE_LEVELS:refine=.); do d=$(refine_runs)/$$r; f=$$(ls $$d/flume2d_case3*/waves.csv 2>/dev/null | head -1); \
+	$(if $(filter refine,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_DP) TIME_STEP_RATIO=$(REFINE_TSR) RUNS=$(refine_two) WAVES_ARGS="--min-periods 4" $(refine_two)/flume2d_case3_refine/waves.csv)
+	$(if $(filter coarse,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_DP) END=6 TIME_STEP_RATIO= RUNS=$(refine_runs)/coarse WAVES_ARGS="--min-periods 4" $(refine_runs)/coarse/flume2d_case3/waves.csv)
+	$(if $(filter fine,$(REFINE_LEVELS)),$(MAKE) --no-print-directory DP=$(REFINE_HALF) END=6 TIME_STEP_RATIO= RUNS=$(refine_runs)/fine WAVES_ARGS="--min-periods 4" $(refine_runs)/fine/flume2d_case3/waves.csv)
+	@for d in $(patsubst refine,$(refine_two),$(patsubst coarse,$(refine_runs)/coarse,$(patsubst fine,$(refine_runs)/fine,$(REFINE_LEVELS)))); do f=$$(ls $$d/flume2d_case3*/waves.csv 2>/dev/null | head -1); \
 	  test -n "$$f" && printf "%s: " $$f && cut -d, -f1,6,8 $$f | tr '\n' ' ' && echo; done
+
+# The floating box in waves with two resolutions (docs/validation.md, "Two resolutions"): the
+# body's heave in cases/waves2d_box_refine.toml (dp BOX_DP, its box at half of it; the coarse
+# level stepping at BOX_TSR times the fine dt) against the same tank at one resolution, each
+# dp; motion on each over the same window (BOX_MOTION). BOX_LEVELS picks which.
+BOX_DP ?= 0.02
+BOX_HALF := $(shell awk 'BEGIN { print $(BOX_DP) / 2 }')
+BOX_LEVELS ?= refine coarse fine
+BOX_TSR ?= 2
+BOX_MOTION ?= --cut-time 4.0
+box_runs = $(RUNS)/waves2d_box/dp$(BOX_DP)
+box_two = $(box_runs)$(if $(BOX_TSR),_tsr$(BOX_TSR))
+box_make = $(MAKE) --no-print-directory MOTION_BODY=box MOTION_POINTS= MOTION_ARGS="$(BOX_MOTION)"
+waves2d-box: build
+	$(if $(filter refine,$(BOX_LEVELS)),$(box_make) DP=$(BOX_DP) TIME_STEP_RATIO=$(BOX_TSR) RUNS=$(box_two) $(box_two)/waves2d_box_refine/motion.csv)
+	$(if $(filter coarse,$(BOX_LEVELS)),$(box_make) DP=$(BOX_DP) TIME_STEP_RATIO= RUNS=$(box_runs)/coarse $(box_runs)/coarse/waves2d_box/motion.csv)
+	$(if $(filter fine,$(BOX_LEVELS)),$(box_make) DP=$(BOX_HALF) TIME_STEP_RATIO= RUNS=$(box_runs)/fine $(box_runs)/fine/waves2d_box/motion.csv)
+	@for f in $(patsubst refine,$(box_two)/waves2d_box_refine,$(patsubst coarse,$(box_runs)/coarse/waves2d_box,$(patsubst fine,$(box_runs)/fine/waves2d_box,$(BOX_LEVELS)))); do \
+	  test -f $$f/motion.csv && printf '%s: heave %s m, %s s wall\n' $$f "$$(grep '^heave_amplitude_m,' $$f/motion.csv | cut -d, -f2)" \
+	  "$$(cut -d, -f14 $$f/run.csv | tail -1)"; done
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,

@@ -565,9 +565,21 @@ pub struct Refine {
     /// the wave (one correction for all sides, until 2026-12-18, piled water into the box).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub flux_correction: bool,
+    /// The coarse level's time step over the fine level's (multiple time stepping, sph's
+    /// levels.rs): 1 (the default) steps both with the smaller dt; n, from 2 up to `ratio`, lets
+    /// the coarse level take one step while the fine one takes n, the two synchronised at the
+    /// interface at the end of each coarse step.
+    #[serde(default = "d_one", skip_serializing_if = "is_one_u32")]
+    pub time_step_ratio: u32,
 }
 fn d_refine_ratio() -> u32 {
     2
+}
+fn d_one() -> u32 {
+    1
+}
+fn is_one_u32(n: &u32) -> bool {
+    *n == 1
 }
 
 /// `[near_field]`: the near-field flume's distances, each a multiple of a length of the scene:
@@ -1785,6 +1797,15 @@ impl Case {
             return Err(issue(
                 "refine.ratio",
                 format!("= {}: allowed values are 2, 3 and 4", r.ratio),
+            ));
+        }
+        if !(1..=r.ratio).contains(&r.time_step_ratio) {
+            return Err(issue(
+                "refine.time_step_ratio",
+                format!(
+                    "= {}: from 1 (one time step for both levels) up to refine.ratio = {} (the coarse level's dt is at most ratio times the fine one's)",
+                    r.time_step_ratio, r.ratio
+                ),
             ));
         }
         let d = &self.domain;

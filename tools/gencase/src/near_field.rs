@@ -352,6 +352,7 @@ fn refine_box(
         z: Some(z),
         ratio: spec.refine,
         flux_correction: false,
+        time_step_ratio: 1,
     }))
 }
 

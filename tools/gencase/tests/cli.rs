@@ -180,6 +180,14 @@ fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
         ("[refine]\nx = [0.3, 0.5]\nratio = 5\n", "refine.ratio"),
         ("[refine]\nx = [-1.0, 2.0]\n", "no interface"),
         ("[refine]\nx = [0.3, 0.5]\ny = [0.0, 0.1]\n", "3D case only"),
+        (
+            "[refine]\nx = [0.3, 0.5]\ntime_step_ratio = 3\n",
+            "refine.time_step_ratio",
+        ),
+        (
+            "[refine]\nx = [0.3, 0.5]\ntime_step_ratio = 0\n",
+            "refine.time_step_ratio",
+        ),
     ] {
         let p = dir.path().join("tank.toml");
         std::fs::write(&p, format!("{tank}{refine}")).unwrap();

@@ -1,6 +1,8 @@
 //! Two resolution levels in one run (the case's `[refine]`): a fine box inside a coarse domain,
 //! each level its own solver (dp, h, mass, neighbour grid, effects), stepped together with one
-//! time step, the smaller of the two levels' (docs/solver.md, "Two resolutions").
+//! time step, the smaller of the two levels', or with the coarse level's step n times the fine
+//! one's (`[refine] time_step_ratio`, multiple time stepping; docs/solver.md, "Two
+//! resolutions").
 //!
 //! The interface and the levels' parts are gencase's (refine.rs): fine fluid inside the box
 //! (interface coordinate s < 0), coarse fluid outside (s >= 0), and on each side of the
@@ -43,6 +45,12 @@ use gencase::refine::Interface;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
+/// How far over its own dt a fine substep after the first may go before the fine level takes
+/// one more substep to reach the coarse level's time: the bound moves by less than this from
+/// one step to the next (the CFL number of 0.2 is itself the margin). Held strictly (0), the
+/// still tank of tests/levels.rs took 2.3 fine substeps per coarse step instead of 2, a third
+/// step whenever the fine dt had dropped a fraction of a percent since the first substep.
+const SUBSTEP_SLACK: f64 = 0.02;
 /// The least points one thread of the coupling's parallel samplings takes.
 const SAMPLE_CHUNK: usize = 64;
 /// The flux correction (`Side::correction`), side by side of the interface: the far-side nodes'
@@ -153,7 +161,7 @@ impl Level {
 }
 
 /// What `Levels::save` keeps beside its rows: the imbalance, two tallies of six and the next
-/// record's time, then SIDE_SCALARS for each interface side.
+/// record's time, then SIDE_SCALARS for each interface side, then the coarse level's step.
 const SAVED_SCALARS: usize = 14;
 const SIDE_SCALARS: usize = 4;
 
@@ -228,6 +236,8 @@ pub struct Levels {
     pub sides: Vec<Side>,
     side_axes: Vec<(usize, usize)>,
     correct_flux: bool,
+    /// Fine steps per coarse step (multiple time stepping; 1: one dt for both).
+    substeps: u32,
     /// Wall time of the coupling's passes (donor refills, imposing, exchange).
     pub coupling_time: Duration,
     /// levels.csv: time, each level's fluid mass, the imbalance, each side's and its correction,
@@ -314,6 +324,7 @@ impl Levels {
             sides: vec![Side::default(); side_axes.len()],
             side_axes,
             correct_flux: false,
+            substeps: 1,
             coupling_time: Duration::ZERO,
             history: Vec::new(),
             header,
@@ -325,6 +336,12 @@ impl Levels {
     /// Turns the flux correction on or off (off by default).
     pub fn correct_flux(&mut self, on: bool) {
         self.correct_flux = on;
+    }
+
+    /// Multiple time stepping: the coarse level takes one step while the fine one takes `n`
+    /// (the case's `[refine] time_step_ratio`; 1, the default, steps both with one dt).
+    pub fn time_step_ratio(&mut self, n: u32) {
+        self.substeps = n.max(1);
     }
 
     /// Records levels.csv every `interval` s of simulated time (0: every step).
@@ -385,6 +402,9 @@ impl Levels {
         for s in &self.sides {
             scalars.extend([s.imbalance, s.integral, s.inflow, s.correction]);
         }
+        // The coarse level's own step count (it steps less often than the fine one's with
+        // multiple time stepping; its reorders follow it).
+        scalars.push(self.coarse.solver.step as f64);
         rows.extend(self.history.iter().cloned());
         EffectState { rows, scalars }
     }
@@ -396,8 +416,9 @@ impl Levels {
         let emitters = self.coarse.emitters.len() + self.fine.emitters.len();
         // Checkpoints from before 2026-12-18 (13, 16 or 17 numbers) are refused: their
         // emitter planes lacked their last row and column.
+        // Then the coarse level's step count, since 2026-12-18 (before it, the fine one's).
         let scalars = SAVED_SCALARS + SIDE_SCALARS * self.sides.len();
-        if s.len() != scalars || rows.len() < emitters {
+        if !(scalars..=scalars + 1).contains(&s.len()) || rows.len() < emitters {
             return Err(format!(
                 "its coupling holds {} numbers and {} rows, the levels {scalars} and at least {emitters} emitter planes (a checkpoint from before 2026-12-18: start the run again)",
                 s.len(),
@@ -441,11 +462,15 @@ impl Levels {
                 correction: v[3],
             };
         }
+        if let Some(&step) = s.get(scalars) {
+            self.coarse.solver.step = step as u64;
+        }
         self.history = planes.cloned().collect();
         Ok(())
     }
 
-    /// The step of both levels (they step together).
+    /// The fine level's step count, the run's (with multiple time stepping the coarse level
+    /// counts its own, fewer).
     pub fn step(&self) -> u64 {
         self.fine.solver.step
     }
@@ -454,12 +479,21 @@ impl Levels {
         self.fine.solver.time
     }
 
-    /// One step of both levels with the smaller time step, then the conversions and creations.
-    /// The buffers take the other level's values once a step, at its start: the evaluation at
-    /// t + dt/2 sees them dt/2 old. Imposing again there (as until 2026-12-17) cost a third of a
-    /// 3D near field's step and changed the still tank's pressure jump by under 0.01 % of rho g
-    /// depth, its fastest particle by 1 %, and the dam break's front past the interface by 0.2 to
-    /// 0.5 % (tests/levels.rs).
+    /// One step of both levels, then the conversions and creations. The buffers take the other
+    /// level's values once a step, at its start: the evaluation at t + dt/2 sees them dt/2 old.
+    /// Imposing again there (as until 2026-12-17) cost a third of a 3D near field's step and
+    /// changed the still tank's pressure jump by under 0.01 % of rho g depth, its fastest
+    /// particle by 1 %, and the dam break's front past the interface by 0.2 to 0.5 %
+    /// (tests/levels.rs).
+    ///
+    /// With one time step (`time_step_ratio` 1) both levels step with the smaller of their dt,
+    /// each part on both before the next. With n substeps the coarse level takes its whole step
+    /// first, dt = min(dt_coarse, n dt_fine), from the fine water at t; then the fine level
+    /// steps to the same t + dt in n substeps (more where its own dt falls under dt / n on the
+    /// way, by more than SUBSTEP_SLACK), its buffer taking at each substep's start the coarse
+    /// water interpolated linearly in time between the coarse step's start and end
+    /// (`impose_toward`). The exchange then runs once, both levels at t + dt, with the coarse
+    /// step's dt. Returns dt (the coarse step's).
     pub fn advance(&mut self) -> Result<f64, BlowUp> {
         // The last step's exchange changed both states after its refill: fill the donors anew.
         let t = Instant::now();
@@ -468,18 +502,56 @@ impl Levels {
         self.coupling_time += t.elapsed();
         let dt_c = self.coarse.solver.begin_step(&self.coarse.effects)?;
         let dt_f = self.fine.solver.begin_step(&self.fine.effects)?;
-        let dt = dt_c.min(dt_f);
-        for l in [&mut self.coarse, &mut self.fine] {
-            l.solver.predict(&mut l.effects, dt);
-        }
-        for l in [&mut self.coarse, &mut self.fine] {
-            l.solver.evaluate_predicted();
-        }
-        for l in [&mut self.coarse, &mut self.fine] {
-            l.solver.correct(&mut l.effects, dt)?;
-        }
+        let dt = if self.substeps <= 1 {
+            let dt = dt_c.min(dt_f);
+            for l in [&mut self.coarse, &mut self.fine] {
+                l.solver.predict(&mut l.effects, dt);
+            }
+            for l in [&mut self.coarse, &mut self.fine] {
+                l.solver.evaluate_predicted();
+            }
+            for l in [&mut self.coarse, &mut self.fine] {
+                l.solver.correct(&mut l.effects, dt)?;
+            }
+            dt
+        } else {
+            let n = self.substeps as f64;
+            let dt = dt_c.min(n * dt_f);
+            finish_step(&mut self.coarse, dt)?;
+            let t = Instant::now();
+            self.coarse.donor.refill(&self.coarse.solver.state);
+            self.coupling_time += t.elapsed();
+            let (t0, t1) = (self.fine.solver.time, self.coarse.solver.time);
+            finish_step(&mut self.fine, dt / n)?;
+            let mut held = 0.0;
+            while t1 - self.fine.solver.time > 1e-9 * dt {
+                let t = Instant::now();
+                // The buffer holds the coarse water at t0 + dt w_held (w_held 0 at the first
+                // substep); it moves to t0 + dt w by the share of the way left to t1.
+                let w = (self.fine.solver.time - t0) / dt;
+                impose_toward(
+                    &mut self.fine,
+                    &self.coarse.donor,
+                    (w - held) / (1.0 - held),
+                );
+                held = w;
+                self.coupling_time += t.elapsed();
+                let own = self.fine.solver.begin_step(&self.fine.effects)?;
+                let left = t1 - self.fine.solver.time;
+                let sub = left / (left / (own * (1.0 + SUBSTEP_SLACK))).ceil().max(1.0);
+                finish_step(&mut self.fine, sub)?;
+            }
+            // The substeps' sum may miss t1 by rounding: the levels share one clock.
+            self.fine.solver.time = t1;
+            dt
+        };
         let t = Instant::now();
-        self.refill();
+        if self.substeps <= 1 {
+            self.refill();
+        } else {
+            // The coarse donor holds the coarse level at t + dt already.
+            self.fine.donor.refill(&self.fine.solver.state);
+        }
         let iface = self.interface;
         for side in &mut self.sides {
             side.correction = if self.correct_flux {
@@ -520,6 +592,13 @@ impl Levels {
             self.fine.solver.state.fluid_mass(),
         ]
     }
+}
+
+/// The rest of a level's step after `begin_step`: predictor, evaluation at t + dt/2, corrector.
+fn finish_step(level: &mut Level, dt: f64) -> Result<(), BlowUp> {
+    level.solver.predict(&mut level.effects, dt);
+    level.solver.evaluate_predicted();
+    level.solver.correct(&mut level.effects, dt)
 }
 
 /// A fluid particle's mass (the first one's), None without fluid.
@@ -569,6 +648,36 @@ fn impose(level: &mut Level, donor: &Donor) {
     sample_each(&mut level.samples, level.buffers.len(), point, |p| {
         donor.at(p)
     });
+    set_buffers(level);
+}
+
+/// As `impose`, between two times of the other level: each buffer particle keeps 1 - w of
+/// its own density and velocity (what the other level gave it at the coarse step's start) and
+/// takes w of `end`'s (the other level at the coarse step's end). One interpolation a particle,
+/// as at the start; sampling the start's donor again at the particle's new place (it has moved
+/// a tenth of h since) would double that for a difference of second order.
+fn impose_toward(level: &mut Level, end: &Donor, w: f64) {
+    list_buffers(level);
+    let point = buffer_point(&level.solver.state, &level.buffers);
+    sample_each(&mut level.samples, level.buffers.len(), point, |p| {
+        end.at(p)
+    });
+    let state = &mut level.solver.state;
+    let mix = |own: f64, end: f64| (1.0 - w) * own + w * end;
+    for (&i, smp) in level.buffers.iter().zip(&level.samples) {
+        if smp.shepard <= 0.0 {
+            continue;
+        }
+        let i = i as usize;
+        state.rho[i] = mix(state.rho[i], smp.rho);
+        state.vx[i] = mix(state.vx[i] as f64, smp.v[0]) as f32;
+        state.vy[i] = mix(state.vy[i] as f64, smp.v[1]) as f32;
+        state.vz[i] = mix(state.vz[i] as f64, smp.v[2]) as f32;
+    }
+}
+
+/// The buffer particles take the samples `impose` made (a point with no water keeps its own).
+fn set_buffers(level: &mut Level) {
     let state = &mut level.solver.state;
     for (&i, smp) in level.buffers.iter().zip(&level.samples) {
         if smp.shepard <= 0.0 {

@@ -90,6 +90,10 @@ pub struct Args {
     /// Override the case's time.cfl (halve it to test that a result does not hang on dt).
     #[arg(long)]
     pub cfl: Option<f64>,
+    /// Override the case's [refine] time_step_ratio: the fine level's steps per coarse step
+    /// (1: one dt for both levels; 2 up to the dp ratio: multiple time stepping).
+    #[arg(long, value_name = "N")]
+    pub time_step_ratio: Option<u32>,
     /// Continue from DIR/checkpoint.bin.
     #[arg(long)]
     pub resume: bool,
@@ -154,6 +158,17 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let mut case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     if let Some(cfl) = args.cfl {
         case.time.cfl = cfl;
+        case.validate()
+            .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
+    }
+    if let Some(n) = args.time_step_ratio {
+        let Some(r) = case.refine.as_mut() else {
+            bail!(
+                "--time-step-ratio {n}: {} has no [refine], so one level and one time step",
+                case_path.display()
+            );
+        };
+        r.time_step_ratio = n;
         case.validate()
             .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
     }
@@ -379,10 +394,10 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         if done {
             break Outcome::Completed;
         }
-        let n = model.len() as f64;
+        let before = model.work();
         match model.advance() {
             Ok(dt) => {
-                particle_steps += n;
+                particle_steps += model.work_since(before);
                 let time = model.time();
                 if plain && note_every > 0.0 && time >= next_note {
                     let wall = start.elapsed().as_secs_f64();

@@ -134,6 +134,7 @@ impl Model {
         let mut levels = Levels::new(iface, (cs, ce), (fs, fe), depths);
         levels.record_every(case.output.gauge_interval);
         levels.correct_flux(case.refine.as_ref().is_some_and(|r| r.flux_correction));
+        levels.time_step_ratio(case.refine.as_ref().map_or(1, |r| r.time_step_ratio));
         for l in [&mut levels.coarse, &mut levels.fine] {
             l.solver.name_effects(&l.effects);
         }
@@ -183,7 +184,9 @@ impl Model {
         }
     }
 
-    /// The solver whose clock the run follows (both levels step together).
+    /// The solver whose clock and step count the run follows: the fine level's (both levels
+    /// reach each step's end together; with multiple time stepping the coarse one in fewer
+    /// steps).
     pub fn lead(&self) -> &Solver {
         match self {
             Model::One { solver, .. } => solver,
@@ -216,12 +219,32 @@ impl Model {
         self.len() == 0
     }
 
+    /// Each level's particles and steps (for `work_since`; a one-level model's second is zero).
+    pub fn work(&self) -> [(f64, u64); 2] {
+        let mut w = [(0.0, 0); 2];
+        for (k, p) in self.parts().iter().enumerate() {
+            w[k] = (p.solver.state.len() as f64, p.solver.step);
+        }
+        w
+    }
+
+    /// The particle-steps done since `work` gave `before`: each level's particles times its own
+    /// steps (with multiple time stepping the fine level steps more often than the coarse).
+    pub fn work_since(&self, before: [(f64, u64); 2]) -> f64 {
+        self.parts()
+            .iter()
+            .zip(before)
+            .map(|(p, (n, s))| n * (p.solver.step - s) as f64)
+            .sum()
+    }
+
     /// Particles removed, every level.
     pub fn removed(&self) -> u64 {
         self.parts().iter().map(|p| p.solver.removed).sum()
     }
 
-    /// One step (of both levels, with the smaller of their time steps). Returns dt.
+    /// One step (of both levels: with the smaller of their time steps, or the coarse level's
+    /// one and the fine level's substeps). Returns dt (the coarse level's).
     pub fn advance(&mut self) -> Result<f64, BlowUp> {
         match self {
             Model::One { solver, effects } => solver.advance(effects),
@@ -361,6 +384,7 @@ impl Model {
                     format!("{name}_particles"),
                     l.solver.state.len().to_string(),
                 ));
+                out.push((format!("{name}_steps"), l.solver.step.to_string()));
                 out.push((format!("{name}_became_fluid"), t.became_fluid.to_string()));
                 out.push((format!("{name}_became_buffer"), t.became_buffer.to_string()));
                 out.push((format!("{name}_buffer_created"), t.created.to_string()));

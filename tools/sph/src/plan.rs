@@ -37,8 +37,8 @@ pub const LEVEL_BUFFER_COST: f64 = 3.45;
 /// of the wave and the particles across the hull's draft and beam; it warns where a rule of thumb
 /// is broken (H/dp under 4, a draft under 5 dp). --calibrate RUN compares the estimate with a
 /// finished run's run.csv. A case with [refine] counts both levels, takes the fine level's step
-/// (both step with it) and its dp across the hull; H/dp is the coarse level's, where the wave
-/// comes in.
+/// (both step with it, or the coarse level once every [refine] time_step_ratio of them) and its
+/// dp across the hull; H/dp is the coarse level's, where the wave comes in.
 ///
 /// Example:
 ///   sph plan runs/flume_check/cases/case3_nohull.toml
@@ -149,6 +149,11 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
     let dt = case.time.cfl * h / case.c0();
     let simulated = ((case.time.end - from) * 1e9).round() / 1e9;
     let steps = (simulated / dt).ceil();
+    // Multiple time stepping (`[refine] time_step_ratio` n): the coarse level steps once every n
+    // fine steps, and the coupling runs once a coarse step.
+    let substeps = case.refine.as_ref().map_or(1, |r| r.time_step_ratio.max(1)) as f64;
+    let coarse_n = n - fine.as_ref().map_or(0, |f| f.len());
+    let work = (n - coarse_n) as f64 * steps + coarse_n as f64 * steps / substeps;
     let mut rows: Vec<(String, String)> = vec![
         ("case".into(), case.name.clone()),
         ("dimension".into(), case.dimension.to_string()),
@@ -172,6 +177,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
         rows.push(("fine_h_m".into(), format!("{h:.5}")));
         rows.push(("particles_coarse".into(), (n - f.len()).to_string()));
         rows.push(("particles_fine".into(), f.len().to_string()));
+        rows.push(("time_step_ratio".into(), format!("{substeps}")));
     }
     rows.push(("dt_s".into(), format!("{dt:.4e}")));
     if from > 0.0 {
@@ -179,7 +185,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
     }
     rows.push(("simulated_time_s".into(), format!("{simulated}")));
     rows.push(("steps".into(), format!("{steps:.0}")));
-    rows.push(("particle_steps".into(), format!("{:.3e}", n as f64 * steps)));
+    rows.push(("particle_steps".into(), format!("{work:.3e}")));
     let mut warnings = Vec::new();
     let walls = match case.walls.as_ref().map(|w| w.method) {
         Some(BoundaryMethod::Mdbc) => "mdbc",
@@ -200,7 +206,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
             Some((ps, bytes)) => {
                 let rate = ps * RUN_OVER_BENCH;
                 let buffers = set.count(ParticleKind::LevelBuffer) as f64;
-                let secs = (n as f64 + LEVEL_BUFFER_COST * buffers) * steps / rate;
+                let secs = (work + LEVEL_BUFFER_COST * buffers * steps / substeps) / rate;
                 wall_time = Some(secs);
                 rows.push(("bench_particle_steps_per_s".into(), format!("{ps:.4e}")));
                 rows.push(("expected_particle_steps_per_s".into(), format!("{rate:.4e}")));

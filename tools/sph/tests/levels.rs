@@ -23,12 +23,14 @@ fn levels(case: &Case) -> Levels {
     let fc = fine_case(case);
     let c = Solver::new(case, &coarse.particles).unwrap();
     let f = Solver::new(&fc, &fine.particles).unwrap();
-    Levels::new(
+    let mut lv = Levels::new(
         Interface::of(case).unwrap(),
         (c, vec![]),
         (f, vec![]),
         [buffer_depth(case), buffer_depth(&fc)],
-    )
+    );
+    lv.time_step_ratio(case.refine.as_ref().unwrap().time_step_ratio);
+    lv
 }
 
 /// The mean pressure error against rho0 g (0 - z), over the fluid particles of `s` in the band
@@ -64,8 +66,22 @@ fn band_error(s: &Solver, x: [f64; 2], z: [f64; 2], depth: f64) -> (f64, usize) 
 ///   level's fluid count within 2 % of its start.
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass() {
+    still_tank(1);
+}
+
+/// The same with the coarse level stepping once while the fine one steps twice (`[refine]
+/// time_step_ratio = 2`), under the same bounds: measured the pressures beside the interface
+/// within 0.005 % of rho g depth of the one-dt run's, the fastest particle 0.0449 m/s, the total
+/// +0.333 % as there; 11 055 coarse steps, 22 110 fine.
+#[test]
+fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_with_two_time_steps() {
+    still_tank(2);
+}
+
+fn still_tank(time_step_ratio: u32) {
     let (width, depth, dp) = (0.8, 0.3, 0.02);
-    let text = tank_text(2, width, depth, dp, 1.2, 25.0, "mdbc") + "[refine]\nx = [0.3, 0.5]\n";
+    let text = tank_text(2, width, depth, dp, 1.2, 25.0, "mdbc")
+        + &format!("[refine]\nx = [0.3, 0.5]\ntime_step_ratio = {time_step_ratio}\n");
     let case = case(&text);
     let mut lv = levels(&case);
     let m0 = lv.fluid_mass();
@@ -114,7 +130,10 @@ fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass() {
             100.0 * (c - f)
         );
     }
-    eprintln!("fastest fluid particle over [1, 3] s: {fastest:.4} m/s");
+    eprintln!(
+        "fastest fluid particle over [1, 3] s: {fastest:.4} m/s; steps coarse {}, fine {}",
+        lv.coarse.solver.step, lv.fine.solver.step
+    );
     assert!(fastest < 0.05);
     let m = lv.fluid_mass();
     for (k, l) in [&lv.coarse, &lv.fine].iter().enumerate() {
@@ -163,6 +182,18 @@ fn front(s: &Solver) -> f64 {
 /// as its buffer and not yet entered the other's).
 #[test]
 fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
+    dam_break(1);
+}
+
+/// The same with the coarse level stepping once while the fine one steps twice, under the same
+/// bounds (measured: 0.2838 m at 0.1 s, 0.7078 m at 0.3 s against the one-dt run's 0.2837 and
+/// 0.7037).
+#[test]
+fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse_with_two_time_steps() {
+    dam_break(2);
+}
+
+fn dam_break(time_step_ratio: u32) {
     let text = |dp: f64, refine: &str| {
         format!(
             "version = 1\nname = \"db\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = 1.2\n\
@@ -176,7 +207,10 @@ fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
     let coarse = case(&text(0.02, ""));
     let mut sc = Solver::new(&coarse, &particles(&coarse)).unwrap();
     let mut fx: Vec<Box<dyn sph::effects::Effect>> = vec![];
-    let two = case(&text(0.02, "[refine]\nx = [0.0, 0.35]\n"));
+    let two = case(&text(
+        0.02,
+        &format!("[refine]\nx = [0.0, 0.35]\ntime_step_ratio = {time_step_ratio}\n"),
+    ));
     let mut lv = levels(&two);
     for t in [0.1, 0.15, 0.2, 0.25, 0.3] {
         while s.time < t {
@@ -230,13 +264,21 @@ fn a_dam_break_front_crosses_from_the_fine_level_to_the_coarse() {
 #[test]
 fn a_current_through_the_fine_box_keeps_the_water_of_both_levels() {
     for correct in [false, true] {
-        current_through_the_box(correct);
+        current_through_the_box(correct, 1);
     }
 }
 
-fn current_through_the_box(correct: bool) {
+/// The same (without the correction) with the coarse level stepping once while the fine one
+/// steps twice, under the same bounds (measured: at most 5.0 coarse particles after 0.2 s, the
+/// mean +0.6).
+#[test]
+fn a_current_through_the_fine_box_keeps_the_water_of_both_levels_with_two_time_steps() {
+    current_through_the_box(false, 2);
+}
+
+fn current_through_the_box(correct: bool, time_step_ratio: u32) {
     let text = format!(
-        "{}[refine]\nx = [0.6, 1.3]\nz = [-0.2, 0.1]\n",
+        "{}[refine]\nx = [0.6, 1.3]\nz = [-0.2, 0.1]\ntime_step_ratio = {time_step_ratio}\n",
         current_text(2.0, 0.02, 3.0, 1.2).replace("c0 = 20.0", "c0 = 30.0")
     );
     let case = case(&text);
@@ -256,6 +298,7 @@ fn current_through_the_box(correct: bool) {
         [buffer_depth(&case), buffer_depth(&fc)],
     );
     lv.correct_flux(correct);
+    lv.time_step_ratio(time_step_ratio);
     let m_c = lv.coarse.solver.state.mass[0] as f64;
     let (mut worst, mut sum, mut spent) = (0.0f64, 0.0, 0.0);
     sph::on_pool(|| {
@@ -283,7 +326,9 @@ fn current_through_the_box(correct: bool) {
     }
     let t = (&lv.coarse.tally, &lv.fine.tally);
     eprintln!(
-        "correction {correct}: imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; sides {:?}: {:?}; coarse {:?}, fine {:?}",
+        "time step ratio {time_step_ratio}, correction {correct}: steps coarse {}, fine {}; imbalance at most {worst:.3} kg/m after 0.2 s ({:.1} coarse particles), its mean over [0.6, 1.2] s {mean:.3} ({:.1}), {:.3} at the end; sides {:?}: {:?}; coarse {:?}, fine {:?}",
+        lv.coarse.solver.step,
+        lv.fine.solver.step,
         worst / m_c,
         mean / m_c,
         lv.imbalance,

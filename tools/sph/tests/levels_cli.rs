@@ -12,8 +12,15 @@ use std::path::{Path, PathBuf};
 /// 0.01 m through the whole depth), with gauges on both levels, snapshots, checks and a
 /// checkpoint interval inside the run.
 fn tank(root: &Path, name: &str) -> (PathBuf, PathBuf) {
+    tank_with(root, name, "")
+}
+
+/// The same with `more` in its `[refine]`.
+fn tank_with(root: &Path, name: &str, more: &str) -> (PathBuf, PathBuf) {
     let text = tank_text(2, 0.8, 0.3, 0.02, 1.2, 25.0, "mdbc")
-        + "[refine]\nx = [0.3, 0.5]\n\
+        + "[refine]\nx = [0.3, 0.5]\n"
+        + more
+        + "\
            [output]\ngauge_interval = 0.002\nsnapshot_interval = 0.004\ncheckpoint_interval = 0.003\n\
            [checks]\ninterval = 0.002\n\
            [[gauge]]\nname = \"eta_fine\"\nkind = \"elevation\"\nx = 0.4\n\
@@ -132,6 +139,45 @@ fn a_two_level_run_writes_both_levels_and_resumes_to_the_same_bits() {
     );
     let k = m.len() - 1;
     assert!((m[k] - expected[k]).abs() < 1e-9 * m[k]);
+}
+
+/// Multiple time stepping (`[refine] time_step_ratio = 2`): the coarse level steps once while
+/// the fine one steps twice, and a stop and a resume still change no bit (the coarse level's
+/// own step count, which its reorders follow, is in the checkpoint). The run log counts each
+/// level's steps.
+#[test]
+fn a_two_level_run_with_two_time_steps_resumes_to_the_same_bits() {
+    let root = tempfile::tempdir().unwrap();
+    let more = "time_step_ratio = 2\n";
+    let (case_a, a) = tank_with(root.path(), "a", more);
+    let (case_b, b) = tank_with(root.path(), "b", more);
+    ok(sph(&case_a, &a, &["--max-steps", "60"]));
+    ok(sph(&case_b, &b, &["--max-steps", "25"]));
+    ok(sph(&case_b, &b, &["--max-steps", "60", "--resume"]));
+    let ca = Checkpoint::read(&a.join("checkpoint.bin")).unwrap();
+    let cb = Checkpoint::read(&b.join("checkpoint.bin")).unwrap();
+    assert_eq!((ca.step, ca.time.to_bits()), (cb.step, cb.time.to_bits()));
+    assert_eq!(ca.levels, cb.levels, "bitwise the same levels");
+    assert_eq!(ca.coupling, cb.coupling, "the same coupling and gauges");
+    for f in ["gauges.csv", "levels.csv"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let log = Table::read(&a.join("run.csv")).unwrap();
+    let get = |k: &str| log.f64_column(k).unwrap()[0];
+    assert_eq!(get("steps"), 60.0);
+    assert_eq!(get("fine_steps"), 60.0);
+    assert_eq!(get("coarse_steps"), 30.0);
+    // The same command line override: --time-step-ratio on a one-level case is refused.
+    let one = root.path().join("one.toml");
+    std::fs::write(&one, tank_text(2, 0.8, 0.3, 0.02, 1.2, 25.0, "mdbc")).unwrap();
+    let run = sph(&one, &a, &["--max-steps", "2", "--time-step-ratio", "2"]);
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("no [refine]"), "{err}");
 }
 
 /// A resume with another level's file, or without the fine level's, is refused with the reason.

@@ -194,4 +194,16 @@ fn the_plan_of_two_levels_counts_both_and_takes_the_fine_step() {
     let dt: f64 = rows["dt_s"].parse().unwrap();
     let want = case.time.cfl * fine.h() / case.c0();
     assert!((dt / want - 1.0).abs() < 1e-3, "{dt} against {want}");
+    // Each level's particles times its own steps: with time_step_ratio 2 the coarse level's
+    // count half.
+    let steps: f64 = rows["steps"].parse().unwrap();
+    let work = |rows: &HashMap<String, String>| -> f64 { rows["particle_steps"].parse().unwrap() };
+    let (nc, nf) = (c.particles.len() as f64, f.particles.len() as f64);
+    assert!((work(&rows) / ((nc + nf) * steps) - 1.0).abs() < 1e-3);
+    std::fs::write(&p, format!("{tank}time_step_ratio = 2\n")).unwrap();
+    let (ok, rows, _) = plan(&p, &dir.path().join("no_speed.csv"));
+    assert!(ok);
+    assert_eq!(rows["time_step_ratio"], "2");
+    let want = (nf + nc / 2.0) * steps;
+    assert!((work(&rows) / want - 1.0).abs() < 1e-3, "{rows:?}");
 }
