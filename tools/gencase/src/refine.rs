@@ -153,6 +153,7 @@ pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(S
         &fine_case,
         &iface,
         w_f,
+        |idx| scene::in_bodies(&fine.bodies, idx),
     );
     cut(&mut coarse.particles, &iface, |kind, s| match kind {
         ParticleKind::Fluid if s >= 0.0 => Some(ParticleKind::Fluid),
@@ -175,8 +176,11 @@ pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(S
 
 /// The fine level's water made of the coarse level's: every coarse water cell (a `Fluid`
 /// particle of the uncut coarse level) that reaches the fine level's region and buffer gives
-/// its ratio^dim fine cells, less those a body of the fine level holds; the fine scene's own
-/// water goes. Each level fills its still water to its own lattice's nearest row (gencase's
+/// its ratio^dim fine cells, less those a body of the fine level holds or encloses (`inside`,
+/// the fine scene's inside test: a body is a shell a support deep, and until 2026-12-18 its
+/// hollow below the still level was filled, a row of water inside the floating box of
+/// cases/waves2d_box_refine.toml that took 10 % of its buoyancy); the fine scene's own water
+/// goes. Each level fills its still water to its own lattice's nearest row (gencase's
 /// rule: the cells whose centres are under the surface), so alone the fine level's top would
 /// stand up to half a coarse dp off the coarse level's and the interface would start with a
 /// step in the surface and water in neither level or in both; made of the coarse cells, the two
@@ -188,6 +192,7 @@ fn refill(
     fine_case: &Case,
     iface: &Interface,
     w_f: f64,
+    inside: impl Fn([i64; 3]) -> bool,
 ) {
     let (dc, df) = (coarse.dp, fine.dp);
     let ratio = (dc / df).round() as i64;
@@ -230,7 +235,7 @@ fn refill(
                             pc[k] - 0.5 * dc + (off[k] as f64 + 0.5) * df
                         }
                     });
-                    if held.contains(&index(p)) {
+                    if held.contains(&index(p)) || inside(index(p)) {
                         continue;
                     }
                     fine.push(

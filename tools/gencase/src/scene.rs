@@ -32,6 +32,13 @@ pub struct BodyStats {
     inside: LatticeMask,
 }
 
+/// Whether lattice cell `idx` lies inside one of `bodies` by its inside test (the cells the
+/// fluid fill leaves empty: a body is a shell of particles a support deep, and its hollow
+/// holds no particle but no water either).
+pub fn in_bodies(bodies: &[BodyStats], idx: [i64; 3]) -> bool {
+    bodies.iter().any(|b| b.inside.get(idx))
+}
+
 /// Boolean mask over a box of lattice indices.
 #[derive(Debug, Clone)]
 struct LatticeMask {

@@ -197,6 +197,63 @@ fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
     }
 }
 
+/// A body in the fine level is a shell of particles a support deep; its hollow holds no water.
+/// The fine level's water is made of the coarse level's cells (refine::refill), and until
+/// 2026-12-18 it filled the hollow wherever no body particle stood: the floating box of
+/// cases/waves2d_box_refine.toml (0.4 x 0.16 m, 5 layers of 0.01 m) got a row of 30 fluid
+/// particles inside it at z = -0.005 m, which pushed on its inner faces and took 10 % of its
+/// buoyancy at the first step. Bound: no fluid particle of either level inside the body, and the
+/// fine level's water around it the same particles as a one-level scene at the fine dp.
+#[test]
+fn a_refine_box_leaves_a_hollow_body_dry_inside() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root.join("cases/waves2d_box_refine.toml"))
+        .unwrap()
+        .replace(
+            "stl = \"bodies/",
+            &format!("stl = \"{}/cases/bodies/", root.display()),
+        );
+    let p = dir.path().join("box.toml");
+    std::fs::write(&p, &text).unwrap();
+    let (ok, err) = gencase(&p);
+    assert!(ok, "{err}");
+    let fine = ParticleSet::read(&dir.path().join("particles_fine.bin")).unwrap();
+    // The same tank without the fine box, at the fine dp.
+    let one_dir = dir.path().join("one");
+    std::fs::create_dir_all(&one_dir).unwrap();
+    let one_case = one_dir.join("box.toml");
+    let start = text.find("[refine]").unwrap();
+    let end = start + text[start..].find("[[body]]").unwrap();
+    std::fs::write(
+        &one_case,
+        format!("{}{}", &text[..start], &text[end..]).replace("dp = 0.02", "dp = 0.01"),
+    )
+    .unwrap();
+    let (ok, err) = gencase(&one_case);
+    assert!(ok, "{err}");
+    let one = ParticleSet::read(&one_dir.join("particles.bin")).unwrap();
+    // The body: x in [3.1, 3.5], z in [-0.06, 0.10].
+    let fluid_near = |s: &ParticleSet| -> Vec<[i64; 2]> {
+        let mut v: Vec<[i64; 2]> = (0..s.len())
+            .filter(|&i| s.kind[i] == ParticleKind::Fluid)
+            .map(|i| s.position[i])
+            .filter(|p| p[0] > 2.9 && p[0] < 3.7 && p[2] > -0.3)
+            .map(|p| [(p[0] * 1e4).round() as i64, (p[2] * 1e4).round() as i64])
+            .collect();
+        v.sort();
+        v
+    };
+    let inside = |p: &[i64; 2]| p[0] > 31000 && p[0] < 35000 && p[1] > -600 && p[1] < 1000;
+    let (f, o) = (fluid_near(&fine), fluid_near(&one));
+    assert!(!f.iter().any(inside), "fine water inside the body");
+    assert!(!o.iter().any(inside));
+    assert_eq!(
+        f, o,
+        "the fine level's water around the body against one level at its dp"
+    );
+}
+
 /// Still water fills the lattice rows whose centres lie at or under z = 0, so its top stands on
 /// the still level only where the depth is a whole number of dp: case 3's 1.98 m flume at dp
 /// 0.025 m (79.2 dp) holds 79 rows, up to -0.005 m, and gencase says so with the bottom that
