@@ -176,11 +176,11 @@ pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(S
 
 /// The fine level's water made of the coarse level's: every coarse water cell (a `Fluid`
 /// particle of the uncut coarse level) that reaches the fine level's region and buffer gives
-/// its ratio^dim fine cells, less those a body of the fine level holds or encloses (`inside`,
-/// the fine scene's inside test: a body is a shell a support deep, and until 2026-12-18 its
-/// hollow below the still level was filled, a row of water inside the floating box of
-/// cases/waves2d_box_refine.toml that took 10 % of its buoyancy); the fine scene's own water
-/// goes. Each level fills its still water to its own lattice's nearest row (gencase's
+/// its ratio^dim fine cells, less those inside a body of the fine level (`inside`, the fine
+/// scene's inside test: a body is a shell of particles a support deep, and until 2026-12-18
+/// only the cells holding a body particle were left out, so its hollow below the still level
+/// was filled, a row of water inside the floating box of cases/waves2d_box_refine.toml that
+/// took 10 % of its buoyancy); the fine scene's own water goes. Each level fills its still water to its own lattice's nearest row (gencase's
 /// rule: the cells whose centres are under the surface), so alone the fine level's top would
 /// stand up to half a coarse dp off the coarse level's and the interface would start with a
 /// step in the surface and water in neither level or in both; made of the coarse cells, the two
@@ -208,10 +208,6 @@ fn refill(
             }
         })
     };
-    let held: std::collections::HashSet<[i64; 3]> = (0..fine.len())
-        .filter(|&i| fine.kind[i] == ParticleKind::Body)
-        .map(|i| index(fine.position[i]))
-        .collect();
     let mass = fine_case.fluid.rho0 * df.powi(fine.dimension as i32);
     cut(fine, iface, |kind, _| {
         (kind != ParticleKind::Fluid).then_some(kind)
@@ -235,7 +231,9 @@ fn refill(
                             pc[k] - 0.5 * dc + (off[k] as f64 + 0.5) * df
                         }
                     });
-                    if held.contains(&index(p)) || inside(index(p)) {
+                    // A body particle's cell is inside its body too (the scene makes body
+                    // particles only in the cells its inside test holds).
+                    if inside(index(p)) {
                         continue;
                     }
                     fine.push(

@@ -466,7 +466,7 @@ pub fn build_with(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Resu
     let d = &case.domain;
     let inlet_end = case.inlet.as_ref().map(|i| d.x[0] + i.length);
     let outlet_start = case.outlet.as_ref().map(|o| d.x[1] - o.length);
-    let in_body = |idx: [i64; 3]| bodies.iter().any(|b| b.inside.get(idx));
+    let in_body = |idx: [i64; 3]| in_bodies(&bodies, idx);
     let inner_lo = lat.origin;
     let inner_hi = cells.hi(&lat);
 

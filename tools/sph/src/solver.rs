@@ -421,7 +421,7 @@ impl Solver {
 
     /// The step's first part: the periodic reorder, the force evaluation at t and the time step
     /// it allows. `advance` is this, `predict`, `evaluate_predicted` and `correct`; two levels
-    /// of resolution (levels.rs) run each part on both before the next, with one dt.
+    /// of resolution (levels.rs) begin both, then finish each with the dt they agree on.
     pub fn begin_step(&mut self, effects: &[Box<dyn Effect>]) -> Result<f64, BlowUp> {
         if self.timers.effects.len() != effects.len() {
             self.name_effects(effects);
