@@ -11,6 +11,7 @@
 #   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
 #   make flume2d-refine            case 3's flume with a fine box over its gauges, against one dp
 #   make waves2d-box               a floating box in waves with a fine box around it, against one dp
+#   make waves2d-tank              the same tank's wave through the fine box without the body
 #   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make plan                      what rao-all will cost at RES, before it runs (sph plan)
@@ -67,7 +68,7 @@ OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 TIME_STEP_RATIO ?=
 SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d flume2d-refine waves2d-box sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d flume2d-refine waves2d-box waves2d-tank sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -289,6 +290,20 @@ waves2d-box: build
 	@for f in $(patsubst refine,$(box_two)/waves2d_box_refine,$(patsubst coarse,$(box_runs)/coarse/waves2d_box,$(patsubst fine,$(box_runs)/fine/waves2d_box,$(BOX_LEVELS)))); do \
 	  test -f $$f/motion.csv && printf '%s: heave %s m, %s s wall\n' $$f "$$(grep '^heave_amplitude_m,' $$f/motion.csv | cut -d, -f2)" \
 	  "$$(cut -d, -f14 $$f/run.csv | tail -1)"; done
+
+# The same tank without the box (cases/waves2d_tank*.toml, docs/validation.md, "The wave
+# through a fine box without a body"): the wave through the fine box at BOX_DP and its half (the
+# coarse level at BOX_TSR times the fine dt) against the tank at BOX_DP alone, by rao waves over
+# the same window (TANK_WINDOW) at gauges across the box and beside its sides.
+TANK_WINDOW ?= --from 2.4 --to 6.0 --min-periods 2
+tank_runs = $(RUNS)/waves2d_tank/dp$(BOX_DP)
+tank_make = $(MAKE) --no-print-directory DP=$(BOX_DP) WAVES_ARGS="$(TANK_WINDOW)"
+waves2d-tank: build
+	$(tank_make) TIME_STEP_RATIO=$(BOX_TSR) RUNS=$(tank_runs) $(tank_runs)/waves2d_tank_refine/wave.csv $(tank_runs)/waves2d_tank_refine/waves.csv
+	$(tank_make) TIME_STEP_RATIO= RUNS=$(tank_runs) $(tank_runs)/waves2d_tank/wave.csv $(tank_runs)/waves2d_tank/waves.csv
+	@paste -d, $(tank_runs)/waves2d_tank/waves.csv $(tank_runs)/waves2d_tank_refine/waves.csv | \
+	  awk -F, 'NR == 1 { print "gauge,x_m,one_level_h2,two_levels_h2,difference_pct"; next } \
+	    { printf "%s,%s,%.3f,%.3f,%+.1f\n", $$1, $$2, $$6, $$21, 100 * ($$21 / $$6 - 1) }' | tee $(tank_runs)/compare.csv
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,

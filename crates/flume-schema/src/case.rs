@@ -571,6 +571,14 @@ pub struct Refine {
     /// interface at the end of each coarse step.
     #[serde(default = "d_one", skip_serializing_if = "is_one_u32")]
     pub time_step_ratio: u32,
+    /// Each level's buffer interpolated from both sides of the interface: from the other level's
+    /// fluid and its buffer (this level's water as the other level holds it), not from its
+    /// fluid alone (sph's levels.rs, `Levels::two_sided`; docs/solver.md). Off by default: under
+    /// a wave without a current (the orbits carry the water back and forth across the
+    /// interface) it brings a floating box's heave from 10.3 % under the uniform fine run's to
+    /// 2.9 % under, but with a current it slows what crosses (a dam break's front 2-3 %).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub two_sided: bool,
 }
 fn d_refine_ratio() -> u32 {
     2

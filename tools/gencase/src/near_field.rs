@@ -353,6 +353,7 @@ fn refine_box(
         ratio: spec.refine,
         flux_correction: false,
         time_step_ratio: 1,
+        two_sided: false,
     }))
 }
 

@@ -54,6 +54,13 @@ pub struct WavesArgs {
     /// The fewest whole encounter periods the window may hold.
     #[arg(long, default_value_t = 10)]
     pub min_periods: usize,
+    /// The window's start [s] instead of the front's passage plus the settling periods (a tank
+    /// whose wave a relaxation zone makes, not an inlet; or two runs over the same window).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// The window's end [s] instead of the series' end.
+    #[arg(long)]
+    pub to: Option<f64>,
 }
 
 /// One gauge's wave.
@@ -306,14 +313,23 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let far = gauges.iter().map(|g| g.x - x_in).fold(0.0, f64::max);
     // The wave enters at full height from its start and ramp on ([wave] start, ramp).
     let full = case.resolved_wave().map_or(0.0, |w| w.full_from());
-    let from = full + far / wp.front_speed() + args.settle_periods * period;
-    let end = *time
+    let from = args
+        .from
+        .unwrap_or(full + far / wp.front_speed() + args.settle_periods * period);
+    let last = *time
         .last()
         .with_context(|| format!("{}: no rows", path.display()))?;
+    let end = args.to.map_or(last, |t| t.min(last));
+    if end <= from {
+        bail!(
+            "{}: the window would end at {end:.3} s, before its start at {from:.3} s (--from, --to)",
+            path.display()
+        );
+    }
     let available = ((end - from) / period + 1e-9).floor();
     if available < args.min_periods as f64 {
         bail!(
-            "{}: the series ends at {end:.3} s, which leaves {available} whole encounter periods ({period:.4} s) after {from:.3} s (the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle): at least {} are needed (--min-periods); run longer",
+            "{}: the series ends at {end:.3} s, which leaves {available} whole encounter periods ({period:.4} s) after {from:.3} s (the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",
             path.display(),
             wp.front_speed(),
             args.settle_periods,
@@ -326,7 +342,9 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let mut window = (0.0, 0.0);
     let mut periods = 0;
     // The samples from the window's earliest start, the same for every gauge.
-    let sel: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from).collect();
+    let sel: Vec<usize> = (0..time.len())
+        .filter(|&i| time[i] >= from && time[i] <= end + 1e-9)
+        .collect();
     let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
     let zeros = vec![0.0; ts.len()];
     let theory = wavegen::theory::LinearWave::new(

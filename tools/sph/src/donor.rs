@@ -40,7 +40,8 @@ const CELLS_PER_SUPPORT: i64 = 2;
 pub struct Sample {
     pub rho: f64,
     pub v: [f64; 3],
-    /// sum V W: the wet share of the support.
+    /// sum V W over the level's water (fluid, walls, bodies; not its buffer): the wet share of
+    /// the support.
     pub shepard: f64,
     /// First-order (true) or Shepard (false).
     pub corrected: bool,
@@ -60,6 +61,9 @@ pub struct Donor {
     vel: Vec<[f64; 3]>,
     rho: Vec<f64>,
     vol: Vec<f64>,
+    /// 1 for the level's fluid, walls and bodies, 0 for its buffer: what the Shepard sum counts.
+    water: Vec<f64>,
+    buffer: bool,
     // Scratch for the counting sort.
     cell_of: Vec<u32>,
     order: Vec<u32>,
@@ -94,10 +98,19 @@ impl Donor {
             vel: Vec::new(),
             rho: Vec::new(),
             vol: Vec::new(),
+            water: Vec::new(),
+            buffer: false,
             cell_of: Vec::new(),
             order: Vec::new(),
             y_boundary: YBoundary::None,
         }
+    }
+
+    /// Whether the level's own buffer takes part in the interpolation (not by default; both
+    /// levels' donors with `[refine] two_sided`, `Levels::two_sided`). The Shepard sum counts
+    /// the water alone either way.
+    pub fn set_buffer(&mut self, on: bool) {
+        self.buffer = on;
     }
 
     /// The level's y boundary, whose images the sums include (none by default).
@@ -125,19 +138,29 @@ impl Donor {
         Some((idx[2] * self.n[1] + idx[1]) * self.n[0] + idx[0])
     }
 
-    /// Copies the fluid and boundary particles of `state` that fall in the donor's box, sorted by
-    /// cell. The walls and bodies take part with their density (mDBC's or DBC's, the fluid's
-    /// own extrapolated onto them) and their velocity: without them a point near a wall has a
-    /// cut support, and the Shepard mean there, biased to the water above, gave a still tank's
-    /// buffer by its bottom corner a pressure low enough to pull the other level's water in at
-    /// 0.5 m/s (tests/levels.rs). The other level's buffers are not the donor's: they hold values
-    /// the donor gave them.
+    /// Copies the fluid and boundary particles of `state` that fall in the donor's box (and its
+    /// level buffer, `set_buffer`), sorted by cell. The walls and bodies take part with their
+    /// density (mDBC's or DBC's, the fluid's own extrapolated onto them) and their velocity:
+    /// without them a point near a wall has a cut support, and the Shepard mean there, biased to
+    /// the water above, gave a still tank's buffer by its bottom corner a pressure low enough to
+    /// pull the other level's water in at 0.5 m/s (tests/levels.rs). The level's buffer takes
+    /// part where asked (`[refine] two_sided`: levels.rs, `Levels::two_sided`, says what it
+    /// does), with the values the other level gave it at the step's start; the Shepard sum (`shepard`, `Sample::shepard`: the wet share, which makes
+    /// and removes the other level's buffer) counts the level's water alone even then: counted
+    /// with the buffer, a dam break's front kept the other level's buffer ahead of the water, on
+    /// values that went back and forth between the two buffers, and reached the coarse level 3 %
+    /// late.
     pub fn refill(&mut self, state: &State) {
         let cells = self.n[0] * self.n[1] * self.n[2];
         self.cell_of.clear();
         self.order.clear();
         for i in 0..state.len() {
-            if !matches!(state.role[i], Role::Fluid | Role::Wall | Role::Body) {
+            let take = match state.role[i] {
+                Role::Fluid | Role::Wall | Role::Body => true,
+                Role::LevelBuffer => self.buffer,
+                _ => false,
+            };
+            if !take {
                 continue;
             }
             if let Some(c) = self.cell_index([state.x[i], state.y[i], state.z[i]]) {
@@ -158,6 +181,7 @@ impl Donor {
         self.vel.resize(m, [0.0; 3]);
         self.rho.resize(m, 0.0);
         self.vol.resize(m, 0.0);
+        self.water.resize(m, 0.0);
         // Place each particle at its cell's next free slot (start[] advanced, then restored).
         for (&i, &c) in self.order.iter().zip(&self.cell_of) {
             let i = i as usize;
@@ -167,6 +191,11 @@ impl Donor {
             self.vel[slot] = [state.vx[i] as f64, state.vy[i] as f64, state.vz[i] as f64];
             self.rho[slot] = state.rho[i];
             self.vol[slot] = state.mass[i] as f64 / state.rho[i];
+            self.water[slot] = if state.role[i] == Role::LevelBuffer {
+                0.0
+            } else {
+                1.0
+            };
         }
         for c in (1..=cells).rev() {
             self.start[c] = self.start[c - 1];
@@ -196,11 +225,14 @@ impl Donor {
         })
     }
 
-    /// The Shepard sum sum V W at `p` alone (the wet share of its support), without the
-    /// interpolation `at` solves for: what the exchange needs to know a buffer particle is dry.
+    /// The Shepard sum sum V W at `p` over the level's water (not its buffer) alone (the wet share
+    /// of its support), without the interpolation `at` solves for: what the exchange needs to
+    /// know a buffer particle is dry.
     pub fn shepard(&self, p: [f64; 3]) -> f64 {
         let mut sum = 0.0;
-        self.near(p, |j, _, r, _| sum += self.vol[j] * self.kernel.w(r));
+        self.near(p, |j, _, r, _| {
+            sum += self.water[j] * self.vol[j] * self.kernel.w(r)
+        });
         sum
     }
 
@@ -269,8 +301,10 @@ impl Donor {
         // vx, vy, vz): W f, G d f (3).
         let mut m = [0.0f64; 13];
         let mut f = [[0.0f64; 4]; 4];
+        let mut water = 0.0;
         self.near(p, |j, d, r, sy| {
             let vw = self.vol[j] * self.kernel.w(r);
+            water += self.water[j] * vw;
             // grad W = F r_ab with r_ab = r - r_j = -d: grad W = -F d, so G = -F.
             let vg = -self.vol[j] * self.kernel.f(r);
             m[0] += vw;
@@ -297,8 +331,9 @@ impl Donor {
                 }
             }
         });
-        let shepard = m[0];
-        if shepard <= 0.0 {
+        // The interpolation weighs the buffer in; the wet share is the water's alone.
+        let (all, shepard) = (m[0], water);
+        if all <= 0.0 {
             return Sample {
                 rho: self.rho0,
                 v: [0.0; 3],
@@ -306,7 +341,7 @@ impl Donor {
                 corrected: false,
             };
         }
-        let mean = |q: usize| f[q][0] / shepard;
+        let mean = |q: usize| f[q][0] / all;
         // Each field's value at p from one factorisation (None where any solve fails).
         let each = |solve: &dyn Fn(usize) -> Option<f64>| -> Option<[f64; 4]> {
             let mut out = [0.0; 4];
@@ -446,5 +481,45 @@ mod tests {
         // Far from the plane the images add nothing.
         let q = [0.21, 0.2, 0.17];
         assert_eq!(bare.at(q), d.at(q));
+    }
+
+    /// The level's buffer (x >= 0.5 here, its particles at 3 m/s where the fluid's are at 1 m/s)
+    /// takes part in the interpolation only with `set_buffer`, and never in the wet share: at
+    /// the interface the velocity is the fluid's alone without it and halfway with it, the
+    /// Shepard sum the same to the bit (about 1/2, the fluid's half of the support).
+    #[test]
+    fn the_buffer_takes_part_in_the_values_on_request_and_never_in_the_wet_share() {
+        let (mut s, _) = lattice(false, 0.02);
+        for i in 0..s.len() {
+            let buffer = s.x[i] >= 0.5;
+            s.role[i] = if buffer {
+                Role::LevelBuffer
+            } else {
+                Role::Fluid
+            };
+            s.vx[i] = if buffer { 3.0 } else { 1.0 };
+            s.vz[i] = 0.0;
+            s.rho[i] = 1000.0;
+        }
+        let h = 1.2 * 2f64.sqrt() * 0.02;
+        let k = Wendland::new(h, 2);
+        let mut one = Donor::new(false, k, 1000.0, [-0.1; 3], [1.1; 3]);
+        one.refill(&s);
+        let mut two = Donor::new(false, k, 1000.0, [-0.1; 3], [1.1; 3]);
+        two.set_buffer(true);
+        two.refill(&s);
+        assert_eq!(two.len(), s.len());
+        assert!(one.len() < s.len());
+        let p = [0.5, 0.0, 0.5];
+        let (a, b) = (one.at(p), two.at(p));
+        assert!((a.v[0] - 1.0).abs() < 1e-9, "{:?}", a.v);
+        assert!((b.v[0] - 2.0).abs() < 0.05, "{:?}", b.v);
+        assert_eq!(a.shepard.to_bits(), b.shepard.to_bits());
+        assert_eq!(one.shepard(p).to_bits(), two.shepard(p).to_bits());
+        assert!((a.shepard - 0.5).abs() < 0.1, "{}", a.shepard);
+        // Deep in the buffer: no water, but values from the buffer.
+        let q = [0.8, 0.0, 0.5];
+        assert_eq!(two.at(q).shepard, 0.0);
+        assert!((two.at(q).v[0] - 3.0).abs() < 1e-9);
     }
 }

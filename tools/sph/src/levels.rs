@@ -12,7 +12,8 @@
 //! level's water as its own level sees it:
 //!
 //! - **state**: at the start of each step its density and velocity are the other level's,
-//!   interpolated from that level's fluid and walls at its position by the first-order
+//!   interpolated from that level's fluid and walls (and with `[refine] two_sided` its buffer,
+//!   with what this level gave it, `Levels::two_sided`) at its position by the first-order
 //!   consistent interpolation of mDBC (donor.rs), and it moves with that velocity (the core
 //!   integrates a buffer's position only);
 //! - **conversion** (after the step, between steps): a level's fluid particle that crosses the
@@ -336,6 +337,25 @@ impl Levels {
     /// Turns the flux correction on or off (off by default).
     pub fn correct_flux(&mut self, on: bool) {
         self.correct_flux = on;
+    }
+
+    /// Each level's buffer interpolated from both sides of the interface (the case's `[refine]
+    /// two_sided`; off by default): each donor holds its level's buffer too, with what the other
+    /// level gave it at the step's start. Beside the interface a level's fluid ends, so without
+    /// it the buffer there is an extrapolation from a support the interface cuts; the fine
+    /// buffer (w_f, a fine support, half a coarse one) lies wholly within a coarse support of
+    /// the interface. Under a wave's orbits without a current, which carry the water back and
+    /// forth across the box's sides every period, the fine wave in a closed tank came out 8 to 23
+    /// % under the one-level run's one-sided and within a few per cent two-sided, and a floating
+    /// box in it heaved 10.3 % under the uniform fine run's one-sided, 2.9 % under two-sided
+    /// (docs/validation.md, "Two resolutions"). With a current it does harm, hence the default:
+    /// a dam break's front past the interface 2.0 to 2.8 % behind the uniform coarse run's (0.1
+    /// to 0.7 % ahead one-sided) with 0.6 % of its water lost through the interface by 0.3 s,
+    /// and with the coarse donor's buffer alone the 2D wave-current flume's wave past the box 4.7
+    /// % over the uniform fine run's (0.5 % under one-sided).
+    pub fn two_sided(&mut self, on: bool) {
+        self.coarse.donor.set_buffer(on);
+        self.fine.donor.set_buffer(on);
     }
 
     /// Multiple time stepping: the coarse level takes one step while the fine one takes `n`

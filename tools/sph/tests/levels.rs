@@ -30,6 +30,7 @@ fn levels(case: &Case) -> Levels {
         [buffer_depth(case), buffer_depth(&fc)],
     );
     lv.time_step_ratio(case.refine.as_ref().unwrap().time_step_ratio);
+    lv.two_sided(case.refine.as_ref().unwrap().two_sided);
     lv
 }
 
@@ -66,7 +67,7 @@ fn band_error(s: &Solver, x: [f64; 2], z: [f64; 2], depth: f64) -> (f64, usize) 
 ///   level's fluid count within 2 % of its start.
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass() {
-    still_tank(1);
+    still_tank(1, false);
 }
 
 /// The same with the coarse level stepping once while the fine one steps twice (`[refine]
@@ -75,13 +76,26 @@ fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass() {
 /// +0.333 % as there; 11 055 coarse steps, 22 110 fine.
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_with_two_time_steps() {
-    still_tank(2);
+    still_tank(2, false);
 }
 
-fn still_tank(time_step_ratio: u32) {
+/// The same with each level's buffer interpolated from both sides of the interface (`[refine]
+/// two_sided`, as the floating box in waves of `make waves2d-box` runs; at two time steps), under
+/// the same bounds: measured the pressures in the three bands beside the interface coarse +0.28,
+/// +0.61, +1.01 % and fine +0.39, +0.66, +1.07 % of rho g depth off hydrostatic (one-sided
+/// +0.21, +0.56, +0.97 and +0.25, +0.59, +0.93), the fastest particle 0.0119 m/s (one-sided
+/// 0.0449), the total +0.042 % (one-sided +0.333 %).
+#[test]
+fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_two_sided() {
+    still_tank(2, true);
+}
+
+fn still_tank(time_step_ratio: u32, two_sided: bool) {
     let (width, depth, dp) = (0.8, 0.3, 0.02);
     let text = tank_text(2, width, depth, dp, 1.2, 25.0, "mdbc")
-        + &format!("[refine]\nx = [0.3, 0.5]\ntime_step_ratio = {time_step_ratio}\n");
+        + &format!(
+            "[refine]\nx = [0.3, 0.5]\ntime_step_ratio = {time_step_ratio}\ntwo_sided = {two_sided}\n"
+        );
     let case = case(&text);
     let mut lv = levels(&case);
     let m0 = lv.fluid_mass();
