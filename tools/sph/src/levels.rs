@@ -351,8 +351,8 @@ impl Levels {
     /// (docs/validation.md, "Two resolutions"). With a current it does harm, hence the default:
     /// a dam break's front past the interface 2.0 to 2.8 % behind the uniform coarse run's (0.1
     /// to 0.7 % ahead one-sided) with 0.6 % of its water lost through the interface by 0.3 s,
-    /// and with the coarse donor's buffer alone the 2D wave-current flume's wave past the box 4.7
-    /// % over the uniform fine run's (0.5 % under one-sided).
+    /// and the 2D wave-current flume's wave past the box 7.2 % over the uniform fine run's (0.5 %
+    /// under one-sided).
     pub fn two_sided(&mut self, on: bool) {
         self.coarse.donor.set_buffer(on);
         self.fine.donor.set_buffer(on);
