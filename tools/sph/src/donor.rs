@@ -145,11 +145,11 @@ impl Donor {
     /// the water above, gave a still tank's buffer by its bottom corner a pressure low enough to
     /// pull the other level's water in at 0.5 m/s (tests/levels.rs). The level's buffer takes
     /// part where asked (`[refine] two_sided`: levels.rs, `Levels::two_sided`, says what it
-    /// does), with the values the other level gave it at the step's start; the Shepard sum (`shepard`, `Sample::shepard`: the wet share, which makes
-    /// and removes the other level's buffer) counts the level's water alone even then: counted
-    /// with the buffer, a dam break's front kept the other level's buffer ahead of the water, on
-    /// values that went back and forth between the two buffers, and reached the coarse level 3 %
-    /// late.
+    /// does), with the values the other level gave it at the step's start; the Shepard sum
+    /// (`shepard`, `Sample::shepard`: the wet share, which makes and removes the other level's
+    /// buffer) counts the level's water alone even then: counted with the buffer, a dam break's
+    /// front kept the other level's buffer ahead of the water, on values that went back and
+    /// forth between the two buffers, and reached the coarse level 3 % late.
     pub fn refill(&mut self, state: &State) {
         let cells = self.n[0] * self.n[1] * self.n[2];
         self.cell_of.clear();
