@@ -294,8 +294,10 @@ waves2d-box: build
 # The same tank without the box (cases/waves2d_tank*.toml, docs/validation.md, "The wave
 # through a fine box without a body"): the wave through the fine box at BOX_DP and its half (the
 # coarse level at BOX_TSR times the fine dt) against the tank at BOX_DP alone, by rao waves over
-# the same window (TANK_WINDOW) at gauges across the box and beside its sides.
+# the same window (TANK_WINDOW) at gauges across the box and beside its sides; TANK_FINE=1 runs
+# the tank at the fine dp too (about 45 minutes on one core) and compares against it as well.
 TANK_WINDOW ?= --from 2.4 --to 6.0 --min-periods 2
+TANK_FINE ?=
 tank_runs = $(RUNS)/waves2d_tank/dp$(BOX_DP)
 tank_make = $(MAKE) --no-print-directory DP=$(BOX_DP) WAVES_ARGS="$(TANK_WINDOW)"
 waves2d-tank: build
@@ -304,6 +306,10 @@ waves2d-tank: build
 	@paste -d, $(tank_runs)/waves2d_tank/waves.csv $(tank_runs)/waves2d_tank_refine/waves.csv | \
 	  awk -F, 'NR == 1 { print "gauge,x_m,one_level_h2,two_levels_h2,difference_pct"; next } \
 	    { printf "%s,%s,%.3f,%.3f,%+.1f\n", $$1, $$2, $$6, $$21, 100 * ($$21 / $$6 - 1) }' | tee $(tank_runs)/compare.csv
+	$(if $(TANK_FINE),$(MAKE) --no-print-directory DP=$(BOX_HALF) WAVES_ARGS="$(TANK_WINDOW)" TIME_STEP_RATIO= RUNS=$(tank_runs)/fine $(tank_runs)/fine/waves2d_tank/wave.csv $(tank_runs)/fine/waves2d_tank/waves.csv)
+	@if [ -n "$(TANK_FINE)" ]; then paste -d, $(tank_runs)/fine/waves2d_tank/waves.csv $(tank_runs)/waves2d_tank_refine/waves.csv | \
+	  awk -F, 'NR == 1 { print "gauge,x_m,uniform_fine_h2,two_levels_h2,difference_pct"; next } \
+	    { printf "%s,%s,%.3f,%.3f,%+.1f\n", $$1, $$2, $$6, $$21, 100 * ($$21 / $$6 - 1) }' | tee $(tank_runs)/compare_fine.csv; fi
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,
