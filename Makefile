@@ -299,17 +299,18 @@ waves2d-box: build
 TANK_WINDOW ?= --from 2.4 --to 6.0 --min-periods 2
 TANK_FINE ?=
 tank_runs = $(RUNS)/waves2d_tank/dp$(BOX_DP)
+# $(call tank_compare,REFERENCE_WAVES_CSV,LABEL,OUT): per gauge, the two-level tank's first
+# harmonic against the reference's (waves.csv's sixth column, ratio_to_h2).
+tank_compare = paste -d, $(1) $(tank_runs)/waves2d_tank_refine/waves.csv | \
+	  awk -F, 'NR == 1 { print "gauge,x_m,$(2)_h2,two_levels_h2,difference_pct"; next } \
+	    { printf "%s,%s,%.3f,%.3f,%+.1f\n", $$1, $$2, $$6, $$21, 100 * ($$21 / $$6 - 1) }' | tee $(3)
 tank_make = $(MAKE) --no-print-directory DP=$(BOX_DP) WAVES_ARGS="$(TANK_WINDOW)"
 waves2d-tank: build
 	$(tank_make) TIME_STEP_RATIO=$(BOX_TSR) RUNS=$(tank_runs) $(tank_runs)/waves2d_tank_refine/wave.csv $(tank_runs)/waves2d_tank_refine/waves.csv
 	$(tank_make) TIME_STEP_RATIO= RUNS=$(tank_runs) $(tank_runs)/waves2d_tank/wave.csv $(tank_runs)/waves2d_tank/waves.csv
-	@paste -d, $(tank_runs)/waves2d_tank/waves.csv $(tank_runs)/waves2d_tank_refine/waves.csv | \
-	  awk -F, 'NR == 1 { print "gauge,x_m,one_level_h2,two_levels_h2,difference_pct"; next } \
-	    { printf "%s,%s,%.3f,%.3f,%+.1f\n", $$1, $$2, $$6, $$21, 100 * ($$21 / $$6 - 1) }' | tee $(tank_runs)/compare.csv
+	@$(call tank_compare,$(tank_runs)/waves2d_tank/waves.csv,one_level,$(tank_runs)/compare.csv)
 	$(if $(TANK_FINE),$(MAKE) --no-print-directory DP=$(BOX_HALF) WAVES_ARGS="$(TANK_WINDOW)" TIME_STEP_RATIO= RUNS=$(tank_runs)/fine $(tank_runs)/fine/waves2d_tank/wave.csv $(tank_runs)/fine/waves2d_tank/waves.csv)
-	@if [ -n "$(TANK_FINE)" ]; then paste -d, $(tank_runs)/fine/waves2d_tank/waves.csv $(tank_runs)/waves2d_tank_refine/waves.csv | \
-	  awk -F, 'NR == 1 { print "gauge,x_m,uniform_fine_h2,two_levels_h2,difference_pct"; next } \
-	    { printf "%s,%s,%.3f,%.3f,%+.1f\n", $$1, $$2, $$6, $$21, 100 * ($$21 / $$6 - 1) }' | tee $(tank_runs)/compare_fine.csv; fi
+	@if [ -n "$(TANK_FINE)" ]; then $(call tank_compare,$(tank_runs)/fine/waves2d_tank/waves.csv,uniform_fine,$(tank_runs)/compare_fine.csv); fi
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,

@@ -180,7 +180,8 @@ pub fn split(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Result<(S
 /// scene's inside test: a body is a shell of particles a support deep, and until 2026-12-18
 /// only the cells holding a body particle were left out, so its hollow below the still level
 /// was filled, a row of water inside the floating box of cases/waves2d_box_refine.toml that
-/// took 10 % of its buoyancy); the fine scene's own water goes. Each level fills its still water to its own lattice's nearest row (gencase's
+/// took 10 % of its buoyancy); the fine scene's own water goes. Each level fills its still
+/// water to its own lattice's nearest row (gencase's
 /// rule: the cells whose centres are under the surface), so alone the fine level's top would
 /// stand up to half a coarse dp off the coarse level's and the interface would start with a
 /// step in the surface and water in neither level or in both; made of the coarse cells, the two

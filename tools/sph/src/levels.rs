@@ -334,6 +334,14 @@ impl Levels {
         }
     }
 
+    /// The case's `[refine]` options: the flux correction, the buffers' two sides and the time
+    /// step ratio (what `sph` and the tests apply alike).
+    pub fn configure(&mut self, refine: &flume_schema::case::Refine) {
+        self.correct_flux(refine.flux_correction);
+        self.two_sided(refine.two_sided);
+        self.time_step_ratio(refine.time_step_ratio);
+    }
+
     /// Turns the flux correction on or off (off by default).
     pub fn correct_flux(&mut self, on: bool) {
         self.correct_flux = on;
@@ -511,7 +519,8 @@ impl Levels {
     /// first, dt = min(dt_coarse, n dt_fine), from the fine water at t; then the fine level
     /// steps to the same t + dt in n substeps (more where its own dt falls under dt / n on the
     /// way, by more than SUBSTEP_SLACK), its buffer taking at each substep's start the coarse
-    /// water interpolated linearly in time between the coarse step's start and end (`impose`). The exchange then runs once, both levels at t + dt, with the coarse
+    /// water interpolated linearly in time between the coarse step's start and end (`impose`).
+    /// The exchange then runs once, both levels at t + dt, with the coarse
     /// step's dt. Returns dt (the coarse step's).
     pub fn advance(&mut self) -> Result<f64, BlowUp> {
         // The last step's exchange changed both states after its refill: fill the donors anew.

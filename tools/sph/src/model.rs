@@ -133,9 +133,9 @@ impl Model {
         };
         let mut levels = Levels::new(iface, (cs, ce), (fs, fe), depths);
         levels.record_every(case.output.gauge_interval);
-        levels.correct_flux(case.refine.as_ref().is_some_and(|r| r.flux_correction));
-        levels.two_sided(case.refine.as_ref().is_some_and(|r| r.two_sided));
-        levels.time_step_ratio(case.refine.as_ref().map_or(1, |r| r.time_step_ratio));
+        if let Some(r) = &case.refine {
+            levels.configure(r);
+        }
         for l in [&mut levels.coarse, &mut levels.fine] {
             l.solver.name_effects(&l.effects);
         }

@@ -29,8 +29,7 @@ fn levels(case: &Case) -> Levels {
         (f, vec![]),
         [buffer_depth(case), buffer_depth(&fc)],
     );
-    lv.time_step_ratio(case.refine.as_ref().unwrap().time_step_ratio);
-    lv.two_sided(case.refine.as_ref().unwrap().two_sided);
+    lv.configure(case.refine.as_ref().unwrap());
     lv
 }
 
