@@ -8,6 +8,7 @@
 #   make test                      the test suite (release mode)
 #   make roll-decay                roll decay of the hull, two resolutions, two tanks (hours)
 #   make hull-rest                 the hull settling in still water against hydrostatics (35 min)
+#   make hull-rest-refine          the same, the half tank with a fine box around the hull (1.5 hours)
 #   make flume2d                   the paper's 2D wave-current flume, cases 2-4 at three dp (hours)
 #   make flume2d-refine            case 3's flume with a fine box over its gauges, against one dp
 #   make waves2d-box               a floating box in waves with a fine box around it, against one dp
@@ -68,7 +69,7 @@ OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 TIME_STEP_RATIO ?=
 SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest flume2d flume2d-refine waves2d-box waves2d-tank sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -231,6 +232,9 @@ roll-decay: build
 # The default hull settling in still water (docs/validation.md): draft and trim against the
 # hydrostatics of its mesh, heave and pitch natural periods; about an hour on 2 cores.
 hull-rest: $(RUNS)/hull_rest/rest.csv
+# The same with the hull's water at dp / 2: the y >= 0 half with the symmetry plane and a fine box
+# around the hull (cases/hull_rest_refine.toml); about 1.5 hours on 2 cores.
+hull-rest-refine: $(RUNS)/hull_rest_refine/rest.csv
 $(RUNS)/%/rest.csv: $(RUNS)/%/run.csv | build
 	$(BIN)/rao rest $(@D) --case $(CASES)/$*.toml
 
