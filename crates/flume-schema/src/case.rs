@@ -575,8 +575,9 @@ pub struct Refine {
     /// fluid and its buffer (this level's water as the other level holds it), not from its
     /// fluid alone (sph's levels.rs, `Levels::two_sided`; docs/solver.md). Off by default: under
     /// a wave without a current (the orbits carry the water back and forth across the
-    /// interface) it brings a floating box's heave from 10.3 % under the uniform fine run's to
-    /// 2.9 % under, but with a current it slows what crosses (a dam break's front 2-3 %).
+    /// interface) it does better than one-sided but is not right yet (a floating box's heave
+    /// 5.7 % under the uniform fine run's in a progressive wave), and with a current it slows
+    /// what crosses (a dam break's front 2-3 %).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub two_sided: bool,
 }
