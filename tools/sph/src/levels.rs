@@ -169,8 +169,8 @@ const SIDE_SCALARS: usize = 4;
 /// One interface side's account, for the flux correction: what the conversions of both levels
 /// there added to the water, its integral, the inflow its far-side nodes (both levels') met in
 /// the last exchange and the correction c they scale it by. A conversion belongs to the side
-/// its particle is farthest beyond (the one that sets s); the corner strips are the side's
-/// whose far-side plane covers them.
+/// its particle is farthest beyond (the one that sets s), so the shell's square past a corner
+/// is split between the sides that meet there along its diagonal.
 ///
 /// Side by side since 2026-12-18: one c for the whole interface made the fine level's inflow
 /// at the upstream side up to 8 % larger for what the coarse buffer missed at the downstream
@@ -855,8 +855,19 @@ fn shepard_at<'a>(
 }
 
 /// The emitter planes of a level: one per interface side, at its shell's far side, its nodes
-/// on the level's lattice across the side (a side of axis k covers the corner strips of the
-/// axes after k, so each corner has one plane).
+/// on the level's lattice across the whole face of the shell's far boundary there. The fine
+/// shell lies outside the box, so its far boundary is the box grown by w_f at every open side
+/// and each plane spans its face of that grown box: past a corner of the box the shell's
+/// square (an edge's strip or a vertex's cube in 3D) has a face on each of the planes that meet
+/// there, and each makes the water that flows in through its own face. Until 2026-12-18 a
+/// corner strip belonged to the plane of the lower axis alone, so the water that came into the
+/// fine shell's corner across the other face was never made: under a progressive wave's orbits
+/// the fine buffer's square below each bottom corner of the 2D tank's box emptied, the fine
+/// fluid at the corner, beside the hole, was pushed at up to 17 m/s^2 (its particles' sum V
+/// grad W 300 times the interior's), and a vortex grew on each vertical side of the box from
+/// its corner, the fine water rising at 0.1 to 0.2 m/s beside the coarse water sinking
+/// (docs/validation.md, "The fine shell's corners"). The coarse shell lies inside, its far
+/// boundary the box shrunk by w_c, whose faces are the planes shrunk at every open side.
 fn emitters(iface: &Interface, dp: f64, dim3: bool, depth: f64, fine: bool) -> Vec<Emitter> {
     let b = iface.bounds;
     let mut out = Vec::new();
@@ -880,7 +891,7 @@ fn emitters(iface: &Interface, dp: f64, dim3: bool, depth: f64, fine: bool) -> V
                 if m == k || (m == 1 && !dim3) {
                     continue;
                 }
-                let grow = |open: bool| if open && m > k { depth } else { 0.0 };
+                let grow = |open: bool| if open { depth } else { 0.0 };
                 let (lo, hi) = if fine {
                     (
                         b[m][0] - grow(iface.open[m][0]),
@@ -966,8 +977,8 @@ mod tests {
                 assert_eq!(planes.len(), 3);
                 for e in &planes {
                     // The plane's extent along each other axis: the box's side, grown by the
-                    // fine shell's depth at the open sides of the later axes (the corner strips)
-                    // or shrunk by the coarse shell's at every open side.
+                    // fine shell's depth at every open side (its face of the shell's far
+                    // boundary, corner squares included) or shrunk by the coarse shell's.
                     let mut area = 1.0;
                     for m in 0..3 {
                         if m == e.axis || (m == 1 && !dim3) {
@@ -975,8 +986,7 @@ mod tests {
                         }
                         let grow = |side: usize| match (iface.open[m][side], fine) {
                             (false, _) => 0.0,
-                            (true, true) if m > e.axis => depth,
-                            (true, true) => 0.0,
+                            (true, true) => depth,
                             (true, false) => -depth,
                         };
                         let lo = iface.bounds[m][0] - grow(0);

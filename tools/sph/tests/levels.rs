@@ -371,3 +371,112 @@ fn current_through_the_box(correct: bool, time_step_ratio: u32) {
     eprintln!("the box's current: |u - U0| / U0 up to {worst_u:.4} over {n} particles");
     assert!(n > 500 && worst_u < 0.03, "{worst_u} over {n}");
 }
+
+/// A block of water without gravity drifting diagonally through a fine box open on all four
+/// sides: its density is rho0 and its pressure zero everywhere, so nothing acts on any particle
+/// and the block moves as a whole whatever the particles' spacing, and what the exchange does is
+/// seen alone. The water enters the fine shell's square below the box's lower upstream corner
+/// through two faces, its left (the x_lo far-side plane's) and its bottom (the z_lo plane's),
+/// and the square below the downstream corner through its bottom alone. Bounds, after the
+/// water has moved 0.1 m (twice the fine shell's depth, so every buffer particle there has been
+/// made by the far-side nodes):
+/// - each of the fine shell's four corner squares holds its lattice's 25 particles on average
+///   over [0.2, 0.4] s within one, and never fewer than 19 (a row of 5 in transit across a
+///   face, and one more; measured: means 25.05, 25, 25, 25, the least 20; while each corner
+///   belonged to one plane alone, until 2026-12-18, the squares below the box's bottom corners
+///   held 12.5 on average (10 at least): the water that came in through the other face was never
+///   made);
+/// - the fine fluid, whose inflow and outflow are equal, within 1 % of its start (measured:
+///   720 -> 723; 720 -> 698 before);
+/// - every fluid particle of both levels moves at the block's velocity to 1e-5 m/s (a buffer's
+///   interpolation of a uniform field is exact).
+#[test]
+fn water_drifting_through_the_fine_box_keeps_the_fine_shells_corners_full() {
+    let (u, w) = (0.25, 0.25);
+    let text = "version = 1\nname = \"drift\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.5\n\
+         [fluid]\nc0 = 10.0\ngravity = 0.0\n[domain]\nx = [0.0, 1.2]\nz = [0.0, 1.0]\nstill_water = false\n\
+         [[fluid_block]]\nmin = [0.1, 0.1]\nmax = [0.9, 0.8]\n[time]\nend = 0.4\n\
+         [walls]\nsides = []\n[refine]\nx = [0.4, 0.7]\nz = [0.36, 0.6]\n";
+    let case = case(text);
+    let mut lv = levels(&case);
+    let wf = buffer_depth(&fine_case(&case));
+    assert!((wf - 0.05).abs() < 1e-9, "the fine shell's depth {wf}");
+    for l in [&mut lv.coarse, &mut lv.fine] {
+        let st = &mut l.solver.state;
+        for i in 0..st.len() {
+            (st.vx[i], st.vz[i]) = (u as f32, w as f32);
+        }
+    }
+    let fluid = |s: &Solver| s.state.count(Role::Fluid);
+    let n0 = fluid(&lv.fine.solver);
+    let corners = |s: &Solver| -> [usize; 4] {
+        let st = &s.state;
+        let mut n = [0; 4];
+        for i in 0..st.len() {
+            if st.role[i] != Role::LevelBuffer {
+                continue;
+            }
+            let (x, z) = (st.x[i], st.z[i]);
+            let k = match (x < 0.4, x > 0.7, z < 0.36, z > 0.6) {
+                (true, _, true, _) => 0,
+                (_, true, true, _) => 1,
+                (true, _, _, true) => 2,
+                (_, true, _, true) => 3,
+                _ => continue,
+            };
+            if x > 0.4 - wf && x < 0.7 + wf && z > 0.36 - wf && z < 0.6 + wf {
+                n[k] += 1;
+            }
+        }
+        n
+    };
+    assert_eq!(corners(&lv.fine.solver), [25; 4]);
+    // Each square's count, its least and most and its mean over the steps after 0.2 s.
+    let (mut least, mut most, mut sum, mut steps) = ([usize::MAX; 4], [0; 4], [0.0; 4], 0);
+    sph::on_pool(|| {
+        while lv.time() < 0.4 {
+            lv.advance().unwrap_or_else(|b| panic!("{b}"));
+            if lv.time() > 0.2 {
+                let n = corners(&lv.fine.solver);
+                for k in 0..4 {
+                    least[k] = least[k].min(n[k]);
+                    most[k] = most[k].max(n[k]);
+                    sum[k] += n[k] as f64;
+                }
+                steps += 1;
+            }
+        }
+    });
+    let mean = sum.map(|s| s / steps as f64);
+    eprintln!("corner squares over [0.2, 0.4] s: least {least:?}, most {most:?}, mean {mean:?}");
+    let n = corners(&lv.fine.solver);
+    let n1 = fluid(&lv.fine.solver);
+    eprintln!(
+        "corner squares (below upstream, below downstream, above upstream, above downstream): {n:?}; fine fluid {n0} -> {n1}; imbalance {:.3} kg/m; coarse {:?}, fine {:?}",
+        lv.imbalance, lv.coarse.tally, lv.fine.tally
+    );
+    for l in [&lv.coarse, &lv.fine] {
+        let st = &l.solver.state;
+        for i in 0..st.len() {
+            if st.role[i] == Role::Fluid {
+                let dv = ((st.vx[i] as f64 - u).powi(2) + (st.vz[i] as f64 - w).powi(2)).sqrt();
+                assert!(
+                    dv < 1e-5,
+                    "a fluid particle at {dv} m/s off the block's velocity"
+                );
+            }
+        }
+    }
+    for k in 0..4 {
+        assert!(
+            (mean[k] - 25.0).abs() < 1.0 && least[k] >= 19,
+            "corner square {k}: {} particles of 25 on average, {} at least",
+            mean[k],
+            least[k]
+        );
+    }
+    assert!(
+        (n1 as f64 / n0 as f64 - 1.0).abs() < 0.01,
+        "fine fluid {n0} -> {n1}"
+    );
+}
