@@ -576,8 +576,9 @@ pub struct Refine {
     /// fluid alone (sph's levels.rs, `Levels::two_sided`; docs/solver.md). Off by default: under
     /// a wave without a current (the orbits carry the water back and forth across the
     /// interface) it does better than one-sided but is not right yet (a floating box's heave
-    /// 5.7 % under the uniform fine run's in a progressive wave), and with a current it slows
-    /// what crosses (a dam break's front 2-3 %).
+    /// 4.3 % under the uniform fine run's in a progressive wave since the fine shell's corners
+    /// are fed through both faces, 5.7 % before), and with a current it slows what crosses (a
+    /// dam break's front 2-3 %).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub two_sided: bool,
 }

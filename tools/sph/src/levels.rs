@@ -355,11 +355,12 @@ impl Levels {
     /// the interface. Under a wave's orbits without a current, which carry the water back and
     /// forth across the box's sides every period, it does better than one-sided and is still
     /// wrong: in the closed 2D tank with a beach that absorbs (a progressive wave) the wave in the
-    /// box came out up to 68 % under the one-level run's one-sided and 8 to 29 % over two-sided,
-    /// whose water drifts up through the box's bottom, and a floating box in it heaved 5.7 %
-    /// under the uniform fine run's two-sided (with the tank's first, reflective beach: 10.3 %
-    /// under one-sided, 2.9 % two-sided; docs/validation.md, "Two resolutions" and "A beach that
-    /// absorbs"). With a current it does harm, hence the default:
+    /// box came out up to 68 % under the one-level run's one-sided and 8 to 29 % over two-sided
+    /// (2 to 13 % over since the fine shell's corners are fed through both their faces, `emitters`),
+    /// and a floating box in it heaved 5.7 % under the uniform fine run's two-sided (4.3 % with
+    /// the corners fed; with the tank's first, reflective beach: 10.3 % under one-sided, 2.9 %
+    /// two-sided; docs/validation.md, "Two resolutions", "A beach that absorbs" and "The fine
+    /// shell's corners"). With a current it does harm, hence the default:
     /// a dam break's front past the interface 2.0 to 2.8 % behind the uniform coarse run's (0.1
     /// to 0.7 % ahead one-sided) with 0.6 % of its water lost through the interface by 0.3 s,
     /// and the 2D wave-current flume's wave past the box 7.2 % over the uniform fine run's (0.5 %
