@@ -372,94 +372,132 @@ fn current_through_the_box(correct: bool, time_step_ratio: u32) {
     assert!(n > 500 && worst_u < 0.03, "{worst_u} over {n}");
 }
 
-/// A block of water without gravity drifting diagonally through a fine box open on all four
-/// sides: its density is rho0 and its pressure zero everywhere, so nothing acts on any particle
-/// and the block moves as a whole whatever the particles' spacing, and what the exchange does is
-/// seen alone. The water enters the fine shell's square below the box's lower upstream corner
-/// through two faces, its left (the x_lo far-side plane's) and its bottom (the z_lo plane's),
-/// and the square below the downstream corner through its bottom alone. Bounds, after the
-/// water has moved 0.1 m (twice the fine shell's depth, so every buffer particle there has been
+/// A block of water without gravity drifting diagonally through a fine box open on every side:
+/// its density is rho0 and its pressure zero everywhere, so nothing acts on any particle and the
+/// block moves as a whole whatever the particles' spacing, and what the exchange does is seen
+/// alone. Past each corner of the box the fine shell has a square (in 3D a cube) whose far
+/// boundary lies on two (three) far-side planes; below the box's upstream corner the water enters
+/// it through all of them, below the downstream one through the bottom's alone. Bounds, after
+/// the water has moved twice the fine shell's depth (so every buffer particle there has been
 /// made by the far-side nodes):
-/// - each of the fine shell's four corner squares holds its lattice's 25 particles on average
-///   over [0.2, 0.4] s within one, and never fewer than 19 (a row of 5 in transit across a
-///   face, and one more; measured: means 25.05, 25, 25, 25, the least 20; while each corner
-///   belonged to one plane alone, until 2026-12-18, the squares below the box's bottom corners
-///   held 12.5 on average (10 at least): the water that came in through the other face was never
-///   made);
+/// - each corner square or cube holds its lattice's count (25 in 2D, 64 in 3D) on average over
+///   the second half of the run within 4 %, and never under three quarters of it (a row of 5 in
+///   transit across a face and one more in 2D; measured 2D: means 25.05, 25, 25, 25, the least
+///   20; 3D: means 66.2, 64.2, 64.2, 64.0, 64.2, 64.0, 64.0, 64.0, the least 42 in the cube
+///   below the upstream corner; while each corner belonged to one plane alone, until
+///   2026-12-18, the 2D squares below the box's bottom corners held 12.5 on average (10 at
+///   least), the 3D cubes 10 to 32 below its lower faces: the water that came in through the
+///   other faces was never made);
 /// - the fine fluid, whose inflow and outflow are equal, within 1 % of its start (measured:
-///   720 -> 723; 720 -> 698 before);
+///   720 -> 723 in 2D, 8 000 -> 8 218 in 3D, which fails; 720 -> 698 and 8 000 -> 7 394
+///   before);
 /// - every fluid particle of both levels moves at the block's velocity to 1e-5 m/s (a buffer's
 ///   interpolation of a uniform field is exact).
 #[test]
 fn water_drifting_through_the_fine_box_keeps_the_fine_shells_corners_full() {
-    let (u, w) = (0.25, 0.25);
-    let text = "version = 1\nname = \"drift\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.5\n\
+    drift_through_the_box(false);
+}
+
+/// The same in 3D: a box open on its six sides, its eight corner cubes. Ignored: it takes three
+/// minutes, and it fails its fine-fluid bound (+2.7 %, which 2D does not show: not explained
+/// yet, docs/solver.md, "The fine shell's corners fed through one face"); run it with
+/// `cargo test --release -p sph --test levels -- --ignored water_drifting`.
+#[test]
+#[ignore = "three minutes, and its fine fluid gains 2.7 % (docs/solver.md): a known defect"]
+fn water_drifting_through_a_3d_fine_box_keeps_the_fine_shells_corners_full() {
+    drift_through_the_box(true);
+}
+
+fn drift_through_the_box(dim3: bool) {
+    // 2D: dp 0.02 m (fine 0.01, its shell 0.05 m deep), the box x [0.4, 0.7], z [0.36, 0.6]; 3D:
+    // dp 0.04 m, coefh 1.0 (fine 0.02, its shell 0.08 m deep), the box [0.4, 0.8] on each axis.
+    let v = 0.25;
+    let text = if dim3 {
+        "version = 1\nname = \"drift\"\ndimension = 3\n[resolution]\ndp = 0.04\ncoefh = 1.0\n\
+         [fluid]\nc0 = 10.0\ngravity = 0.0\n[domain]\nx = [-0.2, 1.2]\ny = [-0.2, 1.2]\nz = [-0.2, 1.2]\n\
+         still_water = false\n[[fluid_block]]\nmin = [-0.1, -0.1, -0.1]\nmax = [0.9, 0.9, 0.9]\n\
+         [time]\nend = 0.64\n[walls]\nsides = []\n[refine]\nx = [0.4, 0.8]\ny = [0.4, 0.8]\nz = [0.4, 0.8]\n"
+    } else {
+        "version = 1\nname = \"drift\"\ndimension = 2\n[resolution]\ndp = 0.02\ncoefh = 1.5\n\
          [fluid]\nc0 = 10.0\ngravity = 0.0\n[domain]\nx = [0.0, 1.2]\nz = [0.0, 1.0]\nstill_water = false\n\
          [[fluid_block]]\nmin = [0.1, 0.1]\nmax = [0.9, 0.8]\n[time]\nend = 0.4\n\
-         [walls]\nsides = []\n[refine]\nx = [0.4, 0.7]\nz = [0.36, 0.6]\n";
+         [walls]\nsides = []\n[refine]\nx = [0.4, 0.7]\nz = [0.36, 0.6]\n"
+    };
     let case = case(text);
+    let r = case.refine.clone().unwrap();
+    let lo = [r.x[0], r.y.map_or(0.0, |y| y[0]), r.z.unwrap()[0]];
+    let hi = [r.x[1], r.y.map_or(0.0, |y| y[1]), r.z.unwrap()[1]];
     let mut lv = levels(&case);
     let wf = buffer_depth(&fine_case(&case));
-    assert!((wf - 0.05).abs() < 1e-9, "the fine shell's depth {wf}");
+    let dpf = lv.fine.solver.dp;
+    let axes: Vec<usize> = if dim3 { vec![0, 1, 2] } else { vec![0, 2] };
+    let full = (wf / dpf).round().powi(axes.len() as i32) as usize;
+    let end = 2.0 * wf / v;
     for l in [&mut lv.coarse, &mut lv.fine] {
         let st = &mut l.solver.state;
         for i in 0..st.len() {
-            (st.vx[i], st.vz[i]) = (u as f32, w as f32);
+            st.vx[i] = v as f32;
+            st.vy[i] = if dim3 { v as f32 } else { 0.0 };
+            st.vz[i] = v as f32;
         }
     }
     let fluid = |s: &Solver| s.state.count(Role::Fluid);
     let n0 = fluid(&lv.fine.solver);
-    let corners = |s: &Solver| -> [usize; 4] {
+    // Each corner region (below or above the box along every axis, within the shell's depth),
+    // numbered by its bits, 1 for above, in the order of `axes`.
+    let corners = |s: &Solver| -> Vec<usize> {
         let st = &s.state;
-        let mut n = [0; 4];
-        for i in 0..st.len() {
+        let mut n = vec![0; 1 << axes.len()];
+        'particles: for i in 0..st.len() {
             if st.role[i] != Role::LevelBuffer {
                 continue;
             }
-            let (x, z) = (st.x[i], st.z[i]);
-            let k = match (x < 0.4, x > 0.7, z < 0.36, z > 0.6) {
-                (true, _, true, _) => 0,
-                (_, true, true, _) => 1,
-                (true, _, _, true) => 2,
-                (_, true, _, true) => 3,
-                _ => continue,
-            };
-            if x > 0.4 - wf && x < 0.7 + wf && z > 0.36 - wf && z < 0.6 + wf {
-                n[k] += 1;
+            let p = [st.x[i], st.y[i], st.z[i]];
+            let mut k = 0;
+            for (b, &a) in axes.iter().enumerate() {
+                if p[a] < lo[a] && p[a] > lo[a] - wf {
+                } else if p[a] > hi[a] && p[a] < hi[a] + wf {
+                    k |= 1 << b;
+                } else {
+                    continue 'particles;
+                }
             }
+            n[k] += 1;
         }
         n
     };
-    assert_eq!(corners(&lv.fine.solver), [25; 4]);
-    // Each square's count, its least and most and its mean over the steps after 0.2 s.
-    let (mut least, mut most, mut sum, mut steps) = ([usize::MAX; 4], [0; 4], [0.0; 4], 0);
+    assert_eq!(corners(&lv.fine.solver), vec![full; 1 << axes.len()]);
+    // Each corner's count, its least and its mean over the second half of the run.
+    let m = 1 << axes.len();
+    let (mut least, mut sum, mut steps) = (vec![usize::MAX; m], vec![0.0; m], 0);
     sph::on_pool(|| {
-        while lv.time() < 0.4 {
+        while lv.time() < end {
             lv.advance().unwrap_or_else(|b| panic!("{b}"));
-            if lv.time() > 0.2 {
-                let n = corners(&lv.fine.solver);
-                for k in 0..4 {
-                    least[k] = least[k].min(n[k]);
-                    most[k] = most[k].max(n[k]);
-                    sum[k] += n[k] as f64;
+            if lv.time() > end / 2.0 {
+                for (k, c) in corners(&lv.fine.solver).into_iter().enumerate() {
+                    least[k] = least[k].min(c);
+                    sum[k] += c as f64;
                 }
                 steps += 1;
             }
         }
     });
-    let mean = sum.map(|s| s / steps as f64);
-    eprintln!("corner squares over [0.2, 0.4] s: least {least:?}, most {most:?}, mean {mean:?}");
-    let n = corners(&lv.fine.solver);
+    let mean: Vec<f64> = sum.iter().map(|s| s / steps as f64).collect();
     let n1 = fluid(&lv.fine.solver);
     eprintln!(
-        "corner squares (below upstream, below downstream, above upstream, above downstream): {n:?}; fine fluid {n0} -> {n1}; imbalance {:.3} kg/m; coarse {:?}, fine {:?}",
+        "dim3 {dim3}: corners (bit per axis, 1 above) least {least:?}, mean {mean:?} of {full}; fine fluid {n0} -> {n1}; imbalance {:.3}; coarse {:?}, fine {:?}",
         lv.imbalance, lv.coarse.tally, lv.fine.tally
     );
     for l in [&lv.coarse, &lv.fine] {
         let st = &l.solver.state;
         for i in 0..st.len() {
             if st.role[i] == Role::Fluid {
-                let dv = ((st.vx[i] as f64 - u).powi(2) + (st.vz[i] as f64 - w).powi(2)).sqrt();
+                let dv = [st.vx[i], st.vy[i], st.vz[i]]
+                    .iter()
+                    .zip([v, if dim3 { v } else { 0.0 }, v])
+                    .map(|(&a, b)| (a as f64 - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
                 assert!(
                     dv < 1e-5,
                     "a fluid particle at {dv} m/s off the block's velocity"
@@ -467,10 +505,10 @@ fn water_drifting_through_the_fine_box_keeps_the_fine_shells_corners_full() {
             }
         }
     }
-    for k in 0..4 {
+    for k in 0..m {
         assert!(
-            (mean[k] - 25.0).abs() < 1.0 && least[k] >= 19,
-            "corner square {k}: {} particles of 25 on average, {} at least",
+            (mean[k] / full as f64 - 1.0).abs() < 0.04 && 4 * least[k] >= 3 * full,
+            "corner {k}: {} particles of {full} on average, {} at least",
             mean[k],
             least[k]
         );
