@@ -892,18 +892,13 @@ fn emitters(iface: &Interface, dp: f64, dim3: bool, depth: f64, fine: bool) -> V
                 if m == k || (m == 1 && !dim3) {
                     continue;
                 }
-                let grow = |open: bool| if open { depth } else { 0.0 };
-                let (lo, hi) = if fine {
-                    (
-                        b[m][0] - grow(iface.open[m][0]),
-                        b[m][1] + grow(iface.open[m][1]),
-                    )
-                } else {
-                    (
-                        b[m][0] + if iface.open[m][0] { depth } else { 0.0 },
-                        b[m][1] - if iface.open[m][1] { depth } else { 0.0 },
-                    )
+                // The fine shell's far boundary is the box grown by its depth at every open side,
+                // the coarse shell's the box shrunk by it.
+                let grow = |side: usize| {
+                    let d = if iface.open[m][side] { depth } else { 0.0 };
+                    if fine { d } else { -d }
                 };
+                let (lo, hi) = (b[m][0] - grow(0), b[m][1] + grow(1));
                 // A node a cell of dp (the sides lie on the lattice's faces): until 2026-12-18 the
                 // rounding here was down, so every plane lost its last row and column, in the 3D
                 // near field the column beside the mirror plane, 1/28 of the fine level's inflow

@@ -432,6 +432,7 @@ fn drift_through_the_box(dim3: bool) {
     let dpf = lv.fine.solver.dp;
     let axes: Vec<usize> = if dim3 { vec![0, 1, 2] } else { vec![0, 2] };
     let full = (wf / dpf).round().powi(axes.len() as i32) as usize;
+    let m = 1 << axes.len();
     let end = 2.0 * wf / v;
     for l in [&mut lv.coarse, &mut lv.fine] {
         let st = &mut l.solver.state;
@@ -447,7 +448,7 @@ fn drift_through_the_box(dim3: bool) {
     // numbered by its bits, 1 for above, in the order of `axes`.
     let corners = |s: &Solver| -> Vec<usize> {
         let st = &s.state;
-        let mut n = vec![0; 1 << axes.len()];
+        let mut n = vec![0; m];
         'particles: for i in 0..st.len() {
             if st.role[i] != Role::LevelBuffer {
                 continue;
@@ -455,20 +456,21 @@ fn drift_through_the_box(dim3: bool) {
             let p = [st.x[i], st.y[i], st.z[i]];
             let mut k = 0;
             for (b, &a) in axes.iter().enumerate() {
-                if p[a] < lo[a] && p[a] > lo[a] - wf {
-                } else if p[a] > hi[a] && p[a] < hi[a] + wf {
-                    k |= 1 << b;
-                } else {
+                let below = p[a] < lo[a] && p[a] > lo[a] - wf;
+                let above = p[a] > hi[a] && p[a] < hi[a] + wf;
+                if !(below || above) {
                     continue 'particles;
+                }
+                if above {
+                    k |= 1 << b;
                 }
             }
             n[k] += 1;
         }
         n
     };
-    assert_eq!(corners(&lv.fine.solver), vec![full; 1 << axes.len()]);
+    assert_eq!(corners(&lv.fine.solver), vec![full; m]);
     // Each corner's count, its least and its mean over the second half of the run.
-    let m = 1 << axes.len();
     let (mut least, mut sum, mut steps) = (vec![usize::MAX; m], vec![0.0; m], 0);
     sph::on_pool(|| {
         while lv.time() < end {
