@@ -377,20 +377,30 @@ fn current_through_the_box(correct: bool, time_step_ratio: u32) {
 /// block moves as a whole whatever the particles' spacing, and what the exchange does is seen
 /// alone. Past each corner of the box the fine shell has a square (in 3D a cube) whose far
 /// boundary lies on two (three) far-side planes; below the box's upstream corner the water enters
-/// it through all of them, below the downstream one through the bottom's alone. Bounds, after
-/// the water has moved twice the fine shell's depth (so every buffer particle there has been
-/// made by the far-side nodes):
-/// - each corner square or cube holds its lattice's count (25 in 2D, 64 in 3D) on average over
-///   the second half of the run within 4 %, and never under three quarters of it (a row of 5 in
-///   transit across a face and one more in 2D; measured 2D: means 25.05, 25, 25, 25, the least
-///   20; 3D: means 66.2, 64.2, 64.2, 64.0, 64.2, 64.0, 64.0, 64.0, the least 42 in the cube
-///   below the upstream corner; while each corner belonged to one plane alone, until
-///   2026-12-18, the 2D squares below the box's bottom corners held 12.5 on average (10 at
-///   least), the 3D cubes 10 to 32 below its lower faces: the water that came in through the
-///   other faces was never made);
-/// - the fine fluid, whose inflow and outflow are equal, within 1 % of its start (measured:
-///   720 -> 723 in 2D, 8 000 -> 8 218 in 3D, which fails; 720 -> 698 and 8 000 -> 7 394
-///   before);
+/// it through all of them, below the downstream one through the bottom's alone. Bounds, over the
+/// second half of the run, after the water has moved twice the fine shell's depth (so every
+/// buffer particle there has been made by the far-side nodes):
+/// - the square (cube) below the upstream corner, the d inflow faces' particles together, holds
+///   on average what its lattice of nodes makes within 1 %, and never less than the least of it.
+///   Each face's plane makes a layer of particles on its nodes (at half cells) at one phase
+///   phi in [0, 1) of the drift by dp, every face at the same one, so with w the shell's depth
+///   in dp a face's particles in the square at phi are those n layers in with n + phi < w and
+///   with the other coordinates, n + j + 1/2 + phi, under w (j the node): d sum_n (w - n)^(d-1)
+///   over n < w while phi < 1/2, d sum_n (w - 1 - n)^(d-1) over n < w - 1 after. 2D (w = 5):
+///   30 then 20, on average 25, the lattice's count; 3D (w = 4): 90 then 42, on average 66,
+///   3 % over the lattice's 64: where the faces' layers meet (along the square's diagonal, the
+///   cube's diagonal planes) each layer's staircase holds a little more than its share (measured:
+///   2D 25.05, least 20; 3D 66.2, least 42; while each corner belonged to one plane alone, until
+///   2026-12-18, the 2D squares below the box's bottom corners held 12.5 on average, the 3D cubes
+///   10 to 32 below its lower faces: the water that came in through the other faces was never
+///   made);
+/// - every other corner's square or cube its lattice's count (25, 64) on average within 1 %,
+///   never under three quarters of it (a face's layer in transit; measured 3D 63.9 to 64.2, the
+///   least 48);
+/// - the fine fluid, whose inflow and outflow are equal, within 1 % of its start on average
+///   (measured: 2D 720 -> 723 at the end; 3D 8 002 on average, 7 786 to 8 218: the three faces'
+///   layers cross in at another phase than the box's own lattice crosses out, so the count swings
+///   by a layer of each face; read at the end alone, 2026-12-18, the 3D run seemed to gain 2.7 %);
 /// - every fluid particle of both levels moves at the block's velocity to 1e-5 m/s (a buffer's
 ///   interpolation of a uniform field is exact).
 #[test]
@@ -398,23 +408,21 @@ fn water_drifting_through_the_fine_box_keeps_the_fine_shells_corners_full() {
     drift_through_the_box(false);
 }
 
-/// The same in 3D: a box open on its six sides, its eight corner cubes. Ignored: it takes three
-/// minutes, and it fails its fine-fluid bound (+2.7 %, which 2D does not show: not explained
-/// yet, docs/solver.md, "The fine shell's corners fed through one face"); run it with
-/// `cargo test --release -p sph --test levels -- --ignored water_drifting`.
+/// The same in 3D: a box open on its six sides, its eight corner cubes.
 #[test]
-#[ignore = "three minutes, and its fine fluid gains 2.7 % (docs/solver.md): a known defect"]
 fn water_drifting_through_a_3d_fine_box_keeps_the_fine_shells_corners_full() {
     drift_through_the_box(true);
 }
 
 fn drift_through_the_box(dim3: bool) {
     // 2D: dp 0.02 m (fine 0.01, its shell 0.05 m deep), the box x [0.4, 0.7], z [0.36, 0.6]; 3D:
-    // dp 0.04 m, coefh 1.0 (fine 0.02, its shell 0.08 m deep), the box [0.4, 0.8] on each axis.
+    // dp 0.04 m, coefh 1.0 (fine 0.02, its shell 0.08 m deep), the box [0.4, 0.8] on each axis,
+    // c0 2.5 m/s: with the pressure zero c0 sets the time step alone, and ten times the drift
+    // keeps it a small fraction of a dp (the 3D run takes a quarter of its time at 10 m/s).
     let v = 0.25;
     let text = if dim3 {
         "version = 1\nname = \"drift\"\ndimension = 3\n[resolution]\ndp = 0.04\ncoefh = 1.0\n\
-         [fluid]\nc0 = 10.0\ngravity = 0.0\n[domain]\nx = [-0.2, 1.2]\ny = [-0.2, 1.2]\nz = [-0.2, 1.2]\n\
+         [fluid]\nc0 = 2.5\ngravity = 0.0\n[domain]\nx = [-0.2, 1.2]\ny = [-0.2, 1.2]\nz = [-0.2, 1.2]\n\
          still_water = false\n[[fluid_block]]\nmin = [-0.1, -0.1, -0.1]\nmax = [0.9, 0.9, 0.9]\n\
          [time]\nend = 0.64\n[walls]\nsides = []\n[refine]\nx = [0.4, 0.8]\ny = [0.4, 0.8]\nz = [0.4, 0.8]\n"
     } else {
@@ -431,8 +439,13 @@ fn drift_through_the_box(dim3: bool) {
     let wf = buffer_depth(&fine_case(&case));
     let dpf = lv.fine.solver.dp;
     let axes: Vec<usize> = if dim3 { vec![0, 1, 2] } else { vec![0, 2] };
-    let full = (wf / dpf).round().powi(axes.len() as i32) as usize;
-    let m = 1 << axes.len();
+    let (w, d) = ((wf / dpf).round() as usize, axes.len() as u32);
+    let full = w.pow(d);
+    let m = 1 << d;
+    // The upstream corner's count while the faces' phase is under a half and after (the doc).
+    let layers = |w: usize| d as usize * (0..w).map(|n| (w - n).pow(d - 1)).sum::<usize>();
+    let (most, least_made) = (layers(w), layers(w - 1));
+    let made = (most + least_made) as f64 / 2.0;
     let end = 2.0 * wf / v;
     for l in [&mut lv.coarse, &mut lv.fine] {
         let st = &mut l.solver.state;
@@ -470,8 +483,10 @@ fn drift_through_the_box(dim3: bool) {
         n
     };
     assert_eq!(corners(&lv.fine.solver), vec![full; m]);
-    // Each corner's count, its least and its mean over the second half of the run.
+    // Each corner's count, its least and its mean over the second half of the run; the fine
+    // fluid's mean there.
     let (mut least, mut sum, mut steps) = (vec![usize::MAX; m], vec![0.0; m], 0);
+    let (mut fine_sum, mut fine_range) = (0.0, (usize::MAX, 0));
     sph::on_pool(|| {
         while lv.time() < end {
             lv.advance().unwrap_or_else(|b| panic!("{b}"));
@@ -480,14 +495,19 @@ fn drift_through_the_box(dim3: bool) {
                     least[k] = least[k].min(c);
                     sum[k] += c as f64;
                 }
+                let n = fluid(&lv.fine.solver);
+                fine_sum += n as f64;
+                fine_range = (fine_range.0.min(n), fine_range.1.max(n));
                 steps += 1;
             }
         }
     });
     let mean: Vec<f64> = sum.iter().map(|s| s / steps as f64).collect();
-    let n1 = fluid(&lv.fine.solver);
+    let n1 = fine_sum / steps as f64;
     eprintln!(
-        "dim3 {dim3}: corners (bit per axis, 1 above) least {least:?}, mean {mean:?} of {full}; fine fluid {n0} -> {n1}; imbalance {:.3}; coarse {:?}, fine {:?}",
+        "dim3 {dim3}: corners (bit per axis, 1 above) least {least:?}, mean {mean:?} of {full} \
+         (upstream {made} made, {least_made} at least); fine fluid {n0} -> {n1:.1} on average, \
+         {fine_range:?}; imbalance {:.3}; coarse {:?}, fine {:?}",
         lv.imbalance, lv.coarse.tally, lv.fine.tally
     );
     for l in [&lv.coarse, &lv.fine] {
@@ -508,15 +528,21 @@ fn drift_through_the_box(dim3: bool) {
         }
     }
     for k in 0..m {
+        // Corner 0 lies below the box on every axis: the upstream one.
+        let (expected, floor) = if k == 0 {
+            (made, least_made)
+        } else {
+            (full as f64, (3 * full).div_ceil(4))
+        };
         assert!(
-            (mean[k] / full as f64 - 1.0).abs() < 0.04 && 4 * least[k] >= 3 * full,
-            "corner {k}: {} particles of {full} on average, {} at least",
+            (mean[k] / expected - 1.0).abs() < 0.01 && least[k] >= floor,
+            "corner {k}: {} particles on average against {expected}, {} at least against {floor}",
             mean[k],
             least[k]
         );
     }
     assert!(
-        (n1 as f64 / n0 as f64 - 1.0).abs() < 0.01,
-        "fine fluid {n0} -> {n1}"
+        (n1 / n0 as f64 - 1.0).abs() < 0.01,
+        "fine fluid {n0} -> {n1} on average"
     );
 }
