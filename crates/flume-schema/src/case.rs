@@ -581,6 +581,19 @@ pub struct Refine {
     /// dam break's front 2-3 %).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub two_sided: bool,
+    /// The share f of the difference form in the pressure term of the fine level's fluid beside
+    /// the interface (sph's levels.rs, `Levels::pressure_difference`; docs/solver.md, "The
+    /// buffers' irregular lattice under the hydrostatic pressure"): within the fine buffer's
+    /// depth of the interface a fine fluid particle's own pressure enters p_a + p_b as p_a - 2
+    /// f (p_a - p_k) (p_k the hydrostatic pressure two smoothing lengths down, so the free
+    /// surface keeps the symmetric form), fading to the symmetric form over the next buffer
+    /// depth. 0 (the default): symmetric everywhere; at most 0.5 (the whole difference form, 1,
+    /// let the fluid beside the interface fall apart under a wave's orbits).
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub pressure_difference: f64,
+}
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 fn d_refine_ratio() -> u32 {
     2
@@ -1807,6 +1820,15 @@ impl Case {
             return Err(issue(
                 "refine.ratio",
                 format!("= {}: allowed values are 2, 3 and 4", r.ratio),
+            ));
+        }
+        if !(0.0..=0.5).contains(&r.pressure_difference) {
+            return Err(issue(
+                "refine.pressure_difference",
+                format!(
+                    "= {}: from 0 (the symmetric pressure term) to 0.5 (half of the difference form beside the interface)",
+                    r.pressure_difference
+                ),
             ));
         }
         if !(1..=r.ratio).contains(&r.time_step_ratio) {

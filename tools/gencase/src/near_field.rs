@@ -354,6 +354,7 @@ fn refine_box(
         flux_correction: false,
         time_step_ratio: 1,
         two_sided: false,
+        pressure_difference: 0.0,
     }))
 }
 

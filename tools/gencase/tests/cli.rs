@@ -188,6 +188,14 @@ fn a_refine_box_makes_two_levels_and_a_bad_one_is_refused() {
             "[refine]\nx = [0.3, 0.5]\ntime_step_ratio = 0\n",
             "refine.time_step_ratio",
         ),
+        (
+            "[refine]\nx = [0.3, 0.5]\npressure_difference = 1.0\n",
+            "refine.pressure_difference",
+        ),
+        (
+            "[refine]\nx = [0.3, 0.5]\npressure_difference = -0.1\n",
+            "refine.pressure_difference",
+        ),
     ] {
         let p = dir.path().join("tank.toml");
         std::fs::write(&p, format!("{tank}{refine}")).unwrap();

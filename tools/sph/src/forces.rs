@@ -21,6 +21,10 @@
 //! against every candidate; body blocks continuity and the fluid's force per unit mass against
 //! the fluid phase (the rigid-body effect sums m a over each body); wall blocks continuity against
 //! the fluid phase; buffer blocks nothing (the open boundary sets their fields).
+//!
+//! A particle's own pressure p_a in the pressure term is `Work::p_own`: p_a, but for a two-level
+//! run's fluid beside the interface with `[refine] pressure_difference` (solver.rs, `Strip`),
+//! where part of it leaves the symmetric form for the difference form.
 
 use crate::disjoint::Disjoint;
 use crate::grid::Grid;
@@ -72,6 +76,9 @@ pub struct Work {
     pub oz: Vec<f32>,
     pub rho: Vec<f32>,
     pub p: Vec<f32>,
+    /// The pressure a particle's own side of the pressure term takes, p_a in (p_a + p_b): p,
+    /// but in a level's strip beside the interface (`Solver::strip`).
+    pub p_own: Vec<f32>,
     /// 1 / rho.
     pub inv_rho: Vec<f32>,
     pub m: Vec<f32>,
@@ -251,7 +258,7 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     } else {
         ([0.0; LANES], [0.0; LANES], [0.0; LANES])
     };
-    let (rhoi, pi, iri) = (lanes(&w.rho), lanes(&w.p), lanes(&w.inv_rho));
+    let (rhoi, pi, iri) = (lanes(&w.rho), lanes(&w.p_own), lanes(&w.inv_rho));
     // The block's bounding box, from which the cells searched follow.
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
     for l in 0..len {

@@ -340,6 +340,40 @@ impl Levels {
         self.correct_flux(refine.flux_correction);
         self.two_sided(refine.two_sided);
         self.time_step_ratio(refine.time_step_ratio);
+        self.pressure_difference(refine.pressure_difference);
+    }
+
+    /// The share f of the difference form in the pressure term of the fine level's fluid beside
+    /// the interface (the case's `[refine] pressure_difference`; 0, the default, leaves the
+    /// symmetric form everywhere): the strip of the fine fluid within the fine buffer's depth of
+    /// the interface takes f in full, the next buffer depth fades it to 0 (solver.rs, `Strip`).
+    ///
+    /// Why: a buffer particle moves with the other level's velocity and feels no force, so the
+    /// buffer's lattice is not the even one a fluid's pressure keeps, and the fluid beside it
+    /// sees sum_b V_b grad W_ab off zero (under a wave's orbits in the 2D tank, -0.06 1/m along
+    /// the fine buffer below the box against 0.009 in the box). The symmetric term multiplies
+    /// that by 2 p_a / rho_a, the hydrostatic pressure's 10 m^2/s^2 at the box's bottom: a force
+    /// of 0.6 m/s^2 that the fluid meets by a change of its density, a head of some 20 Pa
+    /// along the interface, and the wave in the box grew by 12 % over the uniform fine run's.
+    /// The difference form p_b - p_a takes no force from a uniform pressure whatever the
+    /// arrangement; in full it also loses the symmetric term's hold on the fluid's own lattice,
+    /// and the fluid beside the box's downstream side fell apart at 4.2 s. At f = 0.5 on the
+    /// fine level the tank's wave in the box is the uniform fine run's within -0.9 to +4.4 %
+    /// (+12 % before); the same strip on the coarse level too cost the wave past the box 3 %
+    /// (docs/solver.md, "The buffers' irregular lattice under the hydrostatic pressure").
+    pub fn pressure_difference(&mut self, share: f64) {
+        let (l, interface) = (&mut self.fine, self.interface);
+        let s = &mut l.solver;
+        s.strip = (share > 0.0).then(|| {
+            let g = s.scheme.gravity.iter().map(|g| g * g).sum::<f32>().sqrt();
+            crate::solver::Strip {
+                interface,
+                depth: l.depth,
+                fine: true,
+                share: share as f32,
+                keep: s.rho0 * g * 2.0 * s.kernel.h as f32,
+            }
+        });
     }
 
     /// Turns the flux correction on or off (off by default).

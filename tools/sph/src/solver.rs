@@ -159,6 +159,44 @@ pub struct Solver {
     escaped: usize,
     /// What the effects asked for after the step.
     changes: Changes,
+    /// A level's strip beside the interface, where its fluid's own pressure leaves the pair term.
+    pub strip: Option<Strip>,
+}
+
+/// A level's fluid beside the two-level interface (levels.rs, `Levels::pressure_difference`,
+/// which says why): there a fluid particle a's own pressure enters the pressure term (p_a +
+/// p_b) as p_a - 2 f (p_a - keep) where p_a > keep, a share f of the way to the difference form
+/// p_b - p_a + 2 keep; f is `share` within `depth` of the interface and fades to 0 over the
+/// next `depth`. Below `keep` (the free surface's pressures) the term stays symmetric.
+#[derive(Debug, Clone, Copy)]
+pub struct Strip {
+    pub interface: gencase::refine::Interface,
+    /// The level's buffer depth [m].
+    pub depth: f64,
+    /// The fine level's fluid lies inside the box (interface coordinate s < 0), the coarse
+    /// level's outside.
+    pub fine: bool,
+    pub share: f32,
+    /// The pressure the symmetric form keeps [Pa]: the hydrostatic pressure two smoothing
+    /// lengths down.
+    pub keep: f32,
+}
+
+impl Strip {
+    /// The share f of the difference form at `p`.
+    fn share(&self, p: [f64; 3]) -> f32 {
+        let (s, _) = self.interface.side(p);
+        let d = if self.fine { -s } else { s };
+        if d < 0.0 {
+            return 0.0;
+        }
+        self.share * (2.0 - d / self.depth).clamp(0.0, 1.0) as f32
+    }
+
+    /// A fluid particle's own pressure in the pressure term, at `p` with pressure `pa`.
+    fn own(&self, p: [f64; 3], pa: f32) -> f32 {
+        pa - 2.0 * self.share(p) * (pa - self.keep).max(0.0)
+    }
 }
 
 impl Solver {
@@ -271,6 +309,7 @@ impl Solver {
             sorted: false,
             escaped: 0,
             changes: Changes::default(),
+            strip: None,
             state,
         })
     }
@@ -349,6 +388,24 @@ impl Solver {
                 m.reuse(w, &self.grid);
             }
             self.timers.boundary += t.elapsed();
+        }
+        // The pressure a fluid particle's own side of the pressure term takes (`Strip`).
+        let w = &mut self.work;
+        w.p_own.clear();
+        w.p_own.extend_from_slice(&w.p);
+        if let Some(strip) = &self.strip {
+            let s = &self.state;
+            let inside = self.grid.inside();
+            w.p_own[..inside]
+                .par_iter_mut()
+                .zip(&order[..inside])
+                .with_min_len(4096)
+                .for_each(|(p, &i)| {
+                    let i = i as usize;
+                    if s.role[i] == Role::Fluid {
+                        *p = strip.own([s.x[i], s.y[i], s.z[i]], *p);
+                    }
+                });
         }
         let t = self.timers.start();
         forces::evaluate(&mut self.work, &self.grid, &self.scheme, self.dim3);

@@ -66,7 +66,7 @@ fn band_error(s: &Solver, x: [f64; 2], z: [f64; 2], depth: f64) -> (f64, usize) 
 ///   level's fluid count within 2 % of its start.
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass() {
-    still_tank(1, false);
+    still_tank(1, false, 0.0);
 }
 
 /// The same with the coarse level stepping once while the fine one steps twice (`[refine]
@@ -75,7 +75,7 @@ fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass() {
 /// +0.333 % as there; 11 055 coarse steps, 22 110 fine.
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_with_two_time_steps() {
-    still_tank(2, false);
+    still_tank(2, false, 0.0);
 }
 
 /// The same with each level's buffer interpolated from both sides of the interface (`[refine]
@@ -86,14 +86,28 @@ fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_with_two_time_
 /// 0.0449), the total +0.042 % (one-sided +0.333 %).
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_two_sided() {
-    still_tank(2, true);
+    still_tank(2, true, 0.0);
 }
 
-fn still_tank(time_step_ratio: u32, two_sided: bool) {
+/// The same two-sided with half the difference form in the fine fluid's pressure term beside
+/// the interface (`[refine] pressure_difference = 0.5`, as the wave tank of `make waves2d-tank`
+/// runs): the strip's form must hold the still water
+/// as the symmetric one does, the free surface beside the interface included (where the
+/// symmetric form is kept), under the same bounds. Measured: the pressures in the three bands
+/// coarse +0.27, +0.57, +0.98 % and fine +0.47, +0.69, +1.15 % of rho g depth off hydrostatic
+/// (symmetric: +0.28, +0.61, +1.01 and +0.39, +0.66, +1.07), the fastest particle 0.0107 m/s
+/// (0.0119), the total +0.042 % (the same).
+#[test]
+fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_with_the_pressure_difference() {
+    still_tank(2, true, 0.5);
+}
+
+fn still_tank(time_step_ratio: u32, two_sided: bool, pressure_difference: f64) {
     let (width, depth, dp) = (0.8, 0.3, 0.02);
     let text = tank_text(2, width, depth, dp, 1.2, 25.0, "mdbc")
         + &format!(
-            "[refine]\nx = [0.3, 0.5]\ntime_step_ratio = {time_step_ratio}\ntwo_sided = {two_sided}\n"
+            "[refine]\nx = [0.3, 0.5]\ntime_step_ratio = {time_step_ratio}\ntwo_sided = {two_sided}\n\
+             pressure_difference = {pressure_difference}\n"
         );
     let case = case(&text);
     let mut lv = levels(&case);
