@@ -22,9 +22,9 @@
 //! the fluid phase (the rigid-body effect sums m a over each body); wall blocks continuity against
 //! the fluid phase; buffer blocks nothing (the open boundary sets their fields).
 //!
-//! A particle's own pressure p_a in the pressure term is `Work::p_own`: p_a, but for a two-level
-//! run's fluid beside the interface with `[refine] pressure_difference` (solver.rs, `Strip`),
-//! where part of it leaves the symmetric form for the difference form.
+//! A particle's own pressure p_a in the pressure term is `Work::p`, or `Work::p_own` where that is
+//! filled: a two-level run's fine fluid beside the interface with `[refine] pressure_difference`
+//! (solver.rs, `Strip`), where part of it leaves the symmetric form for the difference form.
 
 use crate::disjoint::Disjoint;
 use crate::grid::Grid;
@@ -76,8 +76,9 @@ pub struct Work {
     pub oz: Vec<f32>,
     pub rho: Vec<f32>,
     pub p: Vec<f32>,
-    /// The pressure a particle's own side of the pressure term takes, p_a in (p_a + p_b): p,
-    /// but in a level's strip beside the interface (`Solver::strip`).
+    /// The pressure a particle's own side of the pressure term takes, p_a in (p_a + p_b), where
+    /// it is not p (a level's strip beside the interface, `Solver::strip`); empty otherwise, and
+    /// the pair loop takes p.
     pub p_own: Vec<f32>,
     /// 1 / rho.
     pub inv_rho: Vec<f32>,
@@ -258,7 +259,8 @@ fn block<const D3: bool, const DIFF: u8, const MODE: u8, const OFF: bool>(
     } else {
         ([0.0; LANES], [0.0; LANES], [0.0; LANES])
     };
-    let (rhoi, pi, iri) = (lanes(&w.rho), lanes(&w.p_own), lanes(&w.inv_rho));
+    let own = if w.p_own.is_empty() { &w.p } else { &w.p_own };
+    let (rhoi, pi, iri) = (lanes(&w.rho), lanes(own), lanes(&w.inv_rho));
     // The block's bounding box, from which the cells searched follow.
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
     for l in 0..len {

@@ -369,7 +369,6 @@ impl Levels {
             crate::solver::Strip {
                 interface,
                 depth: l.depth,
-                fine: true,
                 share: share as f32,
                 keep: s.rho0 * g * 2.0 * s.kernel.h as f32,
             }

@@ -163,19 +163,17 @@ pub struct Solver {
     pub strip: Option<Strip>,
 }
 
-/// A level's fluid beside the two-level interface (levels.rs, `Levels::pressure_difference`,
-/// which says why): there a fluid particle a's own pressure enters the pressure term (p_a +
-/// p_b) as p_a - 2 f (p_a - keep) where p_a > keep, a share f of the way to the difference form
-/// p_b - p_a + 2 keep; f is `share` within `depth` of the interface and fades to 0 over the
-/// next `depth`. Below `keep` (the free surface's pressures) the term stays symmetric.
+/// The fine level's fluid beside the two-level interface (levels.rs,
+/// `Levels::pressure_difference`, which says why): there a fluid particle a's own pressure
+/// enters the pressure term (p_a + p_b) as p_a - 2 f (p_a - keep) where p_a > keep, a share f of
+/// the way to the difference form p_b - p_a + 2 keep; f is `share` within `depth` of the
+/// interface (inside the box: interface coordinate s < 0) and fades to 0 over the next `depth`.
+/// Below `keep` (the free surface's pressures) the term stays symmetric.
 #[derive(Debug, Clone, Copy)]
 pub struct Strip {
     pub interface: gencase::refine::Interface,
-    /// The level's buffer depth [m].
+    /// The fine buffer's depth [m].
     pub depth: f64,
-    /// The fine level's fluid lies inside the box (interface coordinate s < 0), the coarse
-    /// level's outside.
-    pub fine: bool,
     pub share: f32,
     /// The pressure the symmetric form keeps [Pa]: the hydrostatic pressure two smoothing
     /// lengths down.
@@ -185,8 +183,8 @@ pub struct Strip {
 impl Strip {
     /// The share f of the difference form at `p`.
     fn share(&self, p: [f64; 3]) -> f32 {
-        let (s, _) = self.interface.side(p);
-        let d = if self.fine { -s } else { s };
+        // The distance into the box.
+        let d = -self.interface.side(p).0;
         if d < 0.0 {
             return 0.0;
         }
@@ -389,11 +387,12 @@ impl Solver {
             }
             self.timers.boundary += t.elapsed();
         }
-        // The pressure a fluid particle's own side of the pressure term takes (`Strip`).
+        // The pressure a fluid particle's own side of the pressure term takes (`Strip`); without
+        // a strip the pair loop takes p itself.
         let w = &mut self.work;
         w.p_own.clear();
-        w.p_own.extend_from_slice(&w.p);
         if let Some(strip) = &self.strip {
+            w.p_own.extend_from_slice(&w.p);
             let s = &self.state;
             let inside = self.grid.inside();
             w.p_own[..inside]
