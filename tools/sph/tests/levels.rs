@@ -92,10 +92,10 @@ fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_two_sided() {
 /// The same two-sided with half the difference form in the fine fluid's pressure term beside
 /// the interface (`[refine] pressure_difference = 0.5`, as the wave tank of `make waves2d-tank`
 /// runs): the strip's form must hold the still water as the symmetric one does, the free surface
-/// beside the interface included (where the symmetric form is kept), under the same bounds. Measured: the pressures in the three bands
-/// coarse +0.27, +0.57, +0.98 % and fine +0.47, +0.69, +1.15 % of rho g depth off hydrostatic
-/// (symmetric: +0.28, +0.61, +1.01 and +0.39, +0.66, +1.07), the fastest particle 0.0107 m/s
-/// (0.0119), the total +0.042 % (the same).
+/// beside the interface included (where the symmetric form is kept), under the same bounds.
+/// Measured: the pressures in the three bands coarse +0.27, +0.57, +0.98 % and fine +0.47,
+/// +0.69, +1.15 % of rho g depth off hydrostatic (symmetric: +0.28, +0.61, +1.01 and +0.39,
+/// +0.66, +1.07), the fastest particle 0.0107 m/s (0.0119), the total +0.042 % (the same).
 #[test]
 fn a_still_tank_across_two_levels_keeps_its_pressure_and_its_mass_with_the_pressure_difference() {
     still_tank(2, true, 0.5);
