@@ -829,6 +829,35 @@ pub struct Body {
     /// slightly mismatched seams). Default 0: only vertices of equal value (+0 and -0 too).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub weld: f64,
+    /// Which lattice the body's particles stand on (gencase). Default `flume`, and then not
+    /// serialised (existing checkpoints keep their fingerprint).
+    #[serde(default, skip_serializing_if = "BodyLattice::is_flume")]
+    pub lattice: BodyLattice,
+}
+
+/// The lattice a body's particles are made on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyLattice {
+    /// The flume's own lattice, the fluid's: the body's particles are the lattice points inside
+    /// the placed mesh, one dp from the fluid's everywhere. A body started at an angle (a
+    /// heeled hull) then stands on a lattice turned against its own axes, so its particles are
+    /// not symmetric as its mesh is (a staircase of up to dp on either chine).
+    #[default]
+    Flume,
+    /// The body's own axes: the particles are made with the mesh upright at `position` (on the
+    /// flume's lattice, symmetric about a centre plane on a lattice plane or midway between two)
+    /// and then turned by `rotation` about the CG with their surface points and normals; the
+    /// fluid leaves empty the flume's lattice points inside the placed mesh and those closer
+    /// than gencase's minimum gap to a body particle. For a body released at an angle it should
+    /// come back to: the roll decay's heeled hull.
+    Body,
+}
+
+impl BodyLattice {
+    fn is_flume(&self) -> bool {
+        *self == BodyLattice::Flume
+    }
 }
 
 fn is_zero(v: &f64) -> bool {

@@ -2,7 +2,9 @@
 //!
 //! One lattice for everything, anchored at the domain's minimum corner: particle centres at
 //! min + (i + 1/2) dp. Fluid, walls and bodies on the same lattice never overlap and sit dp
-//! apart, and a particle's cell of volume dp^D lies inside what it represents.
+//! apart, and a particle's cell of volume dp^D lies inside what it represents. The one
+//! exception is asked for by the case: a body with `lattice = "body"` is made upright on this
+//! lattice and turned into its starting attitude, and the fluid keeps `MIN_GAP` dp from it.
 //!
 //! Particles are classified by lattice index with half-open ranges: the domain is the cells
 //! 0..n_k along each axis, n_k = floor(L_k / dp) (an extent that is not a whole number of dp is
@@ -15,10 +17,12 @@ use crate::section::Section;
 use crate::surface::{NearestGrid, Surface};
 use anyhow::{Result, bail};
 use flume_schema::Case;
-use flume_schema::case::Side;
+use flume_schema::case::{BodyLattice, Side};
+use flume_schema::mesh::Mesh;
 use flume_schema::particles::{NO_BODY, ParticleKind, ParticleSet};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use std::collections::HashSet;
 
 /// What was made of one body.
 #[derive(Debug, Clone)]
@@ -30,14 +34,27 @@ pub struct BodyStats {
     pub particles: usize,
     /// Inside-test classification of the body's lattice cells, to clear the fluid there.
     inside: LatticeMask,
+    /// A body on its own lattice (`lattice = "body"`): the flume's lattice cells outside its
+    /// mesh but closer than `MIN_GAP` dp to one of its particles, cleared too.
+    near: HashSet<[i64; 3]>,
 }
 
 /// Whether lattice cell `idx` lies inside one of `bodies` by its inside test (the cells the
 /// fluid fill leaves empty: a body is a shell of particles a support deep, and its hollow
 /// holds no particle but no water either).
 pub fn in_bodies(bodies: &[BodyStats], idx: [i64; 3]) -> bool {
-    bodies.iter().any(|b| b.inside.get(idx))
+    bodies
+        .iter()
+        .any(|b| b.inside.get(idx) || b.near.contains(&idx))
 }
+
+/// The least distance, in dp, between a fluid particle and a particle of a body made on its own
+/// lattice (`lattice = "body"`). The flume's lattice keeps every pair dp apart; two lattices
+/// turned against each other put pairs across the surface anywhere from 0 to 2 dp apart, so
+/// the fluid's points nearer than this are left empty. Half a dp: a fluid particle's cell then
+/// never reaches past the nearest body particle's, and the water lost (a shell under dp / 2
+/// thick over part of the wetted surface) is what the fluid closes in the first steps.
+pub const MIN_GAP: f64 = 0.5;
 
 /// Boolean mask over a box of lattice indices.
 #[derive(Debug, Clone)]
@@ -225,18 +242,31 @@ fn wall_density(case: &Case, p: V3, s: V3) -> f64 {
     surface_above(case, s).map_or(case.fluid.rho0, |zs| hydrostatic_density(case, p[2], zs))
 }
 
-/// Particleises body `bi` (3D: generalised winding number; 2D: its section at y = 0).
+/// The flume's lattice a body is made on and how its points are found inside the mesh.
+#[derive(Clone, Copy)]
+struct BodyFill<'a> {
+    lat: &'a Lattice,
+    cells: &'a DomainCells,
+    inside_test: InsideTest,
+}
+
+/// Particleises body `bi` placed at `rotation` (3D: generalised winding number; 2D: its
+/// section at y = 0).
 fn body_particles(
     case: &Case,
     bi: usize,
     surface: &Surface,
-    lat: &Lattice,
-    cells: &DomainCells,
-    inside_test: InsideTest,
+    fill: BodyFill,
+    rotation: V3,
     set: &mut ParticleSet,
 ) -> Result<BodyStats> {
+    let BodyFill {
+        lat,
+        cells,
+        inside_test,
+    } = fill;
     let b = &case.body[bi];
-    let placed = surface.placed(b.cog, b.position, b.rotation);
+    let placed = surface.placed(b.cog, b.position, rotation);
     let dp = lat.dp;
     let radius = layers(case) as f64 * dp;
     let (lo, hi) = placed.bounds();
@@ -391,6 +421,75 @@ fn body_particles(
             dims,
             bits: results.iter().map(|r| r.0).collect(),
         },
+        near: HashSet::new(),
+    })
+}
+
+/// Body `bi` on its own lattice (`lattice = "body"`): its particles made with the mesh upright at
+/// its position, then turned by its rotation about the CG (positions, surface points, normals;
+/// densities taken again where they now stand); the fluid is cleared where the turned mesh
+/// stands, by its inside test on the flume's lattice, and within `MIN_GAP` dp of every particle.
+fn body_on_own_lattice(
+    case: &Case,
+    bi: usize,
+    surface: &Surface,
+    fill: BodyFill,
+    set: &mut ParticleSet,
+) -> Result<BodyStats> {
+    let b = &case.body[bi];
+    let lat = fill.lat;
+    let blank = || ParticleSet {
+        dimension: set.dimension,
+        dp: set.dp,
+        h: set.h,
+        ..Default::default()
+    };
+    let mut upright = blank();
+    let made = body_particles(case, bi, surface, fill, [0.0; 3], &mut upright)?;
+    // The turned mesh's inside test, for the fluid only (its particles are dropped).
+    let placed = body_particles(case, bi, surface, fill, b.rotation, &mut blank())?;
+    let turn = |p: V3| Mesh::place(p, b.position, b.position, b.rotation);
+    let dp = lat.dp;
+    let reach = (MIN_GAP + 1.0).ceil() as i64;
+    let mut near = HashSet::new();
+    for i in 0..upright.len() {
+        let p = turn(upright.position[i]);
+        let s = turn(upright.surface[i]);
+        let n = Mesh::place(upright.normal[i], [0.0; 3], [0.0; 3], b.rotation);
+        set.push(
+            p,
+            [0.0; 3],
+            density_at(case, p),
+            upright.mass[i],
+            ParticleKind::Body,
+            bi as u16,
+            n,
+            s,
+        );
+        // The flume's lattice cell holding p, and those around it within reach.
+        let c: [i64; 3] = std::array::from_fn(|k| {
+            if lat.dim == 2 && k == 1 {
+                0
+            } else {
+                ((p[k] - lat.origin[k]) / dp - 0.5).round() as i64
+            }
+        });
+        let span = |k: usize| if lat.dim == 2 && k == 1 { 0 } else { reach };
+        for di in -span(0)..=span(0) {
+            for dj in -span(1)..=span(1) {
+                for dk in -span(2)..=span(2) {
+                    let idx = [c[0] + di, c[1] + dj, c[2] + dk];
+                    if norm(sub(lat.point(idx), p)) < MIN_GAP * dp {
+                        near.insert(idx);
+                    }
+                }
+            }
+        }
+    }
+    Ok(BodyStats {
+        inside: placed.inside,
+        near,
+        ..made
     })
 }
 
@@ -459,7 +558,19 @@ pub fn build_with(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Resu
     let cells = DomainCells::new(case);
     let mut bodies = Vec::new();
     for (i, s) in surfaces.iter().enumerate() {
-        bodies.push(body_particles(case, i, s, &lat, &cells, inside, &mut set)?);
+        let b = &case.body[i];
+        let fill = BodyFill {
+            lat: &lat,
+            cells: &cells,
+            inside_test: inside,
+        };
+        bodies.push(
+            if b.lattice == BodyLattice::Body && b.rotation != [0.0; 3] {
+                body_on_own_lattice(case, i, s, fill, &mut set)?
+            } else {
+                body_particles(case, i, s, fill, b.rotation, &mut set)?
+            },
+        );
     }
     let mass = case.fluid.rho0 * dp.powi(dim as i32);
     let u0 = [case.current_u0(), 0.0, 0.0];

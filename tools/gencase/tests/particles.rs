@@ -837,3 +837,113 @@ fn two_bodies_get_their_own_particles_summary_rows_and_body_index() {
         assert!(rows.iter().any(|(k, _)| k == name), "{name} missing");
     }
 }
+
+/// `body_case` with a heel and the body's lattice appended to its `[[body]]`.
+fn heeled_case(dir: &Path, stl: &str, dp: f64, heel: f64, lattice: &str) -> Case {
+    let c = body_case(dir, stl, dp, 3);
+    let mut text = std::fs::read_to_string(&c.path).unwrap();
+    text.push_str(&format!(
+        "rotation = [{heel}, 0.0, 0.0]\nlattice = \"{lattice}\"\n"
+    ));
+    std::fs::write(&c.path, text).unwrap();
+    Case::load(&c.path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Body particles turned back upright (the inverse of the case's rotation about its position,
+/// here the origin), and how many of them lack a mirror image across y = 0 among the others.
+fn upright_unmirrored(set: &ParticleSet, heel: f64) -> (Vec<[f64; 3]>, usize) {
+    let back: Vec<[f64; 3]> = body_points(set)
+        .into_iter()
+        .map(|i| Mesh::place(set.position[i], [0.0; 3], [0.0; 3], [-heel, 0.0, 0.0]))
+        .collect();
+    let key = |p: [f64; 3]| p.map(|c| (c * 1e6).round() as i64);
+    let all: std::collections::HashSet<[i64; 3]> = back.iter().map(|&p| key(p)).collect();
+    let missing = back
+        .iter()
+        .filter(|&&p| !all.contains(&key([p[0], -p[1], p[2]])))
+        .count();
+    (back, missing)
+}
+
+#[test]
+fn a_heeled_body_on_its_own_lattice_is_its_upright_particles_turned() {
+    // A box 0.2 x 0.14 x 0.1 m heeled 13.63 degrees (the roll decay's), dp 0.02 m: on the
+    // flume's lattice its particles are the lattice points inside the heeled box, which turned
+    // back upright are not symmetric about the box's centre plane; on its own lattice they are
+    // the upright box's particles turned, symmetric to rounding.
+    let dir = tempfile::tempdir().unwrap();
+    write_ascii_stl(
+        &dir.path().join("b.stl"),
+        &Mesh::cuboid([-0.1, -0.07, -0.05], [0.1, 0.07, 0.05]),
+    );
+    let (dp, heel) = (0.02, 13.63f64.to_radians());
+    let flume = particleise(&heeled_case(dir.path(), "b.stl", dp, heel, "flume"));
+    let (_, lopsided) = upright_unmirrored(&flume.particles, heel);
+    assert!(
+        lopsided > 20,
+        "on the flume's lattice only {lopsided} particles lack their mirror image"
+    );
+    let own = particleise(&heeled_case(dir.path(), "b.stl", dp, heel, "body"));
+    let (back, unmatched) = upright_unmirrored(&own.particles, heel);
+    assert_eq!(unmatched, 0, "on its own lattice");
+    let upright = particleise(&body_case(dir.path(), "b.stl", dp, 3));
+    let mut a: Vec<[i64; 3]> = back
+        .iter()
+        .map(|p| p.map(|c| (c * 1e6).round() as i64))
+        .collect();
+    let mut b: Vec<[i64; 3]> = body_points(&upright.particles)
+        .into_iter()
+        .map(|i| upright.particles.position[i].map(|c| (c * 1e6).round() as i64))
+        .collect();
+    a.sort_unstable();
+    b.sort_unstable();
+    assert_eq!(a, b, "the upright body's particles, turned");
+    // Surface points and normals turned with them: the surface point on the heeled box's
+    // surface, the normal its face's, from the particle towards it.
+    let set = &own.particles;
+    let normal_of = |n: [f64; 3]| Mesh::place(n, [0.0; 3], [0.0; 3], [-heel, 0.0, 0.0]);
+    for i in body_points(set) {
+        let s = Mesh::place(set.surface[i], [0.0; 3], [0.0; 3], [-heel, 0.0, 0.0]);
+        // The mesh's vertices are f32 (STL).
+        let on_face = (s[0].abs() - 0.1).abs() < 1e-6
+            || (s[1].abs() - 0.07).abs() < 1e-6
+            || (s[2].abs() - 0.05).abs() < 1e-6;
+        assert!(on_face, "surface point {s:?} off the box");
+        let n = normal_of(set.normal[i]);
+        assert!((gencase::geom::norm(n) - 1.0).abs() < 1e-6);
+        let toward = sub(set.surface[i], set.position[i]);
+        if gencase::geom::norm(toward) > 1e-6 {
+            assert!(dot(normalized(toward), set.normal[i]) > 0.999);
+        }
+    }
+    // The fluid: none inside the heeled box, none nearer a body particle than the minimum gap,
+    // and what the gap costs is a thin shell: within 1 % of the flume lattice's fluid.
+    let fluid: Vec<usize> = (0..set.len())
+        .filter(|&i| set.kind[i] == ParticleKind::Fluid)
+        .collect();
+    let body = body_points(set);
+    let mut closest = f64::INFINITY;
+    for &i in &fluid {
+        let u = Mesh::place(set.position[i], [0.0; 3], [0.0; 3], [-heel, 0.0, 0.0]);
+        assert!(
+            !(u[0].abs() < 0.1 && u[1].abs() < 0.07 && u[2].abs() < 0.05),
+            "fluid at {u:?} inside the box"
+        );
+        for &j in &body {
+            closest = closest.min(gencase::geom::norm(sub(set.position[i], set.position[j])));
+        }
+    }
+    assert!(
+        closest >= gencase::scene::MIN_GAP * dp - 1e-12,
+        "closest fluid-body pair {closest} m"
+    );
+    let n_flume = (0..flume.particles.len())
+        .filter(|&i| flume.particles.kind[i] == ParticleKind::Fluid)
+        .count();
+    let lost = n_flume as f64 - fluid.len() as f64;
+    assert!(
+        lost.abs() < 0.01 * n_flume as f64,
+        "fluid {} against {n_flume} on the flume's lattice",
+        fluid.len()
+    );
+}
