@@ -899,9 +899,8 @@ fn a_heeled_body_on_its_own_lattice_is_its_upright_particles_turned() {
     b.sort_unstable();
     assert_eq!(a, b, "the upright body's particles, turned");
     // Surface points and normals turned with them: the surface point on the heeled box's
-    // surface, the normal its face's, from the particle towards it.
+    // surface, the normal a unit vector from the particle towards it.
     let set = &own.particles;
-    let normal_of = |n: [f64; 3]| Mesh::place(n, [0.0; 3], [0.0; 3], [-heel, 0.0, 0.0]);
     for i in body_points(set) {
         let s = Mesh::place(set.surface[i], [0.0; 3], [0.0; 3], [-heel, 0.0, 0.0]);
         // The mesh's vertices are f32 (STL).
@@ -909,8 +908,7 @@ fn a_heeled_body_on_its_own_lattice_is_its_upright_particles_turned() {
             || (s[1].abs() - 0.07).abs() < 1e-6
             || (s[2].abs() - 0.05).abs() < 1e-6;
         assert!(on_face, "surface point {s:?} off the box");
-        let n = normal_of(set.normal[i]);
-        assert!((gencase::geom::norm(n) - 1.0).abs() < 1e-6);
+        assert!((gencase::geom::norm(set.normal[i]) - 1.0).abs() < 1e-6);
         let toward = sub(set.surface[i], set.position[i]);
         if gencase::geom::norm(toward) > 1e-6 {
             assert!(dot(normalized(toward), set.normal[i]) > 0.999);
