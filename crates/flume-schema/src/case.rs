@@ -121,6 +121,10 @@ pub struct Fluid {
     /// Monaghan artificial viscosity coefficient.
     #[serde(default = "d_alpha")]
     pub alpha: f64,
+    /// Kinematic viscosity of the laminar term [m^2/s] (Lo and Shao 2002; water: 1e-6), beside
+    /// the artificial viscosity (set alpha = 0 for the laminar model alone); 0: no laminar term.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub nu: f64,
     #[serde(default = "d_diffusion")]
     pub density_diffusion: DiffusionKind,
     #[serde(default = "d_delta")]
@@ -157,6 +161,7 @@ impl Default for Fluid {
             c0: None,
             gravity: d_gravity(),
             alpha: d_alpha(),
+            nu: 0.0,
             density_diffusion: d_diffusion(),
             delta: d_delta(),
         }
@@ -1281,6 +1286,7 @@ impl Case {
         in_range("fluid.gamma", f.gamma, 1.0, 10.0)?;
         in_range("fluid.gravity", f.gravity, 0.0, 100.0)?;
         in_range("fluid.alpha", f.alpha, 0.0, 1.0)?;
+        in_range("fluid.nu", f.nu, 0.0, 0.1)?;
         in_range("fluid.delta", f.delta, 0.0, 1.0)?;
 
         let d = &self.domain;

@@ -172,6 +172,17 @@ fn non_positive_dp_is_refused() {
 }
 
 #[test]
+fn a_negative_or_huge_viscosity_is_refused() {
+    let t = replaced("alpha = 0.01", "alpha = 0.01\nnu = -1e-6");
+    expect_err(&t, "fluid.nu", "allowed range is [0, 0.1]", "nu = -1e-6");
+    let t = replaced("alpha = 0.01", "alpha = 0.01\nnu = 5.0");
+    expect_err(&t, "fluid.nu", "allowed range", "nu = 5.0");
+    // Water's, with no artificial viscosity: the laminar model.
+    let t = replaced("alpha = 0.01", "alpha = 0.0\nnu = 1e-6");
+    assert_eq!(try_text(&t).unwrap().fluid.nu, 1e-6);
+}
+
+#[test]
 fn checks_that_cannot_hold_are_refused() {
     // The base case is an open flume: energy comes in at its inlet.
     let t = base_text() + "\n[checks]\nenergy = true\n";

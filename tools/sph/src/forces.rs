@@ -1,14 +1,16 @@
-//! The pair loop: momentum (symmetric pressure term, Monaghan artificial viscosity, gravity) and
-//! continuity (with density diffusion), evaluated for each particle from its own side, on f32
-//! copies of the state in cell order. Particles go in blocks of LANES consecutive ones of one row
-//! of cells; a block meets the candidates of the cells within the support of its bounding box
-//! one at a time, each lane accumulating its own sums.
+//! The pair loop: momentum (symmetric pressure term, Monaghan artificial viscosity, laminar
+//! viscosity, gravity) and continuity (with density diffusion), evaluated for each particle from
+//! its own side, on f32 copies of the state in cell order. Particles go in blocks of LANES
+//! consecutive ones of one row of cells; a block meets the candidates of the cells within the
+//! support of its bounding box one at a time, each lane accumulating its own sums.
 //!
-//!   dv_a/dt = - sum_b m_b ((p_a + p_b) / (rho_a rho_b) + Pi_ab) grad_a W_ab + g
+//!   dv_a/dt = - sum_b m_b ((p_a + p_b) / (rho_a rho_b) + Pi_ab) grad_a W_ab
+//!             + sum_b m_b 4 nu r_ab . grad_a W_ab / ((rho_a + rho_b) (r_ab^2 + eta^2)) v_ab + g
 //!   drho_a/dt = sum_b m_b v_ab . grad_a W_ab + delta h c0 sum_b 2 (rho_ab - rho^H_ab) F_ab
 //!               r_ab^2 / (r_ab^2 + eta^2) m_b / rho_b
 //!
-//! with Pi_ab = -alpha c0 mu_ab / rho_mean_ab when v_ab . r_ab < 0, mu_ab = h v_ab . r_ab /
+//! (the laminar term, Lo and Shao 2002, with the case's nu; 0 by default) with
+//! Pi_ab = -alpha c0 mu_ab / rho_mean_ab when v_ab . r_ab < 0, mu_ab = h v_ab . r_ab /
 //! (r^2 + eta^2), eta^2 = 0.01 h^2; grad_a W_ab = F_ab r_ab (kernel.rs). The diffusion is the
 //! SPH Laplacian of the density (Molteni and Colagrossi 2009); Fourtakas et al. (2019) subtract
 //! its hydrostatic part, rho^H_a - rho^H_b = rho0 g (z_b - z_a) / c0^2 (the Tait hydrostatic
@@ -46,6 +48,8 @@ pub struct Scheme {
     pub eta2: f32,
     pub c0: f32,
     pub alpha: f32,
+    /// Kinematic viscosity of the laminar term (0: none).
+    pub nu: f32,
     /// 2 delta h c0.
     pub diff: f32,
     /// rho0 g / c0^2, for the hydrostatic correction.
@@ -514,6 +518,11 @@ fn pair<const D3: bool, const DIFF: u8, const MODE: u8>(
     // saves a division per pair.
     let pv = (pi + pj) * inv_rhoi * inv_rhoj - sc.alpha * sc.c0 * mu * 0.5 * (inv_rhoi + inv_rhoj);
     let kf = -mj * pv * f;
+    // Laminar viscosity (Lo and Shao 2002): 4 nu m_b (r_ab . grad_a W_ab) v_ab / ((rho_a + rho_b)
+    // (r^2 + eta^2)), with 4 / (rho_a + rho_b) taken as 1/rho_a + 1/rho_b as above; F < 0, so it
+    // pulls v_a towards v_b. It sees the mDBC particles' mirrored velocities (no-slip or
+    // free-slip), as the artificial viscosity does.
+    let lam = sc.nu * mj * (inv_rhoi + inv_rhoj) * f * r2 * inv_r2e;
     if MODE == MODE_FULL && DIFF != DIFF_NONE {
         let mut drho_ab = rhoi - rhoj;
         if DIFF == DIFF_FOURTAKAS {
@@ -523,7 +532,14 @@ fn pair<const D3: bool, const DIFF: u8, const MODE: u8>(
         // Between fluid particles only.
         drho += fluid_j * sc.diff * drho_ab * f * r2 * inv_r2e * mj * inv_rhoj;
     }
-    [kf * d[0], kf * d[1], kf * d[2], drho, -mu * inside, inside]
+    [
+        kf * d[0] + lam * dvv[0],
+        kf * d[1] + lam * dvv[1],
+        kf * d[2] + lam * dvv[2],
+        drho,
+        -mu * inside,
+        inside,
+    ]
 }
 
 /// Distance between the intervals [lo, hi] and [c, c + width] (0 where they overlap).

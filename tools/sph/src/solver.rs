@@ -221,6 +221,7 @@ impl Solver {
             eta2: (0.01 * h * h) as f32,
             c0: c0 as f32,
             alpha: f.alpha as f32,
+            nu: f.nu as f32,
             diff: (2.0 * f.delta * h * c0) as f32,
             rho_h: (f.rho0 * f.gravity / (c0 * c0)) as f32,
             gravity: [0.0, 0.0, -f.gravity as f32],
@@ -460,7 +461,15 @@ impl Solver {
         };
         let signal = self.c0.max(SPEED_GUARD * v2max.sqrt());
         let dt_cv = (h / (signal + mumax)) as f64;
-        self.cfl * dt_f.min(dt_cv)
+        // The laminar term's diffusion limit, dt <= 0.125 h^2 / nu (Morris et al. 1997): far
+        // above the others for water (nu 1e-6 m^2/s), it binds only for a very viscous fluid.
+        let nu = self.scheme.nu as f64;
+        let dt_nu = if nu > 0.0 {
+            0.125 * self.kernel.h * self.kernel.h / nu
+        } else {
+            f64::INFINITY
+        };
+        (self.cfl * dt_f.min(dt_cv)).min(dt_nu)
     }
 
     /// One Symplectic step with the effects' hooks (hooks.rs), then the changes they asked for

@@ -24,7 +24,7 @@ fn scrambled(dim: u8, diffusion: &str) -> Solver {
     };
     let text = format!(
         "version = 1\nname = \"scrambled\"\ndimension = {dim}\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
-         [fluid]\nc0 = 20.0\nalpha = 0.1\ndensity_diffusion = \"{diffusion}\"\n[domain]\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.1\nnu = 0.02\ndensity_diffusion = \"{diffusion}\"\n[domain]\n\
          x = [0.0, 0.12]\n{y}z = [-0.08, 0.04]\n[time]\nend = 1.0\n[walls]\nsides = [{sides}]\n"
     );
     let case = case(&text);
@@ -88,6 +88,8 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
     let st = &s.state;
     let h = s.kernel.h;
     let (c0, alpha, delta, g, rho0) = (s.c0 as f64, 0.1, 0.1, 9.81, 1000.0);
+    // Laminar viscosity: large enough that its term is of the pressure term's order here.
+    let nu = 0.02;
     let eta2 = 0.01 * h * h;
     let n = st.len();
     // The positions as the pair loop sees them: f32 relative to the grid's corner (their
@@ -147,9 +149,11 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
                 let mu = if vr < 0.0 { h * vr / (r2 + eta2) } else { 0.0 };
                 let pi_ab = -alpha * c0 * mu / (0.5 * (rho_a + rho_b));
                 let k = -mb * ((pa + pb) / (rho_a * rho_b) + pi_ab) * f;
+                // Lo and Shao (2002): 4 nu m_b r . grad W / ((rho_a + rho_b) (r^2 + eta^2)) v_ab.
+                let lam = 4.0 * nu * mb * f * r2 / ((rho_a + rho_b) * (r2 + eta2));
                 for c in 0..3 {
-                    sum[c] += k * d[c];
-                    abs[c] += (k * d[c]).abs();
+                    sum[c] += k * d[c] + lam * dv[c];
+                    abs[c] += (k * d[c]).abs() + (lam * dv[c]).abs();
                 }
                 sum[4] = f64::max(sum[4], -mu);
                 // Diffusion between fluid-phase particles; no gravity on a body particle's sum
@@ -224,4 +228,66 @@ fn pair_loop_equals_direct_sum_2d() {
     compare(2, "fourtakas");
     compare(2, "molteni_colagrossi");
     compare(2, "none");
+}
+
+/// The laminar term is nu times the SPH Laplacian of the velocity (Morris et al. 1997; Lo and
+/// Shao 2002): in a 2D block of still water (uniform density, so no pressure term; alpha 0, no
+/// gravity) given vx = a (z - zc)^2 and vz = b (x - xc)^2, every particle two supports inside
+/// the block accelerates by 2 nu (a, b), the Laplacian of that field, times the kernel's own
+/// factor for eta: the continuum sum of the operator, -pi int_0^2h F r^5 / (r^2 + eta^2) dr,
+/// which is 1 without eta (int F z^2 dA = -int W dA = -1) and here is found by quadrature.
+/// The lattice is the only other error: its sums match the continuum's to well under 1 % at h /
+/// dp = 2.1 (measured: within 0.1 %).
+#[test]
+fn laminar_term_is_nu_times_the_laplacian() {
+    let nu = 0.001;
+    let text = "version = 1\nname = \"laplacian\"\ndimension = 2\n[resolution]\ndp = 0.01\n\
+                coefh = 1.5\n[fluid]\nc0 = 20.0\nalpha = 0.0\nnu = 0.001\ngravity = 0.0\n\
+                density_diffusion = \"none\"\n[domain]\nx = [0.0, 0.3]\nz = [-0.3, 0.05]\n\
+                [time]\nend = 1.0\n";
+    let case = case(text);
+    let mut s = Solver::new(&case, &particles(&case)).unwrap();
+    let (xc, zc, a, b) = (0.15, -0.15, 3.0, -2.0);
+    for i in 0..s.state.len() {
+        s.state.rho[i] = 1000.0;
+        s.state.vx[i] = (a * (s.state.z[i] - zc).powi(2)) as f32;
+        s.state.vz[i] = (b * (s.state.x[i] - xc).powi(2)) as f32;
+    }
+    s.evaluate();
+    let h = s.kernel.h;
+    let eta2 = 0.01 * h * h;
+    // Midpoint rule over [0, 2h]: F is smooth there, 20 000 points are exact to 1e-8.
+    let steps = 20_000;
+    let dr = 2.0 * h / steps as f64;
+    let factor = -std::f64::consts::PI
+        * (0..steps)
+            .map(|k| {
+                let r = (k as f64 + 0.5) * dr;
+                s.kernel.f(r) * r.powi(5) / (r * r + eta2) * dr
+            })
+            .sum::<f64>();
+    assert!(factor > 0.9 && factor < 1.0, "eta's factor {factor}");
+    let want = [2.0 * nu * a * factor, 2.0 * nu * b * factor];
+    let mut checked = 0;
+    let mut worst = 0.0f64;
+    for i in 0..s.state.len() {
+        let (x, z) = (s.state.x[i], s.state.z[i]);
+        if x < 4.0 * h || x > 0.3 - 4.0 * h || z < -0.3 + 4.0 * h || z > -4.0 * h {
+            continue;
+        }
+        let o = s.work.out[s.grid.rank[i] as usize];
+        for (got, want) in [(o[0] as f64, want[0]), (o[2] as f64, want[1])] {
+            let err = (got - want).abs() / want.abs();
+            worst = worst.max(err);
+            assert!(
+                err < 0.01,
+                "particle {i} at ({x}, {z}): {got} against {want}"
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} particles inside");
+    eprintln!(
+        "eta's factor {factor:.4}; worst relative error {worst:.2e} over {checked} particles"
+    );
 }
