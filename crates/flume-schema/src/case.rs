@@ -1207,6 +1207,12 @@ impl Case {
             out
         };
         let mut e = vec![format!("{}d", self.dimension), "gravity".to_string()];
+        if self.fluid.alpha > 0.0 {
+            e.push(format!("artificial_viscosity(alpha={})", self.fluid.alpha));
+        }
+        if self.fluid.nu > 0.0 {
+            e.push(format!("laminar_viscosity(nu={:e})", self.fluid.nu));
+        }
         match self.fluid.density_diffusion {
             DiffusionKind::None => {}
             k => e.push(format!(

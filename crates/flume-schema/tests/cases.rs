@@ -95,6 +95,14 @@ fn effects_list_only_what_the_scene_has() {
         !e.iter()
             .any(|s| s == "inlet" || s == "outlet" || s.starts_with("bodies"))
     );
+    assert!(
+        e.iter().any(|s| s == "artificial_viscosity(alpha=0.02)"),
+        "{e:?}"
+    );
+    assert!(!e.iter().any(|s| s.starts_with("laminar_viscosity")));
+    let e = load("stability/dambreak_wall_laminar.toml").effects();
+    assert!(e.iter().any(|s| s == "laminar_viscosity(nu=1e-6)"), "{e:?}");
+    assert!(!e.iter().any(|s| s.starts_with("artificial_viscosity")));
     let e = load("case4.toml").effects();
     for want in [
         "inlet",
