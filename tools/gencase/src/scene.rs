@@ -250,6 +250,15 @@ struct BodyFill<'a> {
     inside_test: InsideTest,
 }
 
+/// What `body_particles` makes: the body's particles and the inside mask, or the mask only (the
+/// turned mesh of a body on its own lattice, which clears the fluid but whose particles are
+/// not used: no surface search).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Make {
+    Particles,
+    MaskOnly,
+}
+
 /// Particleises body `bi` placed at `rotation` (3D: generalised winding number; 2D: its
 /// section at y = 0).
 fn body_particles(
@@ -258,6 +267,7 @@ fn body_particles(
     surface: &Surface,
     fill: BodyFill,
     rotation: V3,
+    make: Make,
     set: &mut ParticleSet,
 ) -> Result<BodyStats> {
     let BodyFill {
@@ -287,7 +297,8 @@ fn body_particles(
         [r[0].0 + x as i64, r[1].0 + y as i64, r[2].0 + z as i64]
     };
     let section = (lat.dim == 2).then(|| Section::cut(&placed, 1e-7));
-    let grid = (lat.dim == 3).then(|| NearestGrid::new(&placed, radius));
+    let shell = make == Make::Particles;
+    let grid = (lat.dim == 3 && shell).then(|| NearestGrid::new(&placed, radius));
     // 3D, closed: inside by crossings along the lattice's rows (inside.rs); else the winding
     // number point by point.
     let axis = |k: usize| -> Vec<f64> {
@@ -311,7 +322,8 @@ fn body_particles(
             .inside(&placed)
         })
         .flatten();
-    let progress = bar(total as u64, &format!("gencase: body {}", b.name));
+    let what = if shell { "" } else { " (turned, inside test)" };
+    let progress = bar(total as u64, &format!("gencase: body {}{what}", b.name));
     let chunk = 4096;
     // (inside, Some(surface point, normal)) per lattice cell.
     let results: Vec<(bool, Option<(V3, V3)>)> = (0..total)
@@ -322,11 +334,14 @@ fn body_particles(
                 progress.inc(chunk as u64);
             }
             let p = lat.point(unflat(n));
-            match (&section, &grid) {
-                (Some(sec), _) => {
+            match &section {
+                Some(sec) => {
                     let q2 = [p[0], p[2]];
                     if sec.winding(q2) <= 0.5 {
                         return (false, None);
+                    }
+                    if !shell {
+                        return (true, None);
                     }
                     let near = sec
                         .nearest(q2)
@@ -342,14 +357,14 @@ fn body_particles(
                         });
                     (true, near)
                 }
-                (None, Some(g)) => {
+                None => {
                     let inside = match &rows {
                         Some((mask, _)) => mask[n],
                         None => placed.winding(p) > 0.5,
                     };
-                    if !inside {
-                        return (false, None);
-                    }
+                    let Some(g) = grid.as_ref().filter(|_| inside) else {
+                        return (inside, None);
+                    };
                     let near = g.nearest(p).map(|(q, tri, dist)| {
                         let nrm = if dist > 1e-9 * dp {
                             geom::normalized(sub(q, p))
@@ -360,7 +375,6 @@ fn body_particles(
                     });
                     (true, near)
                 }
-                _ => unreachable!(),
             }
         })
         .collect();
@@ -445,12 +459,30 @@ fn body_on_own_lattice(
         ..Default::default()
     };
     let mut upright = blank();
-    let made = body_particles(case, bi, surface, fill, [0.0; 3], &mut upright)?;
-    // The turned mesh's inside test, for the fluid only (its particles are dropped).
-    let placed = body_particles(case, bi, surface, fill, b.rotation, &mut blank())?;
+    let made = body_particles(
+        case,
+        bi,
+        surface,
+        fill,
+        [0.0; 3],
+        Make::Particles,
+        &mut upright,
+    )?;
+    // The turned mesh's inside test, for the fluid only.
+    let placed = body_particles(
+        case,
+        bi,
+        surface,
+        fill,
+        b.rotation,
+        Make::MaskOnly,
+        &mut blank(),
+    )?;
     let turn = |p: V3| Mesh::place(p, b.position, b.position, b.rotation);
     let dp = lat.dp;
-    let reach = (MIN_GAP + 1.0).ceil() as i64;
+    // A lattice point within MIN_GAP dp of p is less than MIN_GAP + 0.5 cells from p's nearest
+    // cell along each axis (the rounding moves by half a cell at most).
+    let reach = (MIN_GAP + 0.5).ceil() as i64;
     let mut near = HashSet::new();
     for i in 0..upright.len() {
         let p = turn(upright.position[i]);
@@ -568,7 +600,7 @@ pub fn build_with(case: &Case, surfaces: &[Surface], inside: InsideTest) -> Resu
             if b.lattice == BodyLattice::Body && b.rotation != [0.0; 3] {
                 body_on_own_lattice(case, i, s, fill, &mut set)?
             } else {
-                body_particles(case, i, s, fill, b.rotation, &mut set)?
+                body_particles(case, i, s, fill, b.rotation, Make::Particles, &mut set)?
             },
         );
     }
