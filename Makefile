@@ -366,7 +366,7 @@ sweep-flume2d: build
 # (a failed check stops its run and make), the slamming drop again at half the time step, the
 # steep wave through rao waves; rao stability tabulates them. make test runs each coarser and
 # shorter (tools/sph/tests/stability.rs). The 3D current's 60 s take most of the time.
-STABILITY := dambreak_wall drop hull_drop body_wall two_bodies steep_wave current3d hull5
+STABILITY := dambreak_wall dambreak_wall_laminar drop hull_drop body_wall two_bodies steep_wave current3d hull5
 stability: build
 	for s in $(STABILITY); do $(MAKE) --no-print-directory $(RUNS)/stability/$$s/run.csv || exit 1; done
 	$(MAKE) --no-print-directory $(RUNS)/stability/drop_half_dt/run.csv $(RUNS)/stability/hull_drop_half_dt/run.csv
