@@ -219,9 +219,9 @@ plan: $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml)) | bu
 $(RUNS)/%/decay_roll.csv $(RUNS)/%/decay_roll.png: $(RUNS)/%/run.csv | build
 	$(BIN)/rao decay $(@D) --dof roll
 
-# Roll decay, paper Section 5.1 (docs/validation.md): the small tank at two resolutions and the
-# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; at coefh 1.0 about 25, 65 and 40 min on
-# 2 cores.
+# Roll decay, paper Section 5.1 (docs/validation.md): the shipped tank at two resolutions and the
+# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; about 28, 60 and 37 min on one core each
+# (dp 0.04 m, 0.03 m, wide), some 15, 50 and 22 min on 2 cores.
 ROLL_DP ?= 0.04 0.03
 roll-decay: build
 	for dp in $(ROLL_DP); do $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/roll_decay/decay_roll.csv || exit 1; done
