@@ -13,6 +13,10 @@ use sph::solver::Solver;
 
 /// A tank with walls on the sides it names, fluid jittered by up to 0.3 dp and given random
 /// velocities and densities, so that every term of the scheme is non-zero.
+/// The scrambled scene's laminar viscosity: large enough that its term is of the pressure term's
+/// order there.
+const NU: f64 = 0.02;
+
 fn scrambled(dim: u8, diffusion: &str) -> Solver {
     let (y, sides) = if dim == 3 {
         (
@@ -24,7 +28,7 @@ fn scrambled(dim: u8, diffusion: &str) -> Solver {
     };
     let text = format!(
         "version = 1\nname = \"scrambled\"\ndimension = {dim}\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
-         [fluid]\nc0 = 20.0\nalpha = 0.1\nnu = 0.02\ndensity_diffusion = \"{diffusion}\"\n[domain]\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.1\nnu = {NU}\ndensity_diffusion = \"{diffusion}\"\n[domain]\n\
          x = [0.0, 0.12]\n{y}z = [-0.08, 0.04]\n[time]\nend = 1.0\n[walls]\nsides = [{sides}]\n"
     );
     let case = case(&text);
@@ -88,8 +92,7 @@ fn direct(s: &Solver, diffusion: &str) -> Vec<([f64; 5], [f64; 4], u32)> {
     let st = &s.state;
     let h = s.kernel.h;
     let (c0, alpha, delta, g, rho0) = (s.c0 as f64, 0.1, 0.1, 9.81, 1000.0);
-    // Laminar viscosity: large enough that its term is of the pressure term's order here.
-    let nu = 0.02;
+    let nu = NU;
     let eta2 = 0.01 * h * h;
     let n = st.len();
     // The positions as the pair loop sees them: f32 relative to the grid's corner (their
@@ -241,11 +244,13 @@ fn pair_loop_equals_direct_sum_2d() {
 #[test]
 fn laminar_term_is_nu_times_the_laplacian() {
     let nu = 0.001;
-    let text = "version = 1\nname = \"laplacian\"\ndimension = 2\n[resolution]\ndp = 0.01\n\
-                coefh = 1.5\n[fluid]\nc0 = 20.0\nalpha = 0.0\nnu = 0.001\ngravity = 0.0\n\
+    let text = format!(
+        "version = 1\nname = \"laplacian\"\ndimension = 2\n[resolution]\ndp = 0.01\n\
+                coefh = 1.5\n[fluid]\nc0 = 20.0\nalpha = 0.0\nnu = {nu}\ngravity = 0.0\n\
                 density_diffusion = \"none\"\n[domain]\nx = [0.0, 0.3]\nz = [-0.3, 0.05]\n\
-                [time]\nend = 1.0\n";
-    let case = case(text);
+                [time]\nend = 1.0\n"
+    );
+    let case = case(&text);
     let mut s = Solver::new(&case, &particles(&case)).unwrap();
     let (xc, zc, a, b) = (0.15, -0.15, 3.0, -2.0);
     for i in 0..s.state.len() {
