@@ -13,6 +13,7 @@
 #   make flume2d-refine            case 3's flume with a fine box over its gauges, against one dp
 #   make waves2d-box               a floating box in waves with a fine box around it, against one dp
 #   make waves2d-tank              the same tank's wave through the fine box without the body
+#   make sponge2d                  what the roll decay's sponge layers reflect, old and new (12 min)
 #   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make plan                      what rao-all will cost at RES, before it runs (sph plan)
@@ -69,7 +70,7 @@ OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 TIME_STEP_RATIO ?=
 SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -315,6 +316,20 @@ waves2d-tank: build
 	@$(call tank_compare,$(tank_runs)/waves2d_tank/waves.csv,one_level,$(tank_runs)/compare.csv)
 	$(if $(TANK_FINE),$(MAKE) --no-print-directory DP=$(BOX_HALF) WAVES_ARGS="$(TANK_WINDOW)" TIME_STEP_RATIO= RUNS=$(tank_runs)/fine $(tank_runs)/fine/waves2d_tank/wave.csv $(tank_runs)/fine/waves2d_tank/waves.csv)
 	@if [ -n "$(TANK_FINE)" ]; then $(call tank_compare,$(tank_runs)/fine/waves2d_tank/waves.csv,uniform_fine,$(tank_runs)/compare_fine.csv); fi
+
+# What a sponge layer reflects (docs/validation.md, "Sponges"): the roll decay's radiated wave
+# (1.25 s, 0.4 m deep) in a 2D tank into the roll decay's sponge (cases/sponge2d.toml) and the
+# one it replaced (sponge2d_linear.toml); rao waves separates the incident and reflected waves
+# once the reflection is back at the gauges (SPONGE_WINDOW). About 6 minutes a case on one core.
+SPONGE_DP ?= 0.02
+SPONGE_WINDOW ?= --from 11 --min-periods 7
+SPONGE_CASES := sponge2d sponge2d_linear
+sponge2d: build
+	for c in $(SPONGE_CASES); do $(MAKE) --no-print-directory DP=$(SPONGE_DP) WAVES_ARGS="$(SPONGE_WINDOW)" \
+	  RUNS=$(RUNS)/dp$(SPONGE_DP) $(RUNS)/dp$(SPONGE_DP)/$$c/wave.csv $(RUNS)/dp$(SPONGE_DP)/$$c/waves.csv || exit 1; done
+	@for c in $(SPONGE_CASES); do f=$(RUNS)/dp$(SPONGE_DP)/$$c/waves_summary.csv; \
+	  printf '%s: reflection %s, %s s wall\n' $$f "$$(grep '^reflection_coefficient,' $$f | cut -d, -f2)" \
+	  "$$(grep '^wall_time_s,' $$f | cut -d, -f2)"; done
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,

@@ -703,7 +703,9 @@ fn default_energy_tolerance() -> f64 {
     0.01
 }
 
-/// A damping layer: no damping at `from`, full `rate` [1/s] at `to` (the wall side).
+/// A damping layer: no damping at `from`, full `rate` [1/s] at `to` (the wall side), the rate
+/// rising as the `power` of the distance from `from` (1: linear, the default; 2: quadratic, which
+/// reflects less of a wave the layer's length or more: docs/validation.md, "Sponges").
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sponge {
@@ -711,6 +713,8 @@ pub struct Sponge {
     pub from: f64,
     pub to: f64,
     pub rate: f64,
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub power: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -1972,6 +1976,15 @@ impl Case {
                 ));
             }
             finite_positive(&format!("{f}.rate"), s.rate)?;
+            if !(s.power.is_finite() && (0.5..=4.0).contains(&s.power)) {
+                return Err(issue(
+                    format!("{f}.power"),
+                    format!(
+                        "= {}: the ramp's exponent must be within [0.5, 4] (1 linear, 2 quadratic)",
+                        s.power
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -267,6 +267,12 @@ fn other_physically_unusable_input_is_refused() {
         "overlaps relaxation[0]",
         "from = 3.0",
     );
+    // A sponge's ramp: an exponent past 4 is a wall of drag at `to`, one under 0.5 a step at `from`.
+    let t = format!(
+        "{}\n[[sponge]]\naxis = \"x\"\nfrom = 7.0\nto = 8.0\nrate = 5.0\npower = 9.0\n",
+        base_text()
+    );
+    expect_err(&t, "sponge[0].power", "ramp's exponent", "power = 9.0");
     let t = replaced("x = [0.0, ", "x = [9.0, ");
     let e = try_text(&t).unwrap_err();
     assert_eq!(e.field.as_deref(), Some("domain.x"), "{e}");

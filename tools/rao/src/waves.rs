@@ -326,7 +326,11 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
             path.display()
         );
     }
-    let available = ((end - from) / period + 1e-9).floor();
+    // Counted from the first sample in the window, as the fit counts them (a window that starts
+    // between two samples holds a whole period less than (end - from) / T says when that is an
+    // integer).
+    let first = time.iter().copied().find(|&t| t >= from).unwrap_or(end);
+    let available = ((end - first) / period + 1e-9).floor();
     if available < args.min_periods as f64 {
         bail!(
             "{}: the series ends at {end:.3} s, which leaves {available} whole encounter periods ({period:.4} s) after {from:.3} s (the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",

@@ -409,11 +409,16 @@ fn a_sponge_damps_the_velocity_at_its_rate() {
                 [fluid]\nc0 = 20.0\n[domain]\nx = [0.0, 3.0]\nz = [-2.0, 0.5]\nstill_water = false\n\
                 [[fluid_block]]\nmin = [0.0, -2.0]\nmax = [0.02, -1.98]\n[time]\nend = 1.0\n\
                 [[sponge]]\naxis = \"x\"\nfrom = 1.0\nto = 1.5\nrate = 5.0\n";
-    let case = case(text);
-    let p = lone(&case, ParticleKind::Fluid, [2.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
-    let mut s = Solver::new(&case, &p).unwrap();
+    let layer = case(text);
+    let p = lone(
+        &layer,
+        ParticleKind::Fluid,
+        [2.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+    );
+    let mut s = Solver::new(&layer, &p).unwrap();
     let mut effects: Vec<Box<dyn Effect>> =
-        vec![Box::new(sph::effects::sponge::Sponges::new(&case))];
+        vec![Box::new(sph::effects::sponge::Sponges::new(&layer))];
     while s.time < 0.2 {
         s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
     }
@@ -424,8 +429,14 @@ fn a_sponge_damps_the_velocity_at_its_rate() {
         s.state.vx[0]
     );
     // The ramp: nothing before `from`, half the rate halfway, the rate from `to` on.
-    let sp = sph::effects::sponge::Sponges::new(&case);
+    let sp = sph::effects::sponge::Sponges::new(&layer);
     assert_eq!(sp.rate(0.9, 0.0, 0.0), 0.0);
     assert!((sp.rate(1.25, 0.0, 0.0) - 2.5).abs() < 1e-12);
     assert_eq!(sp.rate(2.5, 0.0, 0.0), 5.0);
+    // A quadratic ramp (`power = 2`): a quarter of the rate halfway, the same ends.
+    let quadratic = case(&text.replace("rate = 5.0\n", "rate = 5.0\npower = 2.0\n"));
+    let sq = sph::effects::sponge::Sponges::new(&quadratic);
+    assert_eq!(sq.rate(0.9, 0.0, 0.0), 0.0);
+    assert!((sq.rate(1.25, 0.0, 0.0) - 1.25).abs() < 1e-12);
+    assert_eq!(sq.rate(2.5, 0.0, 0.0), 5.0);
 }

@@ -1,9 +1,10 @@
 //! Sponge layers (the case's `[[sponge]]`), for closed tanks without open boundaries (the roll
 //! decay): the fluid's velocity is damped by a drag dv/dt = -k(s) v added to its acceleration at
 //! both force evaluations of the step, so the Symplectic scheme integrates it as it does every
-//! force. k rises linearly from 0 at the layer's `from` to its `rate` at `to` (and stays there
-//! beyond), along the layer's axis: a ramp, so the layer itself reflects little of the wave it
-//! absorbs.
+//! force. k rises from 0 at the layer's `from` to its `rate` at `to` (and stays there beyond),
+//! along the layer's axis, as the `power` of the distance from `from`: a ramp, so that the layer
+//! itself reflects little of the wave it absorbs (a quadratic one, less than a linear one of the
+//! same length and best rate: docs/validation.md, "Sponges").
 
 use super::Effect;
 use crate::hooks::StepView;
@@ -33,7 +34,7 @@ impl Sponges {
                     Axis::Z => z,
                 };
                 let f = ((s - l.from) / (l.to - l.from)).clamp(0.0, 1.0);
-                l.rate * f
+                l.rate * f.powf(l.power)
             })
             .fold(0.0, f64::max)
     }
