@@ -36,6 +36,8 @@
 #   body_hull.csv    the hull's motion and the fluid's force on it; gauges.csv the gauges
 #   motion.csv       amplitudes, phases, accelerations, resistance; rao.md the table
 #   checkpoint.bin   where a stopped run goes on from (make resumes it)
+#   case.key         the case but its comment lines, and the overrides, that the folder was made
+#                    from: editing a comment does not make the particles again (nor drop the checkpoint)
 
 CARGO ?= cargo
 # Job launcher prefix for the heavy stages (e.g. RUN="srun -c 16" or RUN="sbatch --wait ...").
@@ -70,7 +72,7 @@ OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 TIME_STEP_RATIO ?=
 SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: FORCE help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -84,13 +86,24 @@ build:
 # Does $(CASES)/<case>.toml have an [inlet]? Then sph needs the inlet grid.
 inlet_of = $(if $(shell grep -qs '^\[inlet\]' $(CASES)/$(1).toml && echo y),$(RUNS)/$(1)/inlet.bin)
 
-$(RUNS)/%/particles.bin: $(CASES)/%.toml | build
+# The case as its run folder's files were made from: the case's lines but its comment lines, and
+# the overrides. Rewritten only when that changes, so that a comment edited in a case does not
+# make its particles again (which would also drop a stopped run's checkpoint), while any other
+# change, or another --dp into the same folder, does. A folder made before this key existed gets
+# one dated as its case, so that its files stand.
+$(RUNS)/%/case.key: $(CASES)/%.toml FORCE
 	@mkdir -p $(@D)
-	$(RUN) $(BIN)/gencase $< -o $(@D) $(OVERRIDE)
+	@{ grep -v '^[[:space:]]*#' $<; echo "# overrides: $(OVERRIDE)"; } > $@.tmp
+	@if cmp -s $@.tmp $@; then rm -f $@.tmp; \
+	elif [ ! -f $@ ] && [ $(@D)/particles.bin -nt $< ]; then mv $@.tmp $@; touch -r $< $@; \
+	else mv $@.tmp $@; fi
+FORCE:
 
-$(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: $(CASES)/%.toml | build
-	@mkdir -p $(@D)
-	$(RUN) $(BIN)/wavegen $< -o $(@D) $(OVERRIDE)
+$(RUNS)/%/particles.bin: $(RUNS)/%/case.key | build
+	$(RUN) $(BIN)/gencase $(CASES)/$*.toml -o $(@D) $(OVERRIDE)
+
+$(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: $(RUNS)/%/case.key | build
+	$(RUN) $(BIN)/wavegen $(CASES)/$*.toml -o $(@D) $(OVERRIDE)
 
 # A run stopped part-way (make's target deleted, its checkpoint kept) goes on from its
 # checkpoint, unless the particles were made again since (a changed case or resolution).
@@ -98,8 +111,8 @@ resume_of = $(if $(shell test $(1)/checkpoint.bin -nt $(1)/particles.bin && echo
 # START_FROM: a calm-water checkpoint the run starts from (sph --start-from), unless it resumes.
 start_of = $(or $(call resume_of,$(1)),$(if $(START_FROM),--start-from $(START_FROM)))
 # END: stop at this simulated time instead of the case's (sph --end).
-$(RUNS)/%/run.csv: $(CASES)/%.toml $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
-	$(RUN) $(BIN)/sph $< -o $(@D) $(OVERRIDE) $(SPH_OVERRIDE) $(if $(END),--end $(END)) $(call start_of,$(@D))
+$(RUNS)/%/run.csv: $(RUNS)/%/case.key $(RUNS)/%/particles.bin $$(call inlet_of,$$*) | build
+	$(RUN) $(BIN)/sph $(CASES)/$*.toml -o $(@D) $(OVERRIDE) $(SPH_OVERRIDE) $(if $(END),--end $(END)) $(call start_of,$(@D))
 
 # MOTION_ARGS: how motion cuts the transient (by default detected, from the wave's full height).
 # MOTION_POINTS: the points whose vertical acceleration motion reports beside the CG's: the
