@@ -234,8 +234,8 @@ $(RUNS)/%/decay_roll.csv $(RUNS)/%/decay_roll.png: $(RUNS)/%/run.csv | build
 	$(BIN)/rao decay $(@D) --dof roll
 
 # Roll decay, paper Section 5.1 (docs/validation.md): the shipped tank at two resolutions and the
-# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; about 28, 60 and 37 min on one core each
-# (dp 0.04 m, 0.03 m, wide), some 15, 50 and 22 min on 2 cores.
+# wide tank at the coarser one, each in $(RUNS)/dp<dp>/; about 34 min, 100 min and 39 min on one
+# core each beside another run (dp 0.04 m, 0.03 m, wide); dp 0.03 m 56 min on 2 cores.
 ROLL_DP ?= 0.04 0.03
 roll-decay: build
 	for dp in $(ROLL_DP); do $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/roll_decay/decay_roll.csv || exit 1; done
