@@ -11,12 +11,12 @@ use flume_schema::particles::ParticleKind;
 use sph::roles::Role;
 use sph::solver::Solver;
 
-/// A tank with walls on the sides it names, fluid jittered by up to 0.3 dp and given random
-/// velocities and densities, so that every term of the scheme is non-zero.
 /// The scrambled scene's laminar viscosity: large enough that its term is of the pressure term's
 /// order there.
 const NU: f64 = 0.02;
 
+/// A tank with walls on the sides it names, fluid jittered by up to 0.3 dp and given random
+/// velocities and densities, so that every term of the scheme is non-zero.
 fn scrambled(dim: u8, diffusion: &str) -> Solver {
     let (y, sides) = if dim == 3 {
         (
