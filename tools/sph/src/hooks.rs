@@ -46,7 +46,22 @@ pub struct StepView<'a> {
     /// The pair loop's results in cell order, reached through `rank`.
     pub(crate) out: &'a mut [[f32; 5]],
     pub(crate) rank: &'a [u32],
+    /// The inverse of `rank`: the particle whose results are at each place of `out`.
+    pub(crate) order: &'a [u32],
 }
+
+/// What a parallel hook reads of one particle: position, velocity, role.
+#[derive(Debug, Clone, Copy)]
+pub struct ParticleAt {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub v: [f32; 3],
+    pub role: Role,
+}
+
+/// Particles per rayon task in the hooks' parallel passes: a pass does little per particle.
+const HOOK_MIN_LEN: usize = 2048;
 
 impl StepView<'_> {
     pub fn len(&self) -> usize {
@@ -88,6 +103,62 @@ impl StepView<'_> {
     #[inline]
     pub fn set_density_rate(&mut self, i: usize, d: f32) {
         self.out[self.rank[i] as usize][3] = d;
+    }
+
+    /// Sets each particle's velocity to what `f(i, particle)` returns (None: unchanged), over
+    /// the particles in parallel. Every particle's update reads only its own values, so the
+    /// result is the same on any number of threads as in a serial loop.
+    pub fn par_set_velocity(&mut self, f: impl Fn(usize, ParticleAt) -> Option<[f32; 3]> + Sync) {
+        use rayon::prelude::*;
+        let (x, y, z, role) = (&*self.x, &*self.y, &*self.z, self.role);
+        (&mut *self.vx, &mut *self.vy, &mut *self.vz)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(HOOK_MIN_LEN)
+            .for_each(|(i, (vx, vy, vz))| {
+                let p = ParticleAt {
+                    x: x[i],
+                    y: y[i],
+                    z: z[i],
+                    v: [*vx, *vy, *vz],
+                    role: role[i],
+                };
+                if let Some(v) = f(i, p) {
+                    (*vx, *vy, *vz) = (v[0], v[1], v[2]);
+                }
+            });
+    }
+
+    /// Adds what `f(i, particle)` returns (None: nothing) to each particle's acceleration, over
+    /// the pair loop's results in parallel (in their cell order, each place's particle found
+    /// through `order`); as `par_set_velocity`, the same on any number of threads.
+    pub fn par_add_acceleration(
+        &mut self,
+        f: impl Fn(usize, ParticleAt) -> Option<[f32; 3]> + Sync,
+    ) {
+        use rayon::prelude::*;
+        let (x, y, z, role) = (&*self.x, &*self.y, &*self.z, self.role);
+        let (vx, vy, vz, order) = (&*self.vx, &*self.vy, &*self.vz, self.order);
+        debug_assert_eq!(order.len(), self.out.len());
+        self.out
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(HOOK_MIN_LEN)
+            .for_each(|(j, o)| {
+                let i = order[j] as usize;
+                let p = ParticleAt {
+                    x: x[i],
+                    y: y[i],
+                    z: z[i],
+                    v: [vx[i], vy[i], vz[i]],
+                    role: role[i],
+                };
+                if let Some(a) = f(i, p) {
+                    for d in 0..3 {
+                        o[d] += a[d];
+                    }
+                }
+            });
     }
 
     /// The fluid's force and moment on each body, summed in f64 over its particles from the
@@ -158,5 +229,145 @@ impl Changes {
         self.retag.clear();
         self.remove.clear();
         self.add.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// n particles whose results sit in `out` in a scrambled order (rank a permutation, order
+    /// its inverse), as after particles moved between sorts.
+    struct Arrays {
+        x: Vec<f64>,
+        y: Vec<f64>,
+        z: Vec<f64>,
+        vx: Vec<f32>,
+        vy: Vec<f32>,
+        vz: Vec<f32>,
+        rho: Vec<f64>,
+        mass: Vec<f32>,
+        role: Vec<Role>,
+        id: Vec<u32>,
+        body: Vec<u16>,
+        normal: Vec<[f32; 3]>,
+        surface: Vec<[f64; 3]>,
+        out: Vec<[f32; 5]>,
+        rank: Vec<u32>,
+        order: Vec<u32>,
+    }
+
+    impl Arrays {
+        fn new(n: usize) -> Arrays {
+            // A permutation far from the identity: i -> (7919 i + 13) mod n, n prime to 7919.
+            let rank: Vec<u32> = (0..n).map(|i| ((7919 * i + 13) % n) as u32).collect();
+            let mut order = vec![0; n];
+            for (i, &r) in rank.iter().enumerate() {
+                order[r as usize] = i as u32;
+            }
+            let f = |i: usize, k: f64| ((i as f64 * k).sin() * 3.0) as f32;
+            Arrays {
+                x: (0..n).map(|i| i as f64 * 0.01).collect(),
+                y: vec![0.0; n],
+                z: (0..n).map(|i| -(i as f64 * 0.003)).collect(),
+                vx: (0..n).map(|i| f(i, 0.7)).collect(),
+                vy: (0..n).map(|i| f(i, 1.3)).collect(),
+                vz: (0..n).map(|i| f(i, 2.1)).collect(),
+                rho: vec![1000.0; n],
+                mass: vec![1.0; n],
+                role: (0..n)
+                    .map(|i| if i % 5 == 0 { Role::Wall } else { Role::Fluid })
+                    .collect(),
+                id: (0..n as u32).collect(),
+                body: vec![0; n],
+                normal: vec![[0.0; 3]; n],
+                surface: vec![[0.0; 3]; n],
+                out: (0..n)
+                    .map(|j| [f(j, 0.3), f(j, 0.5), f(j, 0.9), 0.0, 0.0])
+                    .collect(),
+                rank,
+                order,
+            }
+        }
+
+        fn view(&mut self) -> StepView<'_> {
+            StepView {
+                time: 0.0,
+                dt: 1e-4,
+                stage: Stage::Predictor,
+                dim3: true,
+                x: &mut self.x,
+                y: &mut self.y,
+                z: &mut self.z,
+                vx: &mut self.vx,
+                vy: &mut self.vy,
+                vz: &mut self.vz,
+                rho: &mut self.rho,
+                mass: &self.mass,
+                role: &self.role,
+                id: &self.id,
+                body: &self.body,
+                normal: &mut self.normal,
+                surface: &mut self.surface,
+                out: &mut self.out,
+                rank: &self.rank,
+                order: &self.order,
+            }
+        }
+    }
+
+    /// A drag on the fluid only, depending on the particle's own position and velocity.
+    fn drag(_: usize, p: ParticleAt) -> Option<[f32; 3]> {
+        (p.role == Role::Fluid && p.x > 0.2).then(|| {
+            let k = (p.x - 0.2) as f32;
+            [-k * p.v[0], -k * p.v[1], -k * p.v[2]]
+        })
+    }
+
+    #[test]
+    fn parallel_hooks_reach_each_particles_own_results_on_any_number_of_threads() {
+        let n = 20_000;
+        for threads in [1, 2, 5] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut a = Arrays::new(n);
+            let before = a.out.clone();
+            pool.install(|| a.view().par_add_acceleration(drag));
+            // The serial reference, through rank: particle i's results are at out[rank[i]].
+            for i in 0..n {
+                let j = a.rank[i] as usize;
+                let p = ParticleAt {
+                    x: a.x[i],
+                    y: a.y[i],
+                    z: a.z[i],
+                    v: [a.vx[i], a.vy[i], a.vz[i]],
+                    role: a.role[i],
+                };
+                let mut want = before[j];
+                if let Some(d) = drag(i, p) {
+                    for k in 0..3 {
+                        want[k] = before[j][k] + d[k];
+                    }
+                }
+                assert_eq!(a.out[j], want, "particle {i} on {threads} threads");
+            }
+            // Velocities: set where asked, left bit for bit elsewhere.
+            let old = (a.vx.clone(), a.vy.clone(), a.vz.clone());
+            pool.install(|| {
+                a.view().par_set_velocity(|i, p| {
+                    (p.role == Role::Fluid).then(|| [p.v[0] + i as f32, p.v[1], -p.v[2]])
+                })
+            });
+            for i in 0..n {
+                let want = if a.role[i] == Role::Fluid {
+                    [old.0[i] + i as f32, old.1[i], -old.2[i]]
+                } else {
+                    [old.0[i], old.1[i], old.2[i]]
+                };
+                assert_eq!([a.vx[i], a.vy[i], a.vz[i]], want, "particle {i}");
+            }
+        }
     }
 }
