@@ -63,7 +63,7 @@ pub struct DecayArgs {
     /// Output CSV (default RUN/decay_<dof>.csv; the extrema go beside it, *_extrema.csv).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Output plot (default RUN/decay_<dof>.png).
+    /// Output plot (default beside the CSV, as <output>.png: RUN/decay_<dof>.png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
 }
@@ -199,7 +199,7 @@ pub fn run(args: &DecayArgs) -> Result<()> {
     let png = args
         .plot
         .clone()
-        .unwrap_or_else(|| args.run.join(format!("decay_{dof}.png")));
+        .unwrap_or_else(|| out.with_extension("png"));
     flume_schema::atomic::write_path_atomic(&png, |tmp| {
         draw(tmp, &time, &y, args.dof, &d, exp).map_err(anyhow::Error::msg)
     })

@@ -19,7 +19,7 @@ pub struct FrontArgs {
     /// Output CSV (default RUN/front.csv).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Output plot (default RUN/front.png).
+    /// Output plot (default beside the CSV, as <output>.png: RUN/front.png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
 }
@@ -126,7 +126,7 @@ pub fn run(args: &FrontArgs) -> Result<()> {
     let png = args
         .plot
         .clone()
-        .unwrap_or_else(|| args.run.join("front.png"));
+        .unwrap_or_else(|| out.with_extension("png"));
     flume_schema::atomic::write_path_atomic(&png, |tmp| {
         draw(tmp, &rows, &case.name).map_err(anyhow::Error::msg)
     })

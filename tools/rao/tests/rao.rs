@@ -236,6 +236,18 @@ fn decay_of_damped_oscillators_and_a_missing_series() {
             assert!(q.get("experiment_damping_ratio").is_none());
         }
     }
+    // -o elsewhere: the plot goes beside the CSV, not into the run folder.
+    let other = tempfile::tempdir().unwrap();
+    let csv = other.path().join("roll.csv");
+    let out = rao([
+        "decay".as_ref(),
+        dir.path().as_os_str(),
+        "-o".as_ref(),
+        csv.as_os_str(),
+    ]);
+    succeeded(&out);
+    assert!(csv.is_file() && other.path().join("roll.png").is_file());
+    assert!(other.path().join("roll_extrema.csv").is_file());
     let out = rao(["decay", dir.path().to_str().unwrap(), "--body", "keel"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("body_keel.csv"));
