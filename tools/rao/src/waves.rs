@@ -332,11 +332,18 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let first = time.iter().copied().find(|&t| t >= from).unwrap_or(end);
     let available = ((end - first) / period + 1e-9).floor();
     if available < args.min_periods as f64 {
+        // Say where the window's start came from: the user's --from, or the front.
+        let start = match args.from {
+            Some(_) => "--from".to_string(),
+            None => format!(
+                "the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle",
+                wp.front_speed(),
+                args.settle_periods
+            ),
+        };
         bail!(
-            "{}: the series ends at {end:.3} s, which leaves {available} whole encounter periods ({period:.4} s) after {from:.3} s (the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",
+            "{}: the series ends at {end:.3} s, which leaves {available} whole encounter periods ({period:.4} s) after {from:.3} s ({start}): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",
             path.display(),
-            wp.front_speed(),
-            args.settle_periods,
             args.min_periods
         );
     }

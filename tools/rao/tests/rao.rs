@@ -424,7 +424,26 @@ fn waves_of_a_flume_against_the_given_wave_and_a_sweep() {
         case.as_os_str(),
     ]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("run longer"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("run longer") && err.contains("the front past"),
+        "{err}"
+    );
+    // With --from, the refusal names it, not the front.
+    let out = rao([
+        "waves".as_ref(),
+        c.as_os_str(),
+        "--case".as_ref(),
+        case.as_os_str(),
+        "--from".as_ref(),
+        "5.0".as_ref(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("(--from)") && !err.contains("the front"),
+        "{err}"
+    );
     // The sweep: each run's error at one wavelength against its wall time.
     let csv = root.path().join("sweep.csv");
     let png = root.path().join("sweep.png");
