@@ -97,6 +97,19 @@ impl LinearWave {
         self.amplitude * self.omega * self.fs(z) * self.phase(x, t).sin()
     }
 
+    /// The wave's mean mass transport per unit width [m^2/s] relative to the current, to second
+    /// order in the amplitude (the Stokes transport): the mean over a period of the wave's
+    /// horizontal velocity times the surface, a^2 omega / (2 tanh(kappa d)) (a^2 omega / 2 in
+    /// deep water), with omega the intrinsic frequency. A closed flume carries it back as a
+    /// return current, which the relaxation zones impose (sph's effects/field.rs).
+    pub fn stokes_transport(&self) -> f64 {
+        let a2w = self.amplitude * self.amplitude * self.omega;
+        match self.dispersion {
+            Dispersion::Deep => 0.5 * a2w,
+            Dispersion::Finite => 0.5 * a2w / (self.kappa * self.depth).tanh(),
+        }
+    }
+
     /// |w| amplitude at height z relative to its surface value (how far from zero the vertical
     /// velocity is at a flume bottom shallower than the theory's depth).
     pub fn w_ratio(&self, z: f64) -> f64 {
@@ -154,6 +167,28 @@ mod tests {
                 let lap = d(|x| wv.u(x, z, t), x, e) + d(|z| wv.w(x, z, t), z, e);
                 assert!(lap.abs() < 1e-6 * scale * wv.kappa, "continuity: {lap}");
             }
+        }
+    }
+
+    #[test]
+    fn stokes_transport_is_the_mean_flux_between_the_still_level_and_the_surface() {
+        // To second order the mean flux through a fixed section is that of the wave's velocity
+        // at z = 0 over the height eta (below z = 0 the first-order velocity averages to zero):
+        // the mean of (u - U0) eta over an encounter period, sampled evenly (exact for a
+        // trigonometric product).
+        for wv in waves() {
+            let n = 64;
+            let (x, tp) = (0.37, wv.period_enc());
+            let mean = (0..n)
+                .map(|i| {
+                    let t = tp * i as f64 / n as f64;
+                    (wv.u(x, 0.0, t) - wv.u0) * wv.eta(x, t)
+                })
+                .sum::<f64>()
+                / n as f64;
+            let m = wv.stokes_transport();
+            assert!((mean - m).abs() < 1e-12 * m.max(1e-12), "{mean} vs {m}");
+            assert!(m > 0.0);
         }
     }
 

@@ -28,10 +28,22 @@ pub enum Field {
 /// The wave's start and ramp (`[wave] start`, `ramp`): the wave part of the field (its velocity
 /// less the current, its surface) times the ramp's factor; before the start the field is the
 /// bare current, exactly, whatever the wave.
+///
+/// A relaxation zone's field also carries the wave's return current: a zone sets each
+/// particle's velocity to the field at the particle, and a particle that follows the wave's
+/// orbits meets more forward velocity under the crests than backward under the troughs, so the
+/// zone would carry the wave's Stokes transport M = a^2 omega / (2 tanh(kappa d)) with its water
+/// and pump it out of itself: in a closed tank the level in a wave-making zone fell 29 mm in 20 s
+/// and rose 4 mm beyond it (docs/validation.md, "Sponges"). A towing tank is closed, and carries
+/// M back as a current -M / D over its depth D (second-order wavemaker theory): the zone imposes
+/// it, scaled as M by the square of the ramp. In the 3.5 m/s flume it is 2e-4 of the current.
+/// The inlet imposes the field as it is (its buffer fills from the outside, not from itself).
 #[derive(Debug, Clone, Copy)]
 pub struct Ramp {
     wave: flume_schema::case::ResolvedWave,
     u0: f64,
+    /// The full wave's return current [m/s] (negative: against the wave), or 0.
+    back: f64,
 }
 
 impl Ramp {
@@ -39,6 +51,18 @@ impl Ramp {
         Ramp {
             wave: case.resolved_wave().expect("a wave field has a wave"),
             u0: case.current_u0(),
+            back: 0.0,
+        }
+    }
+
+    /// A zone's: with the return current of the wave over the flume's still-water depth.
+    fn with_return_current(case: &Case) -> Ramp {
+        let r = Ramp::of(case);
+        let d = case.water_depth();
+        let m = LinearWave::new(&r.wave, r.u0).stokes_transport();
+        Ramp {
+            back: if d > 0.0 { -m / d } else { 0.0 },
+            ..r
         }
     }
 
@@ -47,9 +71,9 @@ impl Ramp {
     fn velocity(&self, (u, w): (f64, f64), t: f64) -> (f64, f64) {
         let r = self.wave.ramp_factor(t);
         if r == 1.0 {
-            (u, w)
+            (u + self.back, w)
         } else {
-            (self.u0 + r * (u - self.u0), r * w)
+            (self.u0 + r * (u - self.u0) + r * r * self.back, r * w)
         }
     }
 
@@ -110,7 +134,13 @@ impl Field {
         if dir.join("inlet.bin").exists() || dir.join("inlet.csv").exists() {
             let (grid, path, user) = read_grid(case, dir)?;
             if covers(&grid, from, to) {
-                return Ok(Field::Grid(grid, Ramp::of(case)));
+                // A user's field is imposed as given: its own theory says what its mean flow is.
+                let ramp = if user {
+                    Ramp::of(case)
+                } else {
+                    Ramp::with_return_current(case)
+                };
+                return Ok(Field::Grid(grid, ramp));
             }
             if user {
                 bail!(
@@ -123,7 +153,7 @@ impl Field {
         }
         Ok(Field::Theory(
             LinearWave::new(&w, case.current_u0()),
-            Ramp::of(case),
+            Ramp::with_return_current(case),
         ))
     }
 
@@ -176,4 +206,53 @@ fn clamp_to(g: &InletGrid, x: f64, z: f64) -> (f64, f64) {
         x.clamp(g.x[0], g.x[g.nx() - 1]),
         z.clamp(g.z[0], g.z[g.nz() - 1]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed tank of `make sponge2d`: a 1.25 s wave 0.04 m high in 0.4 m of still water,
+    /// made by a zone over [0, 2] m, no inlet grid.
+    fn tank() -> Case {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/sponge2d.toml");
+        Case::load(&path).unwrap()
+    }
+
+    #[test]
+    fn a_wave_zone_imposes_the_theory_with_its_return_current() {
+        let case = tank();
+        let dir = tempfile::tempdir().unwrap();
+        let zone = Field::for_zone(&case, dir.path(), 0.0, 2.0).unwrap();
+        let inlet_like = Field::Theory(
+            LinearWave::new(&case.resolved_wave().unwrap(), 0.0),
+            Ramp::of(&case),
+        );
+        let w = case.resolved_wave().unwrap();
+        let lw = LinearWave::new(&w, 0.0);
+        // M = a^2 omega / (2 tanh(kappa d)) over the 0.4 m depth, by hand: a = 0.02 m, the
+        // 1.25 s wave's kappa from the dispersion relation at d = 0.4 m.
+        let omega = 2.0 * std::f64::consts::PI / 1.25;
+        let m = 0.02f64.powi(2) * omega / (2.0 * (lw.kappa * 0.4).tanh());
+        let back = -m / 0.4;
+        assert!((back + 3.0e-3).abs() < 0.1e-3, "{back}");
+        let t_full = w.full_from() + 0.3;
+        for &(x, z) in &[(0.3, -0.1), (1.2, -0.35), (1.9, 0.01)] {
+            let (u, wz) = zone.velocity(x, z, t_full);
+            let (u1, w1) = inlet_like.velocity(x, z, t_full);
+            assert!((u - (u1 + back)).abs() < 1e-12 * m, "u at ({x}, {z})");
+            assert_eq!(wz, w1);
+            // Half-way up the ramp, a quarter of it (M goes as the amplitude squared).
+            let t = w.start + 0.5 * w.ramp;
+            assert!((w.ramp_factor(t) - 0.5).abs() < 1e-12);
+            let (u, _) = zone.velocity(x, z, t);
+            let (u1, _) = inlet_like.velocity(x, z, t);
+            assert!(
+                (u - (u1 + 0.25 * back)).abs() < 1e-12,
+                "ramped at ({x}, {z})"
+            );
+            // Before the wave: the bare current (still water), exactly.
+            assert_eq!(zone.velocity(x, z, w.start - 0.1), (0.0, 0.0));
+        }
+    }
 }
