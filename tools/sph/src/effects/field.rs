@@ -33,8 +33,8 @@ pub enum Field {
 /// particle's velocity to the field at the particle, and a particle that follows the wave's
 /// orbits meets more forward velocity under the crests than backward under the troughs, so the
 /// zone would carry the wave's Stokes transport M = a^2 omega / (2 tanh(kappa d)) with its water
-/// and pump it out of itself: in a closed tank the level in a wave-making zone fell 29 mm in 20 s
-/// and rose 4 mm beyond it (docs/validation.md, "Sponges"). A towing tank is closed, and carries
+/// and pump it out of itself: in a closed tank the first half metre of a wave-making zone stood
+/// 29 mm low over [12, 20] s and the water beyond it 3-5 mm high (docs/validation.md, "Sponges"). A towing tank is closed, and carries
 /// M back as a current -M / D over its depth D (second-order wavemaker theory): the zone imposes
 /// it, scaled as M by the square of the ramp. In the 3.5 m/s flume it is 2e-4 of the current.
 /// The inlet imposes the field as it is (its buffer fills from the outside, not from itself).
