@@ -594,7 +594,6 @@ impl Solver {
             surface: &mut s.surface,
             out: &mut self.work.out,
             rank: &self.grid.rank,
-            order: &self.grid.order,
         };
         for (k, e) in effects.iter_mut().enumerate() {
             let t = Instant::now();

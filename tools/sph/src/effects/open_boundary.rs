@@ -289,14 +289,22 @@ impl OpenBoundaries {
     /// Imposes the buffers' velocities at the stage's time.
     fn impose(&self, v: &mut StepView<'_>) {
         let t = v.stage_time();
-        v.par_set_velocity(|_, p| match p.role {
-            Role::InletBuffer => {
-                let (u, w) = self.field.velocity(p.x, p.z, t);
-                Some([u as f32, 0.0, w as f32])
+        for i in 0..v.len() {
+            match v.role[i] {
+                Role::InletBuffer => {
+                    let (u, w) = self.field.velocity(v.x[i], v.z[i], t);
+                    v.vx[i] = u as f32;
+                    v.vy[i] = 0.0;
+                    v.vz[i] = w as f32;
+                }
+                Role::OutletBuffer => {
+                    v.vx[i] = self.u_out;
+                    v.vy[i] = 0.0;
+                    v.vz[i] = 0.0;
+                }
+                _ => {}
             }
-            Role::OutletBuffer => Some([self.u_out, 0.0, 0.0]),
-            _ => None,
-        });
+        }
     }
 }
 

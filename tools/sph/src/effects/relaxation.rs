@@ -134,23 +134,20 @@ impl Effect for RelaxationZones {
         let t = v.time;
         for z in &self.zones {
             let k = (z.zone.rate * v.dt).min(1.0);
-            v.par_set_velocity(|_, p| {
-                if p.role != Role::Fluid {
-                    return None;
+            for i in 0..v.len() {
+                if v.role[i] != Role::Fluid {
+                    continue;
                 }
-                let c = z.weight_at(p.x, p.y, p.z) * k;
+                let c = z.weight_at(v.x[i], v.y[i], v.z[i]) * k;
                 if c == 0.0 {
-                    return None;
+                    continue;
                 }
                 let c = c as f32;
-                let (u, w) = z.field.velocity(p.x, p.z, t);
-                let [vx, vy, vz] = p.v;
-                Some([
-                    vx + c * (u as f32 - vx),
-                    vy - c * vy,
-                    vz + c * (w as f32 - vz),
-                ])
-            });
+                let (u, w) = z.field.velocity(v.x[i], v.z[i], t);
+                v.vx[i] += c * (u as f32 - v.vx[i]);
+                v.vy[i] -= c * v.vy[i];
+                v.vz[i] += c * (w as f32 - v.vz[i]);
+            }
         }
     }
 }

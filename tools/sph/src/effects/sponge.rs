@@ -40,13 +40,19 @@ impl Sponges {
     }
 
     fn damp(&self, v: &mut StepView<'_>) {
-        v.par_add_acceleration(|_, p| {
-            if p.role != Role::Fluid {
-                return None;
+        for i in 0..v.len() {
+            if v.role[i] != Role::Fluid {
+                continue;
             }
-            let k = self.rate(p.x, p.y, p.z) as f32;
-            (k > 0.0).then(|| [-k * p.v[0], -k * p.v[1], -k * p.v[2]])
-        });
+            let k = self.rate(v.x[i], v.y[i], v.z[i]) as f32;
+            if k > 0.0 {
+                let a = v.acceleration(i);
+                v.set_acceleration(
+                    i,
+                    [a[0] - k * v.vx[i], a[1] - k * v.vy[i], a[2] - k * v.vz[i]],
+                );
+            }
+        }
     }
 }
 
