@@ -99,16 +99,8 @@ $(RUNS)/%/case.key: $(CASES)/%.toml FORCE
 	else mv $@.tmp $@; fi
 FORCE:
 
-# Particles made again byte for byte as they were (a rebuilt gencase, a key rewritten while a run
-# was on: 3 s of case 4's dp 0.01 m run were lost to that) leave a stopped run's checkpoint
-# standing: it is touched, so that it stays newer than them and the run resumes.
 $(RUNS)/%/particles.bin: $(RUNS)/%/case.key | build
-	@if [ -f $@ ]; then ln -f $@ $@.prev; fi
 	$(RUN) $(BIN)/gencase $(CASES)/$*.toml -o $(@D) $(OVERRIDE)
-	@if [ -f $@.prev ] && [ $(@D)/checkpoint.bin -nt $@.prev ] && cmp -s $@ $@.prev; then \
-	  touch $(@D)/checkpoint.bin; \
-	  echo "make: $(@D): the particles came out as they were: its checkpoint stands"; fi
-	@rm -f $@.prev
 
 $(RUNS)/%/wave.csv $(RUNS)/%/inlet.bin: $(RUNS)/%/case.key | build
 	$(RUN) $(BIN)/wavegen $(CASES)/$*.toml -o $(@D) $(OVERRIDE)
