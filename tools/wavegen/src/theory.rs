@@ -103,11 +103,8 @@ impl LinearWave {
     /// deep water), with omega the intrinsic frequency. A closed flume carries it back as a
     /// return current, which the relaxation zones impose (sph's effects/field.rs).
     pub fn stokes_transport(&self) -> f64 {
-        let a2w = self.amplitude * self.amplitude * self.omega;
-        match self.dispersion {
-            Dispersion::Deep => 0.5 * a2w,
-            Dispersion::Finite => 0.5 * a2w / (self.kappa * self.depth).tanh(),
-        }
+        // F_c(0) is 1 in deep water and coth(kappa d) at finite depth.
+        0.5 * self.amplitude * self.amplitude * self.omega * self.fc(0.0)
     }
 
     /// |w| amplitude at height z relative to its surface value (how far from zero the vertical
