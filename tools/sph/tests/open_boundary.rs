@@ -201,9 +201,11 @@ fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64, (f64,
 }
 
 /// The CI target: one wavelength from the inlet the first harmonic within 10 % of H/2 at
-/// a coarse dp (0.0133 m, H/dp = 3, coefh 1.0): measured 0.953 H/2, and 0.916 at dp 0.01 (H/dp
-/// 4; 2026-12-16). The inlet's earlier rule, a new particle n dp behind each one that turned
-/// fluid, made 0.81 here and overshot the paper's case 3 by half its height (docs/solver.md).
+/// a coarse dp (0.0133 m, H/dp = 3, coefh 1.0): measured 0.912 H/2 (2026-12-24), the wave
+/// entering at 0.998 (the test above) and losing 9 % over the wavelength at this coarse
+/// resolution. Before the inlet's rows were stretched it entered at 1.054 H/2 and arrived at
+/// 0.959; the inlet's earliest rule, a new particle n dp behind each one that turned fluid, made
+/// 0.81 here and overshot the paper's case 3 by half its height (docs/solver.md).
 /// FLUME_DP, FLUME_COEFH and FLUME_FRACTION (of a wavelength) choose the resolution and the
 /// gauge.
 #[test]
@@ -214,8 +216,8 @@ fn the_wave_keeps_its_height_over_one_wavelength() {
     // The mean level: the still lattice's surface plus the wave's set-up. The inflow carries the
     // wave's Stokes transport M = (H/2)^2 omega / (2 tanh kd) on top of U0 d, and the outlet
     // buffer lets out U0 times its depth, so the level downstream rises by M / U0 (1.6 mm
-    // here). Within dp / 2: the inflow comes in whole lattice rows, so its mean surface is the
-    // field's to within half a row.
+    // here). Within dp / 2 (measured 0.7 mm over it at dp 0.0133 m, 2026-12-24): the surface of
+    // a coarse lattice of particles settles to within a fraction of a row.
     assert!(
         (mean - rest.0 - rest.1).abs() < 0.5 * dp,
         "mean level {mean} m, still surface {} m, set-up {} m",
@@ -229,4 +231,28 @@ fn env_or(name: &str, default: f64) -> f64 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
+}
+
+/// The inlet's column carries the field's surface into the domain: inside the buffer (a gauge
+/// halfway along it) the first harmonic of the elevation is the field's H/2. The rows are
+/// stretched over the water's depth (effects/open_boundary.rs); rows fixed at the lattice's
+/// heights, each emitting while its centre lay under eta, made the surface a staircase of
+/// whole rows: here 1.054 H/2, its mean 5.7 mm under the still lattice's surface (2026-12-24).
+/// Within 2 %: the gauge's own error on a
+/// lattice (its S = 1/2 level between samples dp / 4 apart) and the buffer's column, dp / sigma
+/// apart along x, that the gauge's kernel sees as 7 to 14 particles across.
+#[test]
+fn the_inlet_buffer_carries_the_fields_surface() {
+    let dp = 0.0133;
+    let (ratio, mean, rest) = wave_at(dp, 1.0, -0.025, 4.0);
+    assert!(
+        (ratio - 1.0).abs() < 0.02,
+        "first harmonic in the buffer {ratio} H/2"
+    );
+    // The field's mean level is the still one (the set-up builds downstream of the plane).
+    assert!(
+        (mean - rest.0).abs() < 0.25 * dp,
+        "mean level in the buffer {mean} m, still surface {} m",
+        rest.0
+    );
 }

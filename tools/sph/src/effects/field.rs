@@ -182,15 +182,6 @@ impl Field {
         }
     }
 
-    /// The highest surface the field reaches anywhere, any time.
-    pub fn crest(&self) -> f64 {
-        match self {
-            Field::Current(_) => 0.0,
-            Field::Grid(g, _) => g.eta.iter().copied().fold(f64::MIN, f64::max),
-            Field::Theory(w, _) => w.amplitude,
-        }
-    }
-
     /// What it is, for the run log.
     pub fn describe(&self) -> &'static str {
         match self {

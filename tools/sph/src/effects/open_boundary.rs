@@ -11,11 +11,20 @@
 //!   buffer): each buffer particle takes the inlet field's velocity (u, w) at its position and
 //!   the stage's time, before each half of the step, so it moves as the field's water does and
 //!   its top particles stay on the field's surface. One that reaches x_in becomes fluid. New
-//!   buffer particles come in at the outer edge x0, row by row of the lattice (heights
-//!   z_k = z0 + (k + 1/2) dp, and in 3D across y as well): each row whose centre lies under the
-//!   surface eta(x0, t) accumulates the inflow u(x0, z_k) dt, and a particle is made at
-//!   x0 + s each time that reaches dp (s the excess). So the inflow is the field's own flux
-//!   through x0, at any phase of the wave, whatever the water at x_in does. (An earlier rule
+//!   buffer particles come in at the outer edge x0, row by row (and in 3D across y as well):
+//!   the n rows of the still lattice (z0 + (k + 1/2) dp up to the still level, whose surface
+//!   lies at z0 + n dp), stretched over the water's depth at x0 and t by
+//!   sigma = 1 + eta(x0, t) / (n dp), so row k lies at z_k = z0 + (k + 1/2) sigma dp and the
+//!   column's surface (S = 1/2, half a row over its top row) at exactly the field's eta. Each row
+//!   accumulates the inflow through its height, sigma u(x0, z_k) dt (in units of dp), and a
+//!   particle is made at x0 + s / sigma each time that reaches dp (s the excess): rows sigma dp
+//!   tall, particles dp / sigma apart along x, each still of volume dp^2. So the inflow is the
+//!   field's own flux through x0 and its surface the field's, at any phase of the wave,
+//!   whatever the water at x_in does. (Rows fixed at the lattice's heights, each emitting while
+//!   its centre lay under eta, made the surface that entered dp round(eta / dp), a staircase
+//!   whose first harmonic is 0.92 of the wave's at case 4's H/dp 4.9 and 1.07 at case 3's 3.7:
+//!   measured 0.92 in case 4's buffer at dp 0.01 m, and the fluid downstream carried the
+//!   mismatch as the second wave the current allows; docs/solver.md. An earlier rule
 //!   made a new particle n dp behind each one that turned fluid, at its height: that carried the
 //!   surface at x_in to x0, where the wave's phase differs, and the paper's case 3 overshot by
 //!   half its height with 7 % more inflow; docs/solver.md.) A fluid particle pushed back over
@@ -51,14 +60,16 @@ pub fn planes(case: &Case, dp: f64) -> [Option<f64>; 2] {
     ]
 }
 
-/// The inlet's rows at its outer edge x0: lattice heights z_k = z0 + (k + 1/2) dp up to the
-/// field's crest, across y_j = y0 + (j + 1/2) dp (one row of y in 2D), each with the inflow it
-/// has accumulated since its last particle.
+/// The inlet's rows at its outer edge x0: the still lattice's heights z0 + (k + 1/2) dp, k < nz,
+/// stretched over the water's depth (the module header), across y_j = y0 + (j + 1/2) dp (one
+/// row of y in 2D), each with the inflow it has accumulated since its last particle.
 struct Emitter {
     x0: f64,
     /// The rows' y (0 in 2D).
     y: Vec<f64>,
     z0: f64,
+    /// The still lattice's rows: those whose centre lies under the still level z = 0 (a row on
+    /// it included, as gencase fills the lattice); their surface is z0 + nz dp.
     nz: usize,
     /// Per row (j * nz + k): inflow [m] since the last particle, in [0, dp) after each step.
     s: Vec<f64>,
@@ -69,7 +80,7 @@ struct Emitter {
 }
 
 impl Emitter {
-    fn new(case: &Case, solver: &Solver, field: &Field) -> Emitter {
+    fn new(case: &Case, solver: &Solver) -> Emitter {
         let dp = solver.dp;
         let d = &case.domain;
         let y = match d.y.filter(|_| solver.dim3) {
@@ -80,7 +91,7 @@ impl Emitter {
             None => vec![0.0],
         };
         let z0 = d.z[0];
-        let nz = ((field.crest() - z0) / dp - 0.5 + 1e-9).ceil().max(0.0) as usize;
+        let nz = ((-z0 / dp - 0.5 + 1e-9).floor() + 1.0).max(0.0) as usize;
         let mass = solver
             .state
             .role
@@ -108,21 +119,19 @@ impl Emitter {
     /// particles that came in. Returns how many.
     fn emit(&mut self, field: &Field, dp: f64, t: f64, dt: f64, changes: &mut Changes) -> u64 {
         let tm = t - 0.5 * dt;
-        let eta = field.eta(self.x0, tm);
+        let Some(sigma) = self.stretch(field, dp, tm) else {
+            return 0;
+        };
         let mut made = 0;
         for (j, &y) in self.y.iter().enumerate() {
             for k in 0..self.nz {
-                let z = self.z0 + (k as f64 + 0.5) * dp;
-                // As gencase fills the lattice under a still surface (a row on it included).
-                if z >= eta + 1e-9 * dp {
-                    continue;
-                }
+                let z = self.z0 + (k as f64 + 0.5) * sigma * dp;
                 let (u, _) = field.velocity(self.x0, z, tm);
                 let s = &mut self.s[j * self.nz + k];
-                *s += u * dt;
+                *s += sigma * u * dt;
                 while *s >= dp {
                     *s -= dp;
-                    let r = [self.x0 + *s, y, z];
+                    let r = [self.x0 + *s / sigma, y, z];
                     let rho = hydrostatic_density(&self.case, z, field.eta(r[0], t));
                     let (u, w) = field.velocity(r[0], r[2], t);
                     let v = [u as f32, 0.0, w as f32];
@@ -132,6 +141,15 @@ impl Emitter {
             }
         }
         made
+    }
+
+    /// The rows' stretch sigma at time t: the column's surface z0 + nz sigma dp at the field's
+    /// eta(x0, t) above the still lattice's surface z0 + nz dp. None where there is no water
+    /// (no rows, or a trough to the bottom).
+    fn stretch(&self, field: &Field, dp: f64, t: f64) -> Option<f64> {
+        let depth = self.nz as f64 * dp;
+        let sigma = 1.0 + field.eta(self.x0, t) / depth;
+        (self.nz > 0 && sigma > 0.0).then_some(sigma)
     }
 }
 
@@ -243,7 +261,7 @@ impl OpenBoundaries {
         let mut ob = OpenBoundaries {
             inlet: pin.map(|p| (x[0], p)),
             outlet: pout.map(|p| (p, x[1])),
-            emitter: pin.map(|_| Emitter::new(case, solver, &field)),
+            emitter: pin.map(|_| Emitter::new(case, solver)),
             field,
             u_out: case.current_u0() as f32,
             dp: solver.dp,
@@ -388,10 +406,9 @@ impl Effect for OpenBoundaries {
             if old.len() == e.s.len() {
                 e.s.copy_from_slice(old);
             } else {
-                // A calm-water start from a case whose wave had another crest: its rows per
-                // column differ. Rows above the still level never took any inflow (they stayed
-                // at their start), so each column's common rows carry over and the rest start
-                // afresh.
+                // A checkpoint from before the rows were stretched (they reached the field's
+                // crest): rows above the still level took inflow only under crests, so each
+                // column's common rows carry over and the rest are dropped.
                 let ny = e.y.len().max(1);
                 let nz_old = old.len() / ny;
                 for j in 0..ny {
