@@ -256,6 +256,11 @@ $(RUNS)/%/rest.csv: $(RUNS)/%/run.csv | build
 $(RUNS)/%/waves.csv $(RUNS)/%/waves_summary.csv: $(RUNS)/%/run.csv | build
 	$(BIN)/rao waves $(@D) --case $(CASES)/$*.toml $(WAVES_ARGS)
 
+# The same wave's first harmonic along the whole 2D flume from the run's snapshots, every 2 dp
+# (rao envelope), beside the gauges of waves.csv.
+$(RUNS)/%/envelope.csv: $(RUNS)/%/run.csv $(RUNS)/%/waves.csv | build
+	$(BIN)/rao envelope $(@D) --case $(CASES)/$*.toml
+
 # The paper's Section 5.2 (docs/validation.md): cases 2, 3 and 4 in the empty 2D flume, each at
 # every FLUME_DP in $(RUNS)/dp<dp>/. At dp 0.02 m about half an hour a case on 2 cores; the
 # paper's 0.01 and 0.0075 m, hours each.
@@ -263,7 +268,7 @@ FLUME_DP ?= 0.02 0.01 0.0075
 FLUME_CASES := flume2d_case2 flume2d_case3 flume2d_case4
 flume2d: build
 	for dp in $(FLUME_DP); do for c in $(FLUME_CASES); do \
-	  $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/$$c/waves.csv || exit 1; done; done
+	  $(MAKE) --no-print-directory DP=$$dp RUNS=$(RUNS)/dp$$dp $(RUNS)/dp$$dp/$$c/envelope.csv || exit 1; done; done
 	@for dp in $(FLUME_DP); do for c in $(FLUME_CASES); do f=$(RUNS)/dp$$dp/$$c/waves_summary.csv; \
 	  printf '%s: amplitude error up to %s %%, period %s %%, drift %s %% of H, decay %s %% per wavelength, %s s wall\n' $$f \
 	  "$$(grep '^worst_amplitude_error_pct,' $$f | cut -d, -f2)" "$$(grep '^worst_period_error_pct,' $$f | cut -d, -f2)" \

@@ -152,51 +152,71 @@ pub fn check_series(
 /// Least-squares fit of mean + three harmonics of omega to (t, y); returns the statistics
 /// without the peak-to-trough (filled by the caller).
 pub(crate) fn fit(t: &[f64], y: &[f64], omega: f64) -> Stats {
-    const N: usize = 7;
-    let basis = |t: f64| -> [f64; N] {
-        let mut b = [1.0; N];
-        for n in 1..=3 {
-            let (s, c) = (n as f64 * omega * t).sin_cos();
-            b[2 * n - 1] = c;
-            b[2 * n] = s;
+    let h = harmonics(t, y, omega, 3)
+        .expect("the sampling checks (8 samples a period, 2 periods) keep the equations regular");
+    let mut s = Stats {
+        mean: h.mean,
+        fit_rms: h.rms,
+        ..Default::default()
+    };
+    for n in 0..3 {
+        s.amplitude[n] = h.amplitude[n];
+        s.phase[n] = h.phase[n];
+    }
+    s
+}
+
+/// A least-squares fit of y = mean + sum_n A_n cos(n omega t - phase_n), n = 1..=harmonics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Harmonics {
+    pub mean: f64,
+    pub amplitude: Vec<f64>,
+    pub phase: Vec<f64>,
+    /// RMS of the residual.
+    pub rms: f64,
+}
+
+/// The fit of `harmonics` harmonics of omega to (t, y); None where the equations are singular
+/// (too few samples, or a sampling that aliases one harmonic onto another). It needs more than
+/// 2 `harmonics` samples a period: `rao envelope` fits two to snapshots 4.5 a period, motion
+/// three to series 8 or more.
+pub fn harmonics(t: &[f64], y: &[f64], omega: f64, harmonics: usize) -> Option<Harmonics> {
+    let n = 2 * harmonics + 1;
+    let basis = |t: f64| -> nalgebra::DVector<f64> {
+        let mut b = nalgebra::DVector::from_element(n, 1.0);
+        for k in 1..=harmonics {
+            let (s, c) = (k as f64 * omega * t).sin_cos();
+            b[2 * k - 1] = c;
+            b[2 * k] = s;
         }
         b
     };
-    // Normal equations, 7 unknowns, solved by LU with partial pivoting (nalgebra): the basis
-    // is near-orthogonal over an integer number of periods (condition number ~ 2), so they are
-    // as exact as a QR of the samples would be.
-    let mut a = nalgebra::SMatrix::<f64, N, N>::zeros();
-    let mut rhs = nalgebra::SVector::<f64, N>::zeros();
+    // Normal equations solved by LU with partial pivoting (nalgebra): the basis is
+    // near-orthogonal over an integer number of periods (condition number ~ 2), so they are as
+    // exact as a QR of the samples would be.
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+    let mut rhs = nalgebra::DVector::<f64>::zeros(n);
     for (&ti, &yi) in t.iter().zip(y) {
-        let b = nalgebra::SVector::<f64, N>::from(basis(ti));
-        a += b * b.transpose();
-        rhs += b * yi;
+        let b = basis(ti);
+        a += &b * b.transpose();
+        rhs += &b * yi;
     }
-    let sol = a
-        .lu()
-        .solve(&rhs)
-        .expect("the sampling checks (8 samples a period, 2 periods) keep the equations regular");
-    let coef: [f64; N] = sol.into();
-    let mut s = Stats {
-        mean: coef[0],
-        ..Default::default()
-    };
-    for n in 1..=3 {
-        let (ca, sb) = (coef[2 * n - 1], coef[2 * n]);
-        s.amplitude[n - 1] = ca.hypot(sb);
-        s.phase[n - 1] = sb.atan2(ca);
-    }
+    let coef = a.lu().solve(&rhs)?;
     let ss: f64 = t
         .iter()
         .zip(y)
-        .map(|(&ti, &yi)| {
-            let b = basis(ti);
-            let model: f64 = b.iter().zip(&coef).map(|(x, c)| x * c).sum();
-            (yi - model).powi(2)
-        })
+        .map(|(&ti, &yi)| (yi - basis(ti).dot(&coef)).powi(2))
         .sum();
-    s.fit_rms = (ss / t.len() as f64).sqrt();
-    s
+    Some(Harmonics {
+        mean: coef[0],
+        amplitude: (1..=harmonics)
+            .map(|k| coef[2 * k - 1].hypot(coef[2 * k]))
+            .collect(),
+        phase: (1..=harmonics)
+            .map(|k| coef[2 * k].atan2(coef[2 * k - 1]))
+            .collect(),
+        rms: (ss / t.len() as f64).sqrt(),
+    })
 }
 
 /// Half peak-to-trough of each complete period [start + k T, start + (k+1) T), k < n.

@@ -2,6 +2,7 @@
 
 pub mod cost;
 pub mod decay;
+pub mod envelope;
 pub mod flume_check;
 pub mod front;
 pub mod mass;
@@ -93,6 +94,9 @@ pub enum Command {
     /// The wave along a flume against the wave it was given: first harmonic, period and mean
     /// level per gauge, decay per wavelength, reflection: waves.csv, waves_summary.csv.
     Waves(waves::WavesArgs),
+    /// The first harmonic of the surface along a whole 2D flume from its snapshots, every dx:
+    /// envelope.csv, envelope_summary.csv, envelope.png.
+    Envelope(envelope::EnvelopeArgs),
     /// Runs of one flume case at several resolutions: the wave's error against wall time, as a
     /// table and a PNG.
     Sweep(sweep::SweepArgs),
@@ -118,6 +122,7 @@ pub fn run(args: &Args) -> Result<()> {
         Some(Command::Decay(d)) => return decay::run(d),
         Some(Command::Rest(r)) => return rest::run(r),
         Some(Command::Waves(w)) => return waves::run(w),
+        Some(Command::Envelope(e)) => return envelope::run(e),
         Some(Command::Sweep(s)) => return sweep::run(s),
         Some(Command::Mass(m)) => return mass::run(m),
         Some(Command::Stability(s)) => return stability::run(s),

@@ -48,12 +48,19 @@ pub struct WavesArgs {
     /// The case (its gauges and inlet).
     #[arg(long)]
     pub case: PathBuf,
-    /// Encounter periods to wait after the front has passed the farthest gauge.
-    #[arg(long, default_value_t = 3.0)]
-    pub settle_periods: f64,
     /// The fewest whole encounter periods the window may hold.
     #[arg(long, default_value_t = 10)]
     pub min_periods: usize,
+    #[command(flatten)]
+    pub window: WindowArgs,
+}
+
+/// The analysis window of rao waves and rao envelope.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WindowArgs {
+    /// Encounter periods to wait after the front has passed the farthest gauge (or vertical).
+    #[arg(long, default_value_t = 3.0)]
+    pub settle_periods: f64,
     /// The window's start [s] instead of the front's passage plus the settling periods (a tank
     /// whose wave a relaxation zone makes, not an inlet; or two runs over the same window).
     #[arg(long)]
@@ -61,6 +68,20 @@ pub struct WavesArgs {
     /// The window's end [s] instead of the series' end.
     #[arg(long)]
     pub to: Option<f64>,
+}
+
+impl WindowArgs {
+    /// The window's start: --from, or the front past `far` [m] from the inlet's plane (the
+    /// wave at full height from `full` [s]) and the settling periods.
+    pub fn start(&self, full: f64, far: f64, wp: &WaveParams) -> f64 {
+        self.from
+            .unwrap_or(full + far / wp.front_speed() + self.settle_periods / wp.f_enc)
+    }
+
+    /// The window's end: --to, or the series' `last` time.
+    pub fn end(&self, last: f64) -> f64 {
+        self.to.map_or(last, |t| t.min(last))
+    }
 }
 
 /// One gauge's wave.
@@ -150,7 +171,7 @@ pub struct WaveParams {
 }
 
 impl WaveParams {
-    fn read(path: &Path, gravity: f64) -> Result<WaveParams> {
+    pub fn read(path: &Path, gravity: f64) -> Result<WaveParams> {
         let t = Table::read(path)?;
         let one = |c: &str| -> Result<f64> {
             t.f64_column(c)?
@@ -281,21 +302,56 @@ pub fn separate(x: &[f64], c: &[Complex<f64>], k_i: f64, k_r: f64) -> Option<f64
     Some(s[1].norm() / s[0].norm())
 }
 
-pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
-    let case = Case::load(&args.case)?;
-    let wp = WaveParams::read(&args.run.join("wave.csv"), case.fluid.gravity)?;
+/// A flume run's case, its wave (wave.csv, refused without one) and its dp (summary.csv).
+pub fn flume_run(case: &Path, run: &Path) -> Result<(Case, WaveParams, f64)> {
+    let case = Case::load(case)?;
+    let wp = WaveParams::read(&run.join("wave.csv"), case.fluid.gravity)?;
     if !(wp.f_enc > 0.0 && wp.height > 0.0) {
         bail!(
             "{}: no wave (f_enc {} Hz, H {} m)",
-            args.run.join("wave.csv").display(),
+            run.join("wave.csv").display(),
             wp.f_enc,
             wp.height
         );
     }
-    let summary = Quantities::read(&args.run.join("summary.csv"))?;
+    let summary = Quantities::read(&run.join("summary.csv"))?;
     let dp = summary
         .f64("dp_m")?
         .with_context(|| format!("{}: no dp_m", summary.path))?;
+    Ok((case, wp, dp))
+}
+
+/// The summary's rows of the two waves: each one's amplitude against H/2, the first's lag, and
+/// the free fit's wavenumbers and amplitudes where there is one.
+pub fn modes_rows(m: &Modes, h2: f64) -> Vec<(&'static str, String)> {
+    let f = |v: f64| format!("{v}");
+    let a = |t: &TwoWaves, j: usize| f(t.amplitude[j].norm() / h2);
+    let mut rows = vec![
+        ("modes_gauges", m.gauges.to_string()),
+        ("modes_x_from_m", f(m.x.0)),
+        ("modes_x_to_m", f(m.x.1)),
+        ("theory_k1_1_m", f(m.theory_k[0])),
+        ("theory_k2_1_m", f(m.theory_k[1])),
+        ("beat_length_m", f(crate::modes::beat_length(m.theory_k))),
+        ("wave1_ratio_to_h2", a(&m.at_theory, 0)),
+        ("wave2_ratio_to_h2", a(&m.at_theory, 1)),
+        ("wave1_lag_deg", f(m.lag.to_degrees())),
+        ("modes_residual_ratio_to_h2", f(m.at_theory.residual / h2)),
+    ];
+    if let Some(fr) = &m.free {
+        rows.extend([
+            ("fitted_k1_ratio", f(fr.k[0] / m.theory_k[0])),
+            ("fitted_k2_ratio", f(fr.k[1] / m.theory_k[1])),
+            ("fitted_wave1_ratio_to_h2", a(fr, 0)),
+            ("fitted_wave2_ratio_to_h2", a(fr, 1)),
+            ("fitted_residual_ratio_to_h2", f(fr.residual / h2)),
+        ]);
+    }
+    rows
+}
+
+pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
+    let (case, wp, dp) = flume_run(&args.case, &args.run)?;
     // From the inlet's plane as sph places it, or the domain's start without an inlet.
     let x_in = case.inlet_plane(dp).unwrap_or(case.domain.x[0]);
     let gauges: Vec<_> = case
@@ -313,13 +369,11 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let far = gauges.iter().map(|g| g.x - x_in).fold(0.0, f64::max);
     // The wave enters at full height from its start and ramp on ([wave] start, ramp).
     let full = case.resolved_wave().map_or(0.0, |w| w.full_from());
-    let from = args
-        .from
-        .unwrap_or(full + far / wp.front_speed() + args.settle_periods * period);
+    let from = args.window.start(full, far, &wp);
     let last = *time
         .last()
         .with_context(|| format!("{}: no rows", path.display()))?;
-    let end = args.to.map_or(last, |t| t.min(last));
+    let end = args.window.end(last);
     if end <= from {
         bail!(
             "{}: the window would end at {end:.3} s, before its start at {from:.3} s (--from, --to)",
@@ -333,12 +387,12 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let available = ((end - first) / period + 1e-9).floor();
     if available < args.min_periods as f64 {
         // Say where the window's start came from: the user's --from, or the front.
-        let start = match args.from {
+        let start = match args.window.from {
             Some(_) => "--from".to_string(),
             None => format!(
                 "the front past the farthest gauge, {far:.3} m from the inlet, at U0 + c_g = {:.3} m/s, and {} periods to settle",
                 wp.front_speed(),
-                args.settle_periods
+                args.window.settle_periods
             ),
         };
         bail!(
@@ -502,7 +556,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
 /// The two waves over the gauges in free water: past the inlet's plane and every wave zone
 /// along x, inside no x zone, before the outlet's plane. None without a second wave (no
 /// current) or with under three such gauges.
-fn two_waves(case: &Case, x_in: f64, gauges: &[GaugeWave], wp: &WaveParams) -> Option<Modes> {
+pub fn two_waves(case: &Case, x_in: f64, gauges: &[GaugeWave], wp: &WaveParams) -> Option<Modes> {
     use flume_schema::case::{Axis, RelaxTarget};
     let k2 = wp.second_wavenumber()?;
     let x_zones: Vec<_> = case
@@ -751,28 +805,7 @@ pub fn run(args: &WavesArgs) -> Result<()> {
         ("reflection_note", note.clone()),
     ];
     if let Some(m) = &w.modes {
-        let a = |t: &TwoWaves, j: usize| f(t.amplitude[j].norm() / h2);
-        rows.extend([
-            ("modes_gauges", m.gauges.to_string()),
-            ("modes_x_from_m", f(m.x.0)),
-            ("modes_x_to_m", f(m.x.1)),
-            ("theory_k1_1_m", f(m.theory_k[0])),
-            ("theory_k2_1_m", f(m.theory_k[1])),
-            ("beat_length_m", f(crate::modes::beat_length(m.theory_k))),
-            ("wave1_ratio_to_h2", a(&m.at_theory, 0)),
-            ("wave2_ratio_to_h2", a(&m.at_theory, 1)),
-            ("wave1_lag_deg", f(m.lag.to_degrees())),
-            ("modes_residual_ratio_to_h2", f(m.at_theory.residual / h2)),
-        ]);
-        if let Some(fr) = &m.free {
-            rows.extend([
-                ("fitted_k1_ratio", f(fr.k[0] / m.theory_k[0])),
-                ("fitted_k2_ratio", f(fr.k[1] / m.theory_k[1])),
-                ("fitted_wave1_ratio_to_h2", a(fr, 0)),
-                ("fitted_wave2_ratio_to_h2", a(fr, 1)),
-                ("fitted_residual_ratio_to_h2", f(fr.residual / h2)),
-            ]);
-        }
+        rows.extend(modes_rows(m, h2));
     }
     let keys: Vec<(String, String)> = w
         .currents

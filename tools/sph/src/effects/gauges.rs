@@ -100,32 +100,48 @@ impl Gauges {
                 })
             })
             .collect();
-        near.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let sum = |z: f64| -> f64 {
-            let from = near.partition_point(|p| p.0 < z - support);
-            near[from..]
-                .iter()
-                .take_while(|p| p.0 <= z + support)
-                .map(|&(zb, d2, vol)| vol * k.w((d2 + (z - zb).powi(2)).sqrt()))
-                .sum()
-        };
-        let dz = 0.25 * self.dp;
-        let mut z = self.z_range[0] + support;
-        let mut below = sum(z);
-        if below < SURFACE_LEVEL {
-            return f64::NAN;
-        }
-        let top = near.last().map_or(z, |p| p.0) + support;
-        while z < top {
-            let above = sum(z + dz);
-            if above < SURFACE_LEVEL {
-                return z + dz * (below - SURFACE_LEVEL) / (below - above);
-            }
-            below = above;
-            z += dz;
-        }
-        top
+        surface_crossing(&mut near, k, self.z_range[0], self.dp)
     }
+}
+
+/// The free surface along a vertical (the module header): `near` holds (z, d2, V) of the
+/// fluid-phase particles whose support reaches it, d2 their squared horizontal distance from
+/// it and V = m / rho; the kernel sum is searched upwards every dp / 4 from one support above
+/// `bottom`. NaN for a dry vertical. Shared with `rao envelope`, which reads the surface along
+/// a whole flume from the run's snapshots.
+pub fn surface_crossing(
+    near: &mut [(f64, f64, f64)],
+    k: &crate::kernel::Wendland,
+    bottom: f64,
+    dp: f64,
+) -> f64 {
+    let support = k.support();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let near = &*near;
+    let sum = |z: f64| -> f64 {
+        let from = near.partition_point(|p| p.0 < z - support);
+        near[from..]
+            .iter()
+            .take_while(|p| p.0 <= z + support)
+            .map(|&(zb, d2, vol)| vol * k.w((d2 + (z - zb).powi(2)).sqrt()))
+            .sum()
+    };
+    let dz = 0.25 * dp;
+    let mut z = bottom + support;
+    let mut below = sum(z);
+    if below < SURFACE_LEVEL {
+        return f64::NAN;
+    }
+    let top = near.last().map_or(z, |p| p.0) + support;
+    while z < top {
+        let above = sum(z + dz);
+        if above < SURFACE_LEVEL {
+            return z + dz * (below - SURFACE_LEVEL) / (below - above);
+        }
+        below = above;
+        z += dz;
+    }
+    top
 }
 
 /// The header of gauges.csv for these gauges: time, then each one's columns.
