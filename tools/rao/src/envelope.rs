@@ -26,6 +26,7 @@ use flume_schema::particles::{ParticleKind, ParticleSet};
 use motion::analysis::harmonics;
 use plotters::prelude::*;
 use std::f64::consts::PI;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// rao envelope: the first harmonic of the surface along a 2D flume, from its snapshots.
@@ -176,6 +177,8 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     let mut eta: Vec<Vec<f64>> = vec![Vec::with_capacity(sel.len()); xs.len()];
     let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
     let bottom = case.domain.z[0];
+    // A count on a terminal; a log (make's) gets the result line only.
+    let progress = std::io::stderr().is_terminal();
     for (done, &i) in sel.iter().enumerate() {
         let path = folder.join(format!("snap_{:05}.bin", index[i] as u64));
         let set = ParticleSet::read(&path)
@@ -184,9 +187,13 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
         for (v, z) in eta.iter_mut().zip(surface_along(&set, &xs, bottom)) {
             v.push(z);
         }
-        eprint!("\rrao envelope: snapshot {} of {}", done + 1, sel.len());
+        if progress {
+            eprint!("\rrao envelope: snapshot {} of {}", done + 1, sel.len());
+        }
     }
-    eprintln!();
+    if progress {
+        eprintln!();
+    }
     let theory = wavegen::theory::LinearWave::new(
         &case
             .resolved_wave()
