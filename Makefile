@@ -138,8 +138,9 @@ $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 # dp<dp>/<case>/ and rao.csv, rao.md, rao.png. make -j runs the cases of a flume side by side.
 # Per resolution: coefh; the calm water [s] (the hull settles in about 0.7 s at dp 0.04 m);
 # the wave's ramp [s]; the encounter periods run after its front has passed the transom and
-# those of them motion cuts; each case's dp: H/dp about 2, 2.3 and 4 (the default's 2.3 is where
-# the inlet's rows make the wave's height within 0.3 %, docs/validation.md; case 1 keeps 0.04 m,
+# those of them motion cuts; each case's dp: H/dp about 2, 2.3 and 4 (the default's 2.3 was where
+# the inlet's rows, then at the lattice's heights, made the wave's height within 0.3 %; since
+# they are stretched over the depth any H/dp enters right, docs/solver.md; case 1 keeps 0.04 m,
 # since at coefh 1.5 its 0.045 m would put the mirror plane within two kernel supports of the
 # hull; at the preview and fine cases 2 and 4 share a dp, at the default each has its flume);
 # the preview's shallower water, 1/kappa of the longest wave instead of the defaults' 2 (half
@@ -351,8 +352,8 @@ sponge2d: build
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
 # without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,
-# H/dp 2.3, where the inlet's rows make the wave's height to 0.3 %: docs/validation.md, "The
-# near field's 2D twin"), the wave and current at the hull's CG against what it was given (rao
+# H/dp 2.3, where the inlet's rows made the wave's height to 0.3 % before they were stretched over
+# the depth: docs/validation.md, "The near field's 2D twin"), the wave and current at the hull's CG against what it was given (rao
 # flume-check: 3 % of H/2, 5 deg, 2 % of U0). FLUME_CHECK picks the cases.
 FLUME_CHECK ?= case1 case3
 CHECK_COEFH ?= 1.0

@@ -238,15 +238,6 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
                 "H/dp = {r:.2}: under 4 particles per wave height the wave loses height on its way (docs/validation.md)"
             ));
         }
-        if case.inlet.is_some() {
-            let s = inlet_staircase(0.5 * r);
-            rows.push(("inlet_wave_ratio".into(), format!("{s:.3}")));
-            if (s - 1.0).abs() > 0.05 {
-                warnings.push(format!(
-                    "H/dp = {r:.2}: the inlet makes its water in whole rows of dp, a staircase whose first harmonic is {s:.3} of the wave's (the 2D twins read it at the inlet's plane); an H/dp of 2.2-2.4, 3.1, 4.1-4.5 or 5.1-5.3 makes it 1 within 3 % (docs/validation.md, \"The near field's 2D twin\")"
-                ));
-            }
-        }
     }
     if !case.body.is_empty() {
         warnings.push(
@@ -347,46 +338,9 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     Ok(())
 }
 
-/// The first harmonic of a sine of amplitude `a` (in dp) rounded to whole dp, over the sine's:
-/// (4 / pi) sum_k cos(asin((k - 1/2) / a)) / a over the rows k - 1/2 < a. The inlet's buffer
-/// makes its particles row by row under the field's surface, so this is the wave it lets in
-/// at its plane.
-pub fn inlet_staircase(a: f64) -> f64 {
-    let mut sum = 0.0;
-    let mut k = 1.0;
-    while k - 0.5 < a {
-        sum += ((k - 0.5) / a).asin().cos();
-        k += 1.0;
-    }
-    4.0 / std::f64::consts::PI * sum / a
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_inlet_staircase_is_the_rounded_sine_s_first_harmonic() {
-        // Against a direct projection of round(a sin t) on sin t.
-        for a in [0.8, 1.035, 1.3, 1.7, 2.6, 3.3] {
-            let n = 200_000;
-            let b1: f64 = (0..n)
-                .map(|i| {
-                    let t = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n as f64;
-                    (a * t.sin()).round() * t.sin()
-                })
-                .sum::<f64>()
-                * 2.0
-                / n as f64;
-            assert!((inlet_staircase(a) - b1 / a).abs() < 1e-4, "{a}");
-        }
-        // The 2D twins of case 1 read 1.073, 0.908 and 1.010 at the inlet's plane at dp 0.05,
-        // 0.04 and 0.02 m (H 0.1035 m).
-        for (dp, read) in [(0.05, 1.073), (0.04, 0.908), (0.02, 1.010)] {
-            let s = inlet_staircase(0.5 * 0.1035 / dp);
-            assert!((s - read).abs() < 0.01, "dp {dp}: {s} against {read}");
-        }
-    }
 
     #[test]
     fn the_speed_is_interpolated_in_coefh_and_held_outside() {
