@@ -15,7 +15,8 @@
 //!   the n rows of the still lattice (z0 + (k + 1/2) dp up to the still level, whose surface
 //!   lies at z0 + n dp), stretched over the water's depth at x0 and t by
 //!   sigma = 1 + eta(x0, t) / (n dp), so row k lies at z_k = z0 + (k + 1/2) sigma dp and the
-//!   column's surface (S = 1/2, half a row over its top row) at exactly the field's eta. Each row
+//!   column's surface (S = 1/2, half a row over its top row) exactly eta over the still
+//!   lattice's (which is z = 0 where the depth is a whole number of dp). Each row
 //!   accumulates the inflow through its height, sigma u(x0, z_k) dt (in units of dp), and a
 //!   particle is made at x0 + s / sigma each time that reaches dp (s the excess): rows sigma dp
 //!   tall, particles dp / sigma apart along x, each still of volume dp^2. So the inflow is the
