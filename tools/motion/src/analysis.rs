@@ -93,6 +93,13 @@ pub struct Analysis {
     pub pitch: Stats,
 }
 
+/// The median interval between successive times (None under two times).
+pub fn median_step(time: &[f64]) -> Option<f64> {
+    let mut steps: Vec<f64> = time.windows(2).map(|p| p[1] - p[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    steps.get(steps.len() / 2).copied()
+}
+
 /// Checks the time series: finite values, strictly increasing time, no gaps (a step over 5 times
 /// the median step). `first_line` is the file line of sample 0 (2 for a CSV with a header).
 pub fn check_series(
@@ -131,9 +138,7 @@ pub fn check_series(
             ),
         });
     }
-    let mut steps: Vec<f64> = time.windows(2).map(|p| p[1] - p[0]).collect();
-    steps.sort_by(f64::total_cmp);
-    let median = steps[steps.len() / 2];
+    let median = median_step(time).expect("three samples or more");
     for (i, p) in time.windows(2).enumerate() {
         if p[1] - p[0] > 5.0 * median {
             return Err(MotionError::Gap {

@@ -23,7 +23,7 @@ use crate::waves::{
 use anyhow::{Context, Result, bail};
 use flume_schema::csvio::{Quantities, Table};
 use flume_schema::particles::{ParticleKind, ParticleSet};
-use motion::analysis::harmonics;
+use motion::analysis::{harmonics, median_step, window_samples};
 use plotters::prelude::*;
 use std::f64::consts::PI;
 use std::io::IsTerminal;
@@ -74,6 +74,8 @@ pub struct Vertical {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
     pub verticals: Vec<Vertical>,
+    /// The verticals' spacing [m].
+    pub dx: f64,
     pub height: f64,
     pub lambda: f64,
     pub x_in: f64,
@@ -136,23 +138,22 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     let x_in = case.inlet_plane(dp).unwrap_or(x0);
     let n = ((x1 - x0) / dx).floor() as usize;
     let xs: Vec<f64> = (0..n).map(|i| x0 + (i as f64 + 0.5) * dx).collect();
-    let folder = args.run.join("snapshots");
-    let times_path = folder.join("times.csv");
-    if !times_path.exists() {
+    let folder = args.run.join(sph::output::SNAPSHOTS);
+    let listed = sph::output::snapshot_times(&folder)?;
+    if listed.is_empty() {
         bail!(
-            "{}: no snapshots (the case's [output] snapshot_interval writes them)",
-            times_path.display()
+            "{}: no snapshots listed (the case's [output] snapshot_interval writes them)",
+            folder.join("times.csv").display()
         );
     }
-    let times = Table::read(&times_path)?;
-    let (index, time) = (times.f64_column("index")?, times.f64_column("time_s")?);
+    let time: Vec<f64> = listed.iter().map(|r| r.1).collect();
     let period = 1.0 / wp.f_enc;
     if let Some(step) = median_step(&time)
         && step >= 0.25 * period
     {
         bail!(
             "{}: snapshots every {step:.4} s, which does not sample the wave's second harmonic (the encounter period is {period:.4} s): rerun with [output] snapshot_interval under {:.4} s",
-            times_path.display(),
+            folder.join("times.csv").display(),
             0.25 * period
         );
     }
@@ -160,27 +161,36 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     let full = case.resolved_wave().map_or(0.0, |w| w.full_from());
     let from = args.window.start(full, far, &wp);
     let end = args.window.end(time.last().copied().unwrap_or(0.0));
-    let sel: Vec<usize> = (0..time.len())
-        .filter(|&i| time[i] >= from - 1e-9 && time[i] <= end + 1e-9)
-        .collect();
-    let span = sel.last().map_or(0.0, |&i| time[i]) - sel.first().map_or(0.0, |&i| time[i]);
-    if span / period + 1e-9 < args.min_periods as f64 {
+    // The latest whole periods to the last snapshot by `end`, as motion's window, [t - n T, t]:
+    // only those snapshots are read.
+    let t_last = time
+        .iter()
+        .copied()
+        .filter(|&t| t <= end + 1e-9)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let periods = ((t_last - from) / period + 1e-9).floor().max(0.0) as usize;
+    if periods < args.min_periods {
         bail!(
-            "{}: the snapshots from {from:.3} s (the front past the last vertical, {far:.3} m from the inlet, and {} periods to settle, or --from) to {end:.3} s span {:.2} encounter periods ({period:.4} s): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",
-            times_path.display(),
+            "{}: the snapshots from {from:.3} s (the front past the last vertical, {far:.3} m from the inlet, and {} periods to settle, or --from) to {end:.3} s hold {periods} whole encounter periods ({period:.4} s): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",
+            folder.join("times.csv").display(),
             args.window.settle_periods,
-            span / period,
             args.min_periods
         );
     }
+    let window = (t_last - periods as f64 * period, t_last);
+    let sel: Vec<usize> = window_samples(&time, window.0, period)
+        .into_iter()
+        .filter(|&i| time[i] <= t_last)
+        .collect();
+    let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
     // eta[vertical][sample]
     let mut eta: Vec<Vec<f64>> = vec![Vec::with_capacity(sel.len()); xs.len()];
-    let ts: Vec<f64> = sel.iter().map(|&i| time[i]).collect();
     let bottom = case.domain.z[0];
     // A count on a terminal; a log (make's) gets the result line only.
     let progress = std::io::stderr().is_terminal();
     for (done, &i) in sel.iter().enumerate() {
-        let path = folder.join(format!("snap_{:05}.bin", index[i] as u64));
+        let stem = sph::output::snapshot_stem("snap", "", Some(listed[i].0));
+        let path = folder.join(format!("{stem}.bin"));
         let set = ParticleSet::read(&path)
             .map_err(|e| anyhow::anyhow!("{e}"))
             .with_context(|| format!("reading the snapshot at t = {} s", time[i]))?;
@@ -200,33 +210,24 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
             .with_context(|| format!("{}: the case has no [wave]", args.case.display()))?,
         case.current_u0(),
     );
-    // The latest whole periods, as motion's window: [end - n T, end].
-    let t_last = ts.last().copied().unwrap_or(end);
-    let periods = ((t_last - from) / period + 1e-9).floor() as usize;
-    let window = (t_last - periods as f64 * period, t_last);
-    let inside: Vec<usize> = (0..ts.len())
-        .filter(|&i| ts[i] >= window.0 - 1e-9 * period)
-        .collect();
-    let tw: Vec<f64> = inside.iter().map(|&i| ts[i]).collect();
     let omega = 2.0 * PI * wp.f_enc;
     let fit = |ys: &[f64], what: &str| {
-        harmonics(&tw, ys, omega, 2).with_context(|| {
+        harmonics(&ts, ys, omega, 2).with_context(|| {
             format!(
                 "{what}: the fit of two harmonics to {} snapshots is singular (their times alias one onto the other)",
-                tw.len()
+                ts.len()
             )
         })
     };
     let mut verticals = Vec::new();
     for (&x, ys) in xs.iter().zip(&eta) {
-        let yw: Vec<f64> = inside.iter().map(|&i| ys[i]).collect();
         // A vertical dry at any sample (over a trough's air, past the water) has no series.
-        if yw.iter().any(|z| !z.is_finite()) {
+        if ys.iter().any(|z| !z.is_finite()) {
             continue;
         }
         let what = format!("{}: the vertical at x = {x} m", args.run.display());
-        let a = fit(&yw, &what)?;
-        let th: Vec<f64> = tw.iter().map(|&t| theory.eta(x, t)).collect();
+        let a = fit(ys, &what)?;
+        let th: Vec<f64> = ts.iter().map(|&t| theory.eta(x, t)).collect();
         let b = fit(&th, "the linear theory")?;
         verticals.push(Vertical {
             x,
@@ -261,6 +262,7 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     let modes = two_waves(&case, x_in, &as_gauges, &wp);
     Ok(Envelope {
         verticals,
+        dx,
         height: wp.height,
         lambda: 2.0 * PI / wp.kappa,
         x_in,
@@ -269,13 +271,6 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
         snapshots: sel.len(),
         modes,
     })
-}
-
-/// The median interval between successive times (None under two).
-fn median_step(t: &[f64]) -> Option<f64> {
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    d.sort_by(f64::total_cmp);
-    d.get(d.len() / 2).copied()
 }
 
 pub fn run(args: &EnvelopeArgs) -> Result<()> {

@@ -220,6 +220,26 @@ pub fn snapshot_set(s: &Solver) -> ParticleSet {
 /// snapshot's index and time) and `run.pvd` (the VTK files as one ParaView time series).
 pub const SNAPSHOTS: &str = "snapshots";
 
+/// A snapshot's file stem in the snapshots folder: `snap<suffix>_NNNNN` (the suffix names a
+/// level of a two-level run, empty for one), or `<stem><suffix>` for an unindexed one.
+pub fn snapshot_stem(stem: &str, suffix: &str, index: Option<u64>) -> String {
+    match index {
+        Some(k) => format!("{stem}{suffix}_{k:05}"),
+        None => format!("{stem}{suffix}"),
+    }
+}
+
+/// The snapshots listed in `folder/times.csv`, (index, time), in its order; empty without it.
+pub fn snapshot_times(folder: &Path) -> Result<Vec<(u64, f64)>> {
+    let times = folder.join("times.csv");
+    if !times.exists() {
+        return Ok(Vec::new());
+    }
+    let t = flume_schema::csvio::Table::read(&times)?;
+    let (k, at) = (t.f64_column("index")?, t.f64_column("time_s")?);
+    Ok(k.iter().map(|&k| k as u64).zip(at).collect())
+}
+
 /// Writes snapshot `index` into `dir/snapshots/` and lists it in `times.csv` and, with VTK, in
 /// `run.pvd`. Snapshot k forgets those listed from k on: a resumed run writes them again.
 /// Two levels: each level's snap<suffix>_NNNNN.bin, and one VTK of both with their `level`.
@@ -235,12 +255,7 @@ pub fn write_indexed_snapshot(
     write_snapshot(&folder, "snap", Some(index), parts, vtk)?;
     let s = parts[0].solver;
     let times = folder.join("times.csv");
-    let mut rows: Vec<(u64, f64)> = Vec::new();
-    if times.exists() {
-        let t = flume_schema::csvio::Table::read(&times)?;
-        let (k, at) = (t.f64_column("index")?, t.f64_column("time_s")?);
-        rows.extend(k.iter().map(|&k| k as u64).zip(at));
-    }
+    let mut rows = snapshot_times(&folder)?;
     rows.retain(|r| r.0 < index);
     rows.push((index, s.time));
     write_atomic(&times, |w| {
@@ -327,10 +342,7 @@ pub fn write_snapshot(
     parts: &[Part<'_>],
     vtk: bool,
 ) -> Result<()> {
-    let name = |suffix: &str| match index {
-        Some(k) => format!("{stem}{suffix}_{k:05}"),
-        None => format!("{stem}{suffix}"),
-    };
+    let name = |suffix: &str| snapshot_stem(stem, suffix, index);
     let mut all: Option<ParticleSet> = None;
     let (mut pressure, mut level) = (Vec::new(), Vec::new());
     for (k, part) in parts.iter().enumerate() {
