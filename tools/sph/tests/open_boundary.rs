@@ -123,10 +123,14 @@ fn open_boundaries_with_dbc_walls_or_a_short_buffer_are_refused() {
 
 /// A 2D wave-current flume: depth 0.5 m, a wave of 0.8 s (intrinsic; lambda 1 m, kd = 3.1) and
 /// height `height` on the current u0, inlet and outlet 0.05 m, free-slip bottom, an elevation
-/// gauge at `gauge_x` and the outlet 0.3 m beyond it. No relaxation zone: with U0 above the
-/// wave's group velocity nothing the outlet reflects can travel back upstream.
+/// gauge at `gauge_x` and the outlet 0.5 m beyond it (FLUME_BEYOND). No relaxation zone: with U0
+/// above the wave's group velocity nothing the outlet reflects can travel back upstream, but the
+/// outlet's buffer, which lets the water out at U0, reaches upstream of itself as the outlet zone
+/// of the shipped flumes does (docs/validation.md, "What the outlet zone does to the wave"): the
+/// gauge one wavelength from the inlet read 0.912, 0.973 and 0.984 H/2 with the outlet 0.3, 0.5
+/// and 0.8 m beyond it at dp 0.0133 m, and 0.897, 0.947, 0.962 at dp 0.01 m (2026-12-24).
 fn wave_text(dp: f64, coefh: f64, height: f64, u0: f64, end: f64, gauge_x: f64) -> String {
-    let length = gauge_x + 0.35;
+    let length = gauge_x + env_or("FLUME_BEYOND", 0.5) + 0.05;
     format!(
         "version = 1\nname = \"wave2d\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
          [fluid]\nc0 = 25.0\nalpha = 0.01\n[domain]\nx = [0.0, {length}]\nz = [-0.5, 0.15]\n\
@@ -201,13 +205,13 @@ fn wave_at(dp: f64, coefh: f64, fraction: f64, periods: f64) -> (f64, f64, (f64,
 }
 
 /// The issue's CI target: one wavelength from the inlet the first harmonic within 10 % of H/2 at
-/// a coarse dp (0.0133 m, H/dp = 3, coefh 1.0): measured 0.912 H/2 (2026-12-24), the wave
-/// entering at 0.998 (the test above) and losing 9 % over the wavelength at this coarse
-/// resolution. Before the inlet's rows were stretched it entered at 1.054 H/2 and arrived at
-/// 0.959; the inlet's earliest rule, a new particle n dp behind each one that turned fluid, made
-/// 0.81 here and overshot the paper's case 3 by half its height (docs/solver.md).
-/// FLUME_DP, FLUME_COEFH and FLUME_FRACTION (of a wavelength) choose the resolution and the
-/// gauge.
+/// a coarse dp (0.0133 m, H/dp = 3, coefh 1.0): measured 0.973 H/2 (2026-12-24), the wave
+/// entering at 0.998 (the test below). With the outlet 0.3 m beyond the gauge it read 0.912, the
+/// outlet's reach taken for the resolution's loss (wave_text); before the inlet's rows were
+/// stretched, 0.959 there, from a wave that entered at 1.054 H/2; the inlet's earliest rule, a
+/// new particle n dp behind each one that turned fluid, made 0.81 and overshot the paper's case 3
+/// by half its height (docs/solver.md). FLUME_DP, FLUME_COEFH, FLUME_FRACTION (of a wavelength)
+/// and FLUME_BEYOND (m) choose the resolution, the gauge and the outlet's distance from it.
 #[test]
 fn the_wave_keeps_its_height_over_one_wavelength() {
     let (dp, coefh) = (env_or("FLUME_DP", 0.0133), env_or("FLUME_COEFH", 1.0));
@@ -216,7 +220,7 @@ fn the_wave_keeps_its_height_over_one_wavelength() {
     // The mean level: the still lattice's surface plus the wave's set-up. The inflow carries the
     // wave's Stokes transport M = (H/2)^2 omega / (2 tanh kd) on top of U0 d, and the outlet
     // buffer lets out U0 times its depth, so the level downstream rises by M / U0 (1.6 mm
-    // here). Within dp / 2 (measured 0.7 mm over it at dp 0.0133 m, 2026-12-24): the surface of
+    // here). Within dp / 2 (measured 0.9 mm over it at dp 0.0133 m, 2026-12-24): the surface of
     // a coarse lattice of particles settles to within a fraction of a row.
     assert!(
         (mean - rest.0 - rest.1).abs() < 0.5 * dp,
