@@ -461,11 +461,12 @@ lint:
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
 # Run alone on the machine: other work on the cores measures nothing.
-# The solver's speed, DBC and mDBC walls at coefh 1.0, 1.2 and 1.5; both kept in
-# $(RUNS)/machine.csv for sph plan (docs/performance.md). Run alone.
+# The solver's speed, DBC and mDBC walls at coefh 1.0, 1.2 and 1.5 in 3D and mDBC in 2D (the
+# 2D flumes' walls); all kept in $(RUNS)/machine.csv for sph plan (docs/performance.md). Run alone.
 bench: build
 	$(BIN)/sph bench --save $(RUNS)/machine.csv
 	$(BIN)/sph bench --walls mdbc --save $(RUNS)/machine.csv
+	$(BIN)/sph bench --dimension 2 --walls mdbc --steps 100 --save $(RUNS)/machine.csv
 
 # gencase's inside test (docs/performance.md): the default hull as made (906 triangles) and split
 # 5 x 5 and 13 x 13 (22 650 and 153 114, a CAD export's size), at BENCH_DP, by the rows' test and

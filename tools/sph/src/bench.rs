@@ -1,7 +1,8 @@
-//! The solver benchmark: a 3D dam break (a water column in a closed box, DBC or mDBC walls with
-//! the layers a kernel support needs) run for a fixed number of steps at several coefh, printing
-//! particles, neighbours per fluid particle, steps, wall time, particle-steps per second and the
-//! breakdown of the step. Run it alone on the machine (`make bench`).
+//! The solver benchmark: a dam break (a water column in a closed box, DBC or mDBC walls with the
+//! layers a kernel support needs), in 3D or in its 2D section, run for a fixed number of steps at
+//! several coefh, printing particles, neighbours per fluid particle, steps, wall time,
+//! particle-steps per second and the breakdown of the step. Run it alone on the machine (`make
+//! bench`).
 
 use crate::solver::Solver;
 use anyhow::Result;
@@ -11,9 +12,13 @@ use std::time::Instant;
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Particle spacing [m]; 0.0102 gives about 170 000 particles at coefh 1.0.
-    #[arg(long, default_value_t = 0.0102)]
-    pub dp: f64,
+    /// 3 (the 3D dam break) or 2 (its x-z section, for 2D cases' plans).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
+    pub dimension: u8,
+    /// Particle spacing [m]; by default 0.0102 in 3D and 0.0016 in 2D, about 170 000 and
+    /// 100 000 particles at coefh 1.0 (the 2D flume at dp 0.01 m has 105 000 to 182 000).
+    #[arg(long)]
+    pub dp: Option<f64>,
     /// Steps per coefh (after 2 warm-up steps).
     #[arg(long, default_value_t = 40)]
     pub steps: u64,
@@ -23,27 +28,45 @@ pub struct BenchArgs {
     /// The walls' boundary condition: dbc, or mdbc (ghost nodes, mdbc.rs).
     #[arg(long, default_value = "dbc", value_parser = ["dbc", "mdbc"])]
     pub walls: String,
-    /// Keep the measured speeds in this CSV for `sph plan` (this walls' rows replaced, the
-    /// others kept): walls, coefh, particles, particle_steps_per_s, bytes_per_particle (peak
-    /// resident memory over the particles), date.
+    /// Keep the measured speeds in this CSV for `sph plan` (this dimension's and walls' rows
+    /// replaced, the others kept): walls, coefh, particles, particle_steps_per_s,
+    /// bytes_per_particle (peak resident memory over the particles), date, dimension.
     #[arg(long, value_name = "FILE")]
     pub save: Option<std::path::PathBuf>,
 }
 
-/// The benchmark scene: a 1.0 x 0.5 x 0.5 m box with a 0.5 x 0.5 x 0.4 m column at x = 0.
-pub fn case(dp: f64, coefh: f64, walls: &str) -> Result<Case> {
+/// The benchmark scene: a 1.0 x 0.5 x 0.5 m box with a 0.5 x 0.5 x 0.4 m column at x = 0, or
+/// its x-z section in 2D.
+pub fn case(dimension: u8, dp: f64, coefh: f64, walls: &str) -> Result<Case> {
+    let (y, block, sides) = if dimension == 2 {
+        (
+            "",
+            "min = [0.0, 0.0]\nmax = [0.5, 0.4]",
+            "\"bottom\", \"x_min\", \"x_max\"",
+        )
+    } else {
+        (
+            "y = [0.0, 0.5]\n",
+            "min = [0.0, 0.0, 0.0]\nmax = [0.5, 0.5, 0.4]",
+            "\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"",
+        )
+    };
     let text = format!(
-        "version = 1\nname = \"bench_dambreak3d\"\ndimension = 3\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
-         [fluid]\nc0 = 40.0\nalpha = 0.01\n[domain]\nx = [0.0, 1.0]\ny = [0.0, 0.5]\nz = [0.0, 0.5]\nstill_water = false\n\
-         [[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.5, 0.5, 0.4]\n[time]\nend = 1.0\n\
-         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", \"y_min\", \"y_max\"]\nmethod = \"{walls}\"\n"
+        "version = 1\nname = \"bench_dambreak{dimension}d\"\ndimension = {dimension}\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
+         [fluid]\nc0 = 40.0\nalpha = 0.01\n[domain]\nx = [0.0, 1.0]\n{y}z = [0.0, 0.5]\nstill_water = false\n\
+         [[fluid_block]]\n{block}\n[time]\nend = 1.0\n\
+         [walls]\nsides = [{sides}]\nmethod = \"{walls}\"\n"
     );
     Ok(Case::from_str_at(&text, Path::new("bench.toml"))?)
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
+    let dp = args
+        .dp
+        .unwrap_or(if args.dimension == 2 { 0.0016 } else { 0.0102 });
     println!(
-        "sph bench: 3D dam break, Symplectic + Wendland, {} walls, Fourtakas diffusion, {} threads, {} steps each",
+        "sph bench: {}D dam break, Symplectic + Wendland, {} walls, Fourtakas diffusion, {} threads, {} steps each",
+        args.dimension,
         args.walls.to_uppercase().replace("MDBC", "mDBC"),
         rayon::current_num_threads(),
         args.steps
@@ -64,7 +87,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     );
     let mut measured: Vec<Vec<String>> = Vec::new();
     for &coefh in &args.coefh {
-        let case = case(args.dp, coefh, &args.walls)?;
+        let case = case(args.dimension, dp, coefh, &args.walls)?;
         let scene = gencase::scene::build(&case, &[])?;
         let mut solver = Solver::new(&case, &scene.particles)?;
         for _ in 0..2 {
@@ -111,36 +134,51 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             format!("{:.1}", n as f64 * args.steps as f64 / wall),
             format!("{:.1}", rss / n as f64),
             crate::timing::today(),
+            args.dimension.to_string(),
         ]);
     }
     if let Some(path) = &args.save {
-        save(path, &args.walls, measured)?;
+        save(path, args.dimension, &args.walls, measured)?;
         println!("sph bench: speeds kept in {}", path.display());
     }
     Ok(())
 }
 
-const SAVE_HEADER: &str = "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date";
+const SAVE_HEADER: &str =
+    "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date,dimension";
+/// The header before the 2D bench: every row 3D.
+const SAVE_HEADER_3D_ONLY: &str =
+    "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date";
 
-/// Rewrites the speed file with this walls' rows replaced.
-fn save(path: &Path, walls: &str, rows: Vec<Vec<String>>) -> Result<()> {
+/// Rewrites the speed file with this dimension's and walls' rows replaced (a file of the older
+/// header has its rows kept as 3D ones).
+pub fn save(path: &Path, dimension: u8, walls: &str, rows: Vec<Vec<String>>) -> Result<()> {
     use anyhow::Context;
     let mut kept: Vec<String> = Vec::new();
     if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let mut lines = text.lines();
-        if lines.next() != Some(SAVE_HEADER) {
-            anyhow::bail!(
+        let old = match lines.next() {
+            Some(SAVE_HEADER) => false,
+            Some(SAVE_HEADER_3D_ONLY) => true,
+            _ => anyhow::bail!(
                 "{}: not a speed file of sph bench (its header is not {SAVE_HEADER:?}); move it away",
                 path.display()
-            );
+            ),
+        };
+        let ours = (walls.to_string(), dimension.to_string());
+        for l in lines.filter(|l| !l.trim().is_empty()) {
+            let row = if old { format!("{l},3") } else { l.to_string() };
+            let fields: Vec<&str> = row.split(',').collect();
+            if (
+                fields[0].to_string(),
+                fields.last().unwrap_or(&"").to_string(),
+            ) != ours
+            {
+                kept.push(row);
+            }
         }
-        kept.extend(
-            lines
-                .filter(|l| l.split(',').next() != Some(walls))
-                .map(str::to_string),
-        );
     }
     kept.extend(rows.iter().map(|r| r.join(",")));
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -154,4 +192,57 @@ fn save(path: &Path, walls: &str, rows: Vec<Vec<String>>) -> Result<()> {
         Ok(())
     })
     .with_context(|| format!("writing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::{read_speeds, speed_at};
+
+    #[test]
+    fn a_2d_bench_keeps_the_3d_rows_of_an_older_speed_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("machine.csv");
+        // A file of the header before the 2D bench: its rows are 3D.
+        std::fs::write(
+            &path,
+            format!("{SAVE_HEADER_3D_ONLY}\nmdbc,1.5,160000,300000.0,1100.0,2026-12-17\n"),
+        )
+        .unwrap();
+        let row = |coefh: &str, ps: &str| {
+            ["mdbc", coefh, "100000", ps, "600.0", "2026-12-24", "2"]
+                .map(String::from)
+                .to_vec()
+        };
+        save(&path, 2, "mdbc", vec![row("1.5", "2000000.0")]).unwrap();
+        let s = read_speeds(&path).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(speed_at(&s, 3, "mdbc", 1.5), Some((3.0e5, 1100.0)));
+        assert_eq!(speed_at(&s, 2, "mdbc", 1.5), Some((2.0e6, 600.0)));
+        // Again: the 2D rows replaced, the 3D ones kept.
+        save(&path, 2, "mdbc", vec![row("1.5", "2500000.0")]).unwrap();
+        let s = read_speeds(&path).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(speed_at(&s, 2, "mdbc", 1.5), Some((2.5e6, 600.0)));
+        assert_eq!(speed_at(&s, 3, "mdbc", 1.5), Some((3.0e5, 1100.0)));
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with(SAVE_HEADER), "{text}");
+    }
+
+    #[test]
+    fn the_2d_bench_scene_is_the_3d_ones_section() {
+        let (c2, c3) = (
+            case(2, 0.02, 1.0, "mdbc").unwrap(),
+            case(3, 0.02, 1.0, "mdbc").unwrap(),
+        );
+        assert_eq!((c2.dimension, c3.dimension), (2, 3));
+        let fluid = |c: &Case| {
+            gencase::scene::build(c, &[])
+                .unwrap()
+                .particles
+                .count(flume_schema::particles::ParticleKind::Fluid)
+        };
+        // The same column: the 3D one is 0.5 m deep in y, 25 sections of dp 0.02 m.
+        assert_eq!(fluid(&c3), 25 * fluid(&c2));
+    }
 }

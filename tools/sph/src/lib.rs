@@ -59,7 +59,8 @@ use std::time::Instant;
 /// snapshots (snap_fine_NNNNN.bin; the VTK holds both, with their level) and its checks
 /// (checks_fine.csv), run.csv counts both and their exchange, one checkpoint holds both.
 ///
-/// sph bench runs the solver benchmark (3D dam break, particle-steps per second).
+/// sph bench runs the solver benchmark (a 3D dam break or its 2D section, particle-steps per
+/// second).
 #[derive(Debug, clap::Parser)]
 #[command(
     version,
@@ -118,7 +119,7 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
-    /// The solver benchmark: a 3D dam break at coefh 1.0, 1.2 and 1.5.
+    /// The solver benchmark: a 3D dam break (or its 2D section) at coefh 1.0, 1.2 and 1.5.
     Bench(bench::BenchArgs),
     /// What a case will cost before it runs: particles, memory, steps, wall time at this
     /// machine's measured speed, H/dp and the hull's draft and beam in dp, with warnings.

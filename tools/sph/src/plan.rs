@@ -3,10 +3,11 @@
 //! rules of thumb a resolution should keep (docs/performance.md, "Planning a run").
 //!
 //! The speed comes from `sph bench --save` (make bench writes `runs/machine.csv`): particle-steps
-//! per second of the benchmark scene for each wall method and coefh, interpolated linearly in
-//! coefh. A case's own effects (open boundaries, relaxation zones, gauges, a body) cost more than
-//! the bench's bare dam break: the measured ratio of real runs to the bench (`RUN_OVER_BENCH`)
-//! is applied, and `--calibrate RUN` measures it again from a finished run.
+//! per second of the benchmark scene for each dimension, wall method and coefh, interpolated
+//! linearly in coefh. A case's own effects (open boundaries, relaxation zones, gauges, a body)
+//! cost more than the bench's bare dam break: the measured ratio of real runs to the bench
+//! (`RUN_OVER_BENCH` in 3D, `RUN_OVER_BENCH_2D` in 2D) is applied, and `--calibrate RUN`
+//! measures it again from a finished run.
 //! Steps: dt = cfl h / c0 (the acoustic bound the solver's step is set by in these scenes, see
 //! solver.rs), so steps = end / dt.
 
@@ -21,6 +22,12 @@ use std::path::{Path, PathBuf};
 /// Real 3D runs' particle-steps/s over the bench's at the same coefh and walls: measured on the
 /// near-field flume checks (docs/performance.md, "Planning a run").
 pub const RUN_OVER_BENCH: f64 = 0.64;
+
+/// The same for 2D runs: the 2D wave-current flume at dp 0.01 m, coefh 1.5, on two threads alone
+/// (case 4, 105 000 particles: 2.11e6 particle-steps/s; case 3, 156 000: 2.00e6) over `sph bench
+/// --dimension 2 --walls mdbc` at coefh 1.5 on the same two threads (2.245e6, 2026-12-24): 0.94
+/// and 0.89 (docs/performance.md, "Planning a 2D run").
+pub const RUN_OVER_BENCH_2D: f64 = 0.9;
 
 /// Two levels: what a level buffer particle's coupling costs a step (its interpolation from the
 /// other level's fluid, the exchange's dry test and far-side nodes), in particle-steps of the
@@ -70,6 +77,8 @@ pub struct PlanArgs {
 /// One row of machine.csv.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Speed {
+    /// 2 or 3 (a file written before the 2D bench has no such column: its rows are 3D).
+    pub dimension: u8,
     pub walls: String,
     pub coefh: f64,
     pub particle_steps_per_s: f64,
@@ -82,8 +91,22 @@ pub fn read_speeds(path: &Path) -> Result<Vec<Speed>> {
     let coefh = t.f64_column("coefh")?;
     let ps = t.f64_column("particle_steps_per_s")?;
     let bytes = t.f64_column("bytes_per_particle")?;
+    let dimension = if t.has_column("dimension") {
+        t.f64_column("dimension")?
+    } else {
+        vec![3.0; walls.len()]
+    };
+    if let Some(i) = dimension.iter().position(|&d| d != 2.0 && d != 3.0) {
+        bail!(
+            "{}:{}: dimension {} (2 or 3)",
+            path.display(),
+            t.line_of(i),
+            dimension[i]
+        );
+    }
     Ok((0..walls.len())
         .map(|i| Speed {
+            dimension: dimension[i] as u8,
             walls: walls[i].clone(),
             coefh: coefh[i],
             particle_steps_per_s: ps[i],
@@ -92,10 +115,13 @@ pub fn read_speeds(path: &Path) -> Result<Vec<Speed>> {
         .collect())
 }
 
-/// The bench's speed (and bytes per particle) for `walls` at `coefh`: linear between the
-/// measured coefh, the nearest end outside them.
-pub fn speed_at(speeds: &[Speed], walls: &str, coefh: f64) -> Option<(f64, f64)> {
-    let mut v: Vec<&Speed> = speeds.iter().filter(|s| s.walls == walls).collect();
+/// The bench's speed (and bytes per particle) in `dimension` for `walls` at `coefh`: linear
+/// between the measured coefh, the nearest end outside them.
+pub fn speed_at(speeds: &[Speed], dimension: u8, walls: &str, coefh: f64) -> Option<(f64, f64)> {
+    let mut v: Vec<&Speed> = speeds
+        .iter()
+        .filter(|s| s.dimension == dimension && s.walls == walls)
+        .collect();
     v.sort_by(|a, b| a.coefh.total_cmp(&b.coefh));
     let (first, last) = (v.first()?, v.last()?);
     if coefh <= first.coefh {
@@ -192,19 +218,22 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
         _ => "dbc",
     };
     let mut wall_time = None;
+    let dim = case.dimension;
     match speeds {
-        _ if case.dimension != 3 => warnings.push(
-            "the machine's speed is measured in 3D (sph bench): no wall time for a 2D case".into(),
-        ),
         None => warnings.push(
             "no measured speed of this machine (run make bench, which writes runs/machine.csv): no wall time".into(),
         ),
-        Some(s) => match speed_at(s, walls, case.resolution.coefh) {
+        Some(s) => match speed_at(s, dim, walls, case.resolution.coefh) {
             None => warnings.push(format!(
-                "the machine's speed file has no {walls} rows (make bench measures dbc and mdbc)"
+                "the machine's speed file has no {dim}D {walls} rows (make bench measures 3D dbc and mdbc, 2D mdbc): no wall time"
             )),
             Some((ps, bytes)) => {
-                let rate = ps * RUN_OVER_BENCH;
+                let over = if dim == 2 {
+                    RUN_OVER_BENCH_2D
+                } else {
+                    RUN_OVER_BENCH
+                };
+                let rate = ps * over;
                 let buffers = set.count(ParticleKind::LevelBuffer) as f64;
                 let secs = (work + LEVEL_BUFFER_COST * buffers * steps / substeps) / rate;
                 wall_time = Some(secs);
@@ -345,6 +374,7 @@ mod tests {
     #[test]
     fn the_speed_is_interpolated_in_coefh_and_held_outside() {
         let row = |walls: &str, coefh: f64, ps: f64| Speed {
+            dimension: 3,
             walls: walls.into(),
             coefh,
             particle_steps_per_s: ps,
@@ -355,10 +385,19 @@ mod tests {
             row("mdbc", 1.0, 8.0e5),
             row("dbc", 1.0, 1.0e6),
         ];
-        assert_eq!(speed_at(&s, "mdbc", 1.25), Some((6.0e5, 125.0)));
-        assert_eq!(speed_at(&s, "mdbc", 2.0), Some((4.0e5, 150.0)));
-        assert_eq!(speed_at(&s, "mdbc", 0.8), Some((8.0e5, 100.0)));
-        assert_eq!(speed_at(&s, "dbc", 1.5), Some((1.0e6, 100.0)));
-        assert_eq!(speed_at(&s, "other", 1.0), None);
+        assert_eq!(speed_at(&s, 3, "mdbc", 1.25), Some((6.0e5, 125.0)));
+        assert_eq!(speed_at(&s, 3, "mdbc", 2.0), Some((4.0e5, 150.0)));
+        assert_eq!(speed_at(&s, 3, "mdbc", 0.8), Some((8.0e5, 100.0)));
+        assert_eq!(speed_at(&s, 3, "dbc", 1.5), Some((1.0e6, 100.0)));
+        assert_eq!(speed_at(&s, 3, "other", 1.0), None);
+        // A dimension's rows only.
+        assert_eq!(speed_at(&s, 2, "mdbc", 1.0), None);
+        let mut s2 = s.clone();
+        s2.push(Speed {
+            dimension: 2,
+            ..row("mdbc", 1.5, 3.0e6)
+        });
+        assert_eq!(speed_at(&s2, 2, "mdbc", 1.0), Some((3.0e6, 150.0)));
+        assert_eq!(speed_at(&s2, 3, "mdbc", 1.5), Some((4.0e5, 150.0)));
     }
 }

@@ -207,3 +207,43 @@ fn the_plan_of_two_levels_counts_both_and_takes_the_fine_step() {
     let want = (nf + nc / 2.0) * steps;
     assert!((work(&rows) / want - 1.0).abs() < 1e-3, "{rows:?}");
 }
+
+/// A 2D case is planned at the 2D bench's speed (`sph bench --dimension 2`), times the 2D runs'
+/// measured share of it; a speed file without 2D rows gives no wall time and says why.
+#[test]
+fn a_2d_case_is_planned_at_the_2d_benchs_speed() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let case_path = root.join("cases/flume2d_case4.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let speed = dir.path().join("machine.csv");
+    let header = "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date,dimension\n";
+    std::fs::write(
+        &speed,
+        format!("{header}mdbc,1.5,100000,300000,1100,2026-12-24,3\n"),
+    )
+    .unwrap();
+    let more = ["--dp", "0.024"];
+    let (ok, rows, warnings) = plan_with(&case_path, &speed, &more);
+    assert!(ok, "{rows:?}");
+    assert!(!rows.contains_key("expected_wall_time_s"), "{rows:?}");
+    assert!(
+        warnings.iter().any(|w| w.contains("no 2D mdbc rows")),
+        "{warnings:?}"
+    );
+    std::fs::write(
+        &speed,
+        format!(
+            "{header}mdbc,1.5,100000,300000,1100,2026-12-24,3\nmdbc,1.5,85000,2000000,700,2026-12-24,2\n"
+        ),
+    )
+    .unwrap();
+    let (ok, rows, _) = plan_with(&case_path, &speed, &more);
+    assert!(ok, "{rows:?}");
+    let work: f64 = rows["particle_steps"].parse().unwrap();
+    let wall: f64 = rows["expected_wall_time_s"].parse().unwrap();
+    let expected = work / (2.0e6 * sph::plan::RUN_OVER_BENCH_2D);
+    assert!(
+        (wall - expected).abs() <= 0.5 + 1e-3 * expected,
+        "{wall} vs {expected}"
+    );
+}
