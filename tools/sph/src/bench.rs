@@ -4,6 +4,7 @@
 //! particle-steps per second and the breakdown of the step. Run it alone on the machine (`make
 //! bench`).
 
+use crate::plan::{SPEED_HEADER, Speed, read_speeds};
 use crate::solver::Solver;
 use anyhow::Result;
 use flume_schema::Case;
@@ -85,7 +86,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "integr_%",
         "checks_%"
     );
-    let mut measured: Vec<Vec<String>> = Vec::new();
+    let mut measured: Vec<Speed> = Vec::new();
     for &coefh in &args.coefh {
         let case = case(args.dimension, dp, coefh, &args.walls)?;
         let scene = gencase::scene::build(&case, &[])?;
@@ -127,67 +128,52 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             share("checks")
         );
         let rss = crate::timing::peak_rss_bytes().unwrap_or(f64::NAN);
-        measured.push(vec![
-            args.walls.clone(),
-            format!("{coefh}"),
-            n.to_string(),
-            format!("{:.1}", n as f64 * args.steps as f64 / wall),
-            format!("{:.1}", rss / n as f64),
-            crate::timing::today(),
-            args.dimension.to_string(),
-        ]);
+        measured.push(Speed {
+            walls: args.walls.clone(),
+            coefh,
+            particles: n,
+            particle_steps_per_s: n as f64 * args.steps as f64 / wall,
+            bytes_per_particle: rss / n as f64,
+            date: crate::timing::today(),
+            dimension: args.dimension,
+            threads: Some(rayon::current_num_threads()),
+        });
     }
     if let Some(path) = &args.save {
-        save(path, args.dimension, &args.walls, measured)?;
+        save(path, measured)?;
         println!("sph bench: speeds kept in {}", path.display());
     }
     Ok(())
 }
 
-const SAVE_HEADER: &str =
-    "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date,dimension";
-/// The header before the 2D bench: every row 3D.
-const SAVE_HEADER_3D_ONLY: &str =
-    "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date";
-
-/// Rewrites the speed file with this dimension's and walls' rows replaced (a file of the older
-/// header has its rows kept as 3D ones).
-pub fn save(path: &Path, dimension: u8, walls: &str, rows: Vec<Vec<String>>) -> Result<()> {
+/// Rewrites the speed file with the rows of `rows`' dimension and walls replaced by them, the
+/// others kept (a file of an older header read as plan::read_speeds reads it, and rewritten in
+/// today's).
+pub fn save(path: &Path, rows: Vec<Speed>) -> Result<()> {
     use anyhow::Context;
-    let mut kept: Vec<String> = Vec::new();
+    let mut kept: Vec<Speed> = Vec::new();
     if path.exists() {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut lines = text.lines();
-        let old = match lines.next() {
-            Some(SAVE_HEADER) => false,
-            Some(SAVE_HEADER_3D_ONLY) => true,
-            _ => anyhow::bail!(
-                "{}: not a speed file of sph bench (its header is not {SAVE_HEADER:?}); move it away",
-                path.display()
-            ),
-        };
-        let ours = (walls.to_string(), dimension.to_string());
-        for l in lines.filter(|l| !l.trim().is_empty()) {
-            let row = if old { format!("{l},3") } else { l.to_string() };
-            let fields: Vec<&str> = row.split(',').collect();
-            if (
-                fields[0].to_string(),
-                fields.last().unwrap_or(&"").to_string(),
-            ) != ours
-            {
-                kept.push(row);
-            }
-        }
+        kept = read_speeds(path).with_context(|| {
+            format!(
+                "{}: not a speed file of sph bench (its columns are {}); move it away",
+                path.display(),
+                SPEED_HEADER.join(",")
+            )
+        })?;
+        kept.retain(|k| {
+            !rows
+                .iter()
+                .any(|r| r.dimension == k.dimension && r.walls == k.walls)
+        });
     }
-    kept.extend(rows.iter().map(|r| r.join(",")));
+    kept.extend(rows);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     flume_schema::atomic::write_atomic(path, |w| {
-        writeln!(w, "{SAVE_HEADER}")?;
-        for l in &kept {
-            writeln!(w, "{l}")?;
+        writeln!(w, "{}", SPEED_HEADER.join(","))?;
+        for k in &kept {
+            writeln!(w, "{}", k.cells().join(","))?;
         }
         Ok(())
     })
@@ -197,36 +183,50 @@ pub fn save(path: &Path, dimension: u8, walls: &str, rows: Vec<Vec<String>>) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::{read_speeds, speed_at};
+    use crate::plan::speed_at;
 
     #[test]
     fn a_2d_bench_keeps_the_3d_rows_of_an_older_speed_file() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("machine.csv");
-        // A file of the header before the 2D bench: its rows are 3D.
+        // A file of the header before the 2D bench: its rows are 3D, their threads unknown.
         std::fs::write(
             &path,
-            format!("{SAVE_HEADER_3D_ONLY}\nmdbc,1.5,160000,300000.0,1100.0,2026-12-17\n"),
+            "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date\n\
+             mdbc,1.5,160000,300000.0,1100.0,2026-12-17\n",
         )
         .unwrap();
-        let row = |coefh: &str, ps: &str| {
-            ["mdbc", coefh, "100000", ps, "600.0", "2026-12-24", "2"]
-                .map(String::from)
-                .to_vec()
+        let row = |ps: f64| Speed {
+            walls: "mdbc".into(),
+            coefh: 1.5,
+            particles: 100_000,
+            particle_steps_per_s: ps,
+            bytes_per_particle: 600.0,
+            date: "2026-12-24".into(),
+            dimension: 2,
+            threads: Some(2),
         };
-        save(&path, 2, "mdbc", vec![row("1.5", "2000000.0")]).unwrap();
+        save(&path, vec![row(2.0e6)]).unwrap();
         let s = read_speeds(&path).unwrap();
         assert_eq!(s.len(), 2);
         assert_eq!(speed_at(&s, 3, "mdbc", 1.5), Some((3.0e5, 1100.0)));
         assert_eq!(speed_at(&s, 2, "mdbc", 1.5), Some((2.0e6, 600.0)));
+        assert_eq!((s[0].dimension, s[0].threads), (3, None));
+        assert_eq!(s[1], row(2.0e6));
         // Again: the 2D rows replaced, the 3D ones kept.
-        save(&path, 2, "mdbc", vec![row("1.5", "2500000.0")]).unwrap();
+        save(&path, vec![row(2.5e6)]).unwrap();
         let s = read_speeds(&path).unwrap();
         assert_eq!(s.len(), 2);
         assert_eq!(speed_at(&s, 2, "mdbc", 1.5), Some((2.5e6, 600.0)));
         assert_eq!(speed_at(&s, 3, "mdbc", 1.5), Some((3.0e5, 1100.0)));
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with(SAVE_HEADER), "{text}");
+        assert!(text.starts_with(&SPEED_HEADER.join(",")), "{text}");
+        // Not a speed file: refused, and left as it was.
+        let other = dir.path().join("other.csv");
+        std::fs::write(&other, "a,b\n1,2\n").unwrap();
+        let e = save(&other, vec![row(1.0)]).unwrap_err();
+        assert!(format!("{e:#}").contains("not a speed file"), "{e:#}");
+        assert_eq!(std::fs::read_to_string(&other).unwrap(), "a,b\n1,2\n");
     }
 
     #[test]

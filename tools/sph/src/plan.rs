@@ -39,8 +39,9 @@ pub const LEVEL_BUFFER_COST: f64 = 3.45;
 /// sph plan: particles, memory, steps and wall time of a case before it runs.
 ///
 /// Builds the case's particles as gencase would (bodies included), takes the time step from
-/// cfl h / c0 and the speed from this machine's benchmark (--speed, written by make bench), and
-/// prints the particles by kind, the bytes they will take, the steps, the expected wall time, H/dp
+/// cfl h / c0 and the speed from this machine's benchmark (--speed, written by make bench: 3D
+/// or 2D as the case is, scaled from the bench's threads to --threads), and prints the particles
+/// by kind, the bytes they will take, the steps, the expected wall time, H/dp
 /// of the wave and the particles across the hull's draft and beam; it warns where a rule of thumb
 /// is broken (H/dp under 4, a draft under 5 dp). --calibrate RUN compares the estimate with a
 /// finished run's run.csv. A case with [refine] counts both levels, takes the fine level's step
@@ -66,6 +67,11 @@ pub struct PlanArgs {
     /// A finished run of this case: print its cost beside the estimate.
     #[arg(long, conflicts_with = "from_calm")]
     pub calibrate: Option<PathBuf>,
+    /// The threads the run will have (default: this process's, RAYON_NUM_THREADS or the
+    /// cores); the bench's speed is scaled from its threads to these, linearly (the 2D flume:
+    /// 1.07-1.14e6 particle-steps/s on one thread, 2.00-2.11e6 on two).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
     /// The case runs from a calm-water checkpoint (sph --start-from, make rao-all): count only
     /// the time from just before its wave starts ([wave] start less 0.01 s, gencase
     /// near-field's calm.toml) to its end. A case that ends before its wave starts (the calm
@@ -77,40 +83,93 @@ pub struct PlanArgs {
 /// One row of machine.csv.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Speed {
-    /// 2 or 3 (a file written before the 2D bench has no such column: its rows are 3D).
-    pub dimension: u8,
     pub walls: String,
     pub coefh: f64,
+    pub particles: usize,
     pub particle_steps_per_s: f64,
     pub bytes_per_particle: f64,
+    pub date: String,
+    /// 2 or 3 (a file written before the 2D bench has no such column: its rows are 3D).
+    pub dimension: u8,
+    /// The threads the bench ran on (None in a file written before it kept them).
+    pub threads: Option<usize>,
 }
 
+/// machine.csv's columns, as `sph bench --save` writes them.
+pub const SPEED_HEADER: [&str; 8] = [
+    "walls",
+    "coefh",
+    "particles",
+    "particle_steps_per_s",
+    "bytes_per_particle",
+    "date",
+    "dimension",
+    "threads",
+];
+
+impl Speed {
+    /// The row's cells in [`SPEED_HEADER`]'s order.
+    pub fn cells(&self) -> Vec<String> {
+        vec![
+            self.walls.clone(),
+            format!("{}", self.coefh),
+            self.particles.to_string(),
+            format!("{:.1}", self.particle_steps_per_s),
+            format!("{:.1}", self.bytes_per_particle),
+            self.date.clone(),
+            self.dimension.to_string(),
+            self.threads.map_or(String::new(), |n| n.to_string()),
+        ]
+    }
+}
+
+/// machine.csv's rows. The `dimension` and `threads` columns came later: a file without them
+/// has 3D rows of unknown threads.
 pub fn read_speeds(path: &Path) -> Result<Vec<Speed>> {
     let t = Table::read(path)?;
     let walls = t.str_column("walls")?;
     let coefh = t.f64_column("coefh")?;
+    let particles = t.f64_column("particles")?;
     let ps = t.f64_column("particle_steps_per_s")?;
     let bytes = t.f64_column("bytes_per_particle")?;
+    let date = t.str_column("date")?;
     let dimension = if t.has_column("dimension") {
         t.f64_column("dimension")?
     } else {
         vec![3.0; walls.len()]
     };
-    if let Some(i) = dimension.iter().position(|&d| d != 2.0 && d != 3.0) {
-        bail!(
-            "{}:{}: dimension {} (2 or 3)",
-            path.display(),
-            t.line_of(i),
-            dimension[i]
-        );
+    let threads = if t.has_column("threads") {
+        t.f64_column_opt("threads")?
+    } else {
+        vec![None; walls.len()]
+    };
+    for i in 0..walls.len() {
+        if dimension[i] != 2.0 && dimension[i] != 3.0 {
+            bail!(
+                "{}:{}: dimension {} (2 or 3)",
+                path.display(),
+                t.line_of(i),
+                dimension[i]
+            );
+        }
+        if let Some(n) = threads[i].filter(|&n| n < 1.0 || n.fract() != 0.0) {
+            bail!(
+                "{}:{}: threads {n} (a whole number from 1)",
+                path.display(),
+                t.line_of(i)
+            );
+        }
     }
     Ok((0..walls.len())
         .map(|i| Speed {
-            dimension: dimension[i] as u8,
             walls: walls[i].clone(),
             coefh: coefh[i],
+            particles: particles[i] as usize,
             particle_steps_per_s: ps[i],
             bytes_per_particle: bytes[i],
+            date: date[i].clone(),
+            dimension: dimension[i] as u8,
+            threads: threads[i].map(|n| n as usize),
         })
         .collect())
 }
@@ -150,8 +209,9 @@ pub struct Plan {
     pub wall_time: Option<f64>,
 }
 
-/// The plan of `case` run from `from` [s] (0, or a calm-water checkpoint's time) to its end.
-pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
+/// The plan of `case` run from `from` [s] (0, or a calm-water checkpoint's time) to its end on
+/// `threads` threads.
+pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) -> Result<Plan> {
     case.check_bodies()?;
     let surfaces = (0..case.body.len())
         .map(|i| gencase::load_body(case, i, false, None, None))
@@ -219,7 +279,30 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64) -> Result<Plan> {
     };
     let mut wall_time = None;
     let dim = case.dimension;
-    match speeds {
+    rows.push(("threads".into(), threads.to_string()));
+    // The bench's speed at the run's threads: linear in them from the bench's own (a file
+    // without them: taken as the run's).
+    let scaled: Option<Vec<Speed>> = speeds.map(|s| {
+        s.iter()
+            .map(|r| Speed {
+                particle_steps_per_s: r.particle_steps_per_s * threads as f64
+                    / r.threads.unwrap_or(threads) as f64,
+                ..r.clone()
+            })
+            .collect()
+    });
+    if let Some(b) = speeds
+        .into_iter()
+        .flatten()
+        .filter(|r| r.dimension == dim)
+        .filter_map(|r| r.threads)
+        .find(|&b| b < threads)
+    {
+        warnings.push(format!(
+            "the bench ran on {b} threads and this plan is for {threads}: its speed is scaled linearly, which more threads seldom reach"
+        ));
+    }
+    match scaled.as_deref() {
         None => warnings.push(
             "no measured speed of this machine (run make bench, which writes runs/machine.csv): no wall time".into(),
         ),
@@ -320,7 +403,10 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         }
         _ => 0.0,
     };
-    let mut p = plan(&case, speeds.as_deref(), from)?;
+    let threads = args
+        .threads
+        .map_or_else(rayon::current_num_threads, |n| n as usize);
+    let mut p = plan(&case, speeds.as_deref(), from, threads)?;
     if let Some(run) = &args.calibrate {
         // run.csv is one row under its header (output.rs).
         let q = Table::read(&run.join("run.csv"))?;
@@ -374,11 +460,14 @@ mod tests {
     #[test]
     fn the_speed_is_interpolated_in_coefh_and_held_outside() {
         let row = |walls: &str, coefh: f64, ps: f64| Speed {
-            dimension: 3,
             walls: walls.into(),
             coefh,
+            particles: 1000,
             particle_steps_per_s: ps,
             bytes_per_particle: 100.0 * coefh,
+            date: "2026-12-24".into(),
+            dimension: 3,
+            threads: Some(2),
         };
         let s = vec![
             row("mdbc", 1.5, 4.0e5),

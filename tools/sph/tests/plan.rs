@@ -209,21 +209,19 @@ fn the_plan_of_two_levels_counts_both_and_takes_the_fine_step() {
 }
 
 /// A 2D case is planned at the 2D bench's speed (`sph bench --dimension 2`), times the 2D runs'
-/// measured share of it; a speed file without 2D rows gives no wall time and says why.
+/// measured share of it, scaled from the bench's threads to the run's; a speed file without 2D
+/// rows gives no wall time and says why.
 #[test]
-fn a_2d_case_is_planned_at_the_2d_benchs_speed() {
+fn a_2d_case_is_planned_at_the_2d_benchs_speed_and_the_runs_threads() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let case_path = root.join("cases/flume2d_case4.toml");
     let dir = tempfile::tempdir().unwrap();
     let speed = dir.path().join("machine.csv");
-    let header = "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date,dimension\n";
-    std::fs::write(
-        &speed,
-        format!("{header}mdbc,1.5,100000,300000,1100,2026-12-24,3\n"),
-    )
-    .unwrap();
-    let more = ["--dp", "0.024"];
-    let (ok, rows, warnings) = plan_with(&case_path, &speed, &more);
+    let header =
+        "walls,coefh,particles,particle_steps_per_s,bytes_per_particle,date,dimension,threads\n";
+    let three = "mdbc,1.5,100000,300000,1100,2026-12-24,3,2\n";
+    std::fs::write(&speed, format!("{header}{three}")).unwrap();
+    let (ok, rows, warnings) = plan_with(&case_path, &speed, &["--dp", "0.024"]);
     assert!(ok, "{rows:?}");
     assert!(!rows.contains_key("expected_wall_time_s"), "{rows:?}");
     assert!(
@@ -232,18 +230,35 @@ fn a_2d_case_is_planned_at_the_2d_benchs_speed() {
     );
     std::fs::write(
         &speed,
-        format!(
-            "{header}mdbc,1.5,100000,300000,1100,2026-12-24,3\nmdbc,1.5,85000,2000000,700,2026-12-24,2\n"
-        ),
+        format!("{header}{three}mdbc,1.5,85000,2000000,700,2026-12-24,2,2\n"),
     )
     .unwrap();
-    let (ok, rows, _) = plan_with(&case_path, &speed, &more);
-    assert!(ok, "{rows:?}");
-    let work: f64 = rows["particle_steps"].parse().unwrap();
-    let wall: f64 = rows["expected_wall_time_s"].parse().unwrap();
+    let wall_on = |threads: &str| {
+        let (ok, rows, warnings) =
+            plan_with(&case_path, &speed, &["--dp", "0.024", "--threads", threads]);
+        assert!(ok, "{rows:?}");
+        assert_eq!(rows["threads"], threads);
+        let work: f64 = rows["particle_steps"].parse().unwrap();
+        let wall: f64 = rows["expected_wall_time_s"].parse().unwrap();
+        (work, wall, warnings)
+    };
+    let (work, wall, warnings) = wall_on("2");
     let expected = work / (2.0e6 * sph::plan::RUN_OVER_BENCH_2D);
     assert!(
         (wall - expected).abs() <= 0.5 + 1e-3 * expected,
         "{wall} vs {expected}"
+    );
+    assert!(
+        !warnings.iter().any(|w| w.contains("threads")),
+        "{warnings:?}"
+    );
+    // On one thread, half the bench's speed; on four, twice it, with a warning.
+    let (_, one, _) = wall_on("1");
+    assert!((one / wall - 2.0).abs() < 1e-2, "{one} vs {wall}");
+    let (_, four, warnings) = wall_on("4");
+    assert!((four / wall - 0.5).abs() < 1e-2, "{four} vs {wall}");
+    assert!(
+        warnings.iter().any(|w| w.contains("scaled linearly")),
+        "{warnings:?}"
     );
 }
