@@ -214,11 +214,13 @@ fn draw(path: &Path, pts: &[Point], kind: Kind) -> Result<(), String> {
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, RED.filled()));
     chart
         .draw_series(pts.iter().map(|p| {
-            Text::new(
-                format!("dp {} c {}", p.dp, p.coefh),
-                (minutes(p), p.errors[0]),
-                (FAMILY, 13).into_font(),
-            )
+            // Beside the point, clear of its marker.
+            EmptyElement::at((minutes(p), p.errors[0]))
+                + Text::new(
+                    format!("dp {} c {}", p.dp, p.coefh),
+                    (9, -6),
+                    (FAMILY, 13).into_font(),
+                )
         }))
         .map_err(e)?;
     legend(&mut chart, SeriesLabelPosition::UpperRight, 13).map_err(e)?;
