@@ -16,8 +16,8 @@ pub struct BenchArgs {
     /// 3 (the 3D dam break) or 2 (its x-z section, for 2D cases' plans).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
     pub dimension: u8,
-    /// Particle spacing [m]; by default 0.0102 in 3D and 0.0016 in 2D, about 170 000 and
-    /// 100 000 particles at coefh 1.0 (the 2D flume at dp 0.01 m has 105 000 to 182 000).
+    /// Particle spacing [m]; by default 0.0102 in 3D and 0.0016 in 2D, about 179 000 and
+    /// 82 000 particles at coefh 1.0 (the 2D flume at dp 0.01 m has 105 000 to 182 000).
     #[arg(long)]
     pub dp: Option<f64>,
     /// Steps per coefh (after 2 warm-up steps).
