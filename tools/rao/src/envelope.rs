@@ -139,11 +139,12 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     let n = ((x1 - x0) / dx).floor() as usize;
     let xs: Vec<f64> = (0..n).map(|i| x0 + (i as f64 + 0.5) * dx).collect();
     let folder = args.run.join(sph::output::SNAPSHOTS);
+    let listing = folder.join(sph::output::SNAPSHOT_TIMES);
     let listed = sph::output::snapshot_times(&folder)?;
     if listed.is_empty() {
         bail!(
             "{}: no snapshots listed (the case's [output] snapshot_interval writes them)",
-            folder.join("times.csv").display()
+            listing.display()
         );
     }
     let time: Vec<f64> = listed.iter().map(|r| r.1).collect();
@@ -153,7 +154,7 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     {
         bail!(
             "{}: snapshots every {step:.4} s, which does not sample the wave's second harmonic (the encounter period is {period:.4} s): rerun with [output] snapshot_interval under {:.4} s",
-            folder.join("times.csv").display(),
+            listing.display(),
             0.25 * period
         );
     }
@@ -172,7 +173,7 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
     if periods < args.min_periods {
         bail!(
             "{}: the snapshots from {from:.3} s (the front past the last vertical, {far:.3} m from the inlet, and {} periods to settle, or --from) to {end:.3} s hold {periods} whole encounter periods ({period:.4} s): at least {} are needed (--min-periods); run longer, or set the window (--from, --to)",
-            folder.join("times.csv").display(),
+            listing.display(),
             args.window.settle_periods,
             args.min_periods
         );

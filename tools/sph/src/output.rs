@@ -220,6 +220,9 @@ pub fn snapshot_set(s: &Solver) -> ParticleSet {
 /// snapshot's index and time) and `run.pvd` (the VTK files as one ParaView time series).
 pub const SNAPSHOTS: &str = "snapshots";
 
+/// The snapshots folder's listing: `index,time_s`, one row a snapshot.
+pub const SNAPSHOT_TIMES: &str = "times.csv";
+
 /// A snapshot's file stem in the snapshots folder: `snap<suffix>_NNNNN` (the suffix names a
 /// level of a two-level run, empty for one), or `<stem><suffix>` for an unindexed one.
 pub fn snapshot_stem(stem: &str, suffix: &str, index: Option<u64>) -> String {
@@ -231,7 +234,7 @@ pub fn snapshot_stem(stem: &str, suffix: &str, index: Option<u64>) -> String {
 
 /// The snapshots listed in `folder/times.csv`, (index, time), in its order; empty without it.
 pub fn snapshot_times(folder: &Path) -> Result<Vec<(u64, f64)>> {
-    let times = folder.join("times.csv");
+    let times = folder.join(SNAPSHOT_TIMES);
     if !times.exists() {
         return Ok(Vec::new());
     }
@@ -254,7 +257,7 @@ pub fn write_indexed_snapshot(
     std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
     write_snapshot(&folder, "snap", Some(index), parts, vtk)?;
     let s = parts[0].solver;
-    let times = folder.join("times.csv");
+    let times = folder.join(SNAPSHOT_TIMES);
     let mut rows = snapshot_times(&folder)?;
     rows.retain(|r| r.0 < index);
     rows.push((index, s.time));

@@ -280,21 +280,16 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
     let mut wall_time = None;
     let dim = case.dimension;
     rows.push(("threads".into(), threads.to_string()));
-    // The bench's speed at the run's threads: linear in them from the bench's own (a file
-    // without them: taken as the run's).
-    let scaled: Option<Vec<Speed>> = speeds.map(|s| {
+    // The bench's rows for this case's dimension and walls.
+    let bench: Option<Vec<Speed>> = speeds.map(|s| {
         s.iter()
-            .map(|r| Speed {
-                particle_steps_per_s: r.particle_steps_per_s * threads as f64
-                    / r.threads.unwrap_or(threads) as f64,
-                ..r.clone()
-            })
+            .filter(|r| r.dimension == dim && r.walls == walls)
+            .cloned()
             .collect()
     });
-    if let Some(b) = speeds
-        .into_iter()
+    if let Some(b) = bench
+        .iter()
         .flatten()
-        .filter(|r| r.dimension == dim)
         .filter_map(|r| r.threads)
         .find(|&b| b < threads)
     {
@@ -302,15 +297,24 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
             "the bench ran on {b} threads and this plan is for {threads}: its speed is scaled linearly, which more threads seldom reach"
         ));
     }
-    match scaled.as_deref() {
+    // The same at the run's threads: linear in them from each row's own (a file without them:
+    // taken as the run's).
+    let at_threads = |b: &[Speed]| -> Vec<Speed> {
+        b.iter()
+            .map(|r| Speed {
+                particle_steps_per_s: r.particle_steps_per_s * threads as f64
+                    / r.threads.unwrap_or(threads) as f64,
+                ..r.clone()
+            })
+            .collect()
+    };
+    let coefh = case.resolution.coefh;
+    match bench.as_deref() {
         None => warnings.push(
             "no measured speed of this machine (run make bench, which writes runs/machine.csv): no wall time".into(),
         ),
-        Some(s) => match speed_at(s, dim, walls, case.resolution.coefh) {
-            None => warnings.push(format!(
-                "the machine's speed file has no {dim}D {walls} rows (make bench measures 3D dbc and mdbc, 2D mdbc): no wall time"
-            )),
-            Some((ps, bytes)) => {
+        Some(b) => match (speed_at(b, dim, walls, coefh), speed_at(&at_threads(b), dim, walls, coefh)) {
+            (Some((raw, _)), Some((ps, bytes))) => {
                 let over = if dim == 2 {
                     RUN_OVER_BENCH_2D
                 } else {
@@ -320,7 +324,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
                 let buffers = set.count(ParticleKind::LevelBuffer) as f64;
                 let secs = (work + LEVEL_BUFFER_COST * buffers * steps / substeps) / rate;
                 wall_time = Some(secs);
-                rows.push(("bench_particle_steps_per_s".into(), format!("{ps:.4e}")));
+                rows.push(("bench_particle_steps_per_s".into(), format!("{raw:.4e}")));
                 rows.push(("expected_particle_steps_per_s".into(), format!("{rate:.4e}")));
                 if buffers > 0.0 {
                     // The rate is the pair loop's; the coupling adds its buffers' cost on top.
@@ -336,6 +340,9 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
                     format!("{:.3e}", bytes * n as f64),
                 ));
             }
+            _ => warnings.push(format!(
+                "the machine's speed file has no {dim}D {walls} rows (make bench measures 3D dbc and mdbc, 2D mdbc): no wall time"
+            )),
         },
     }
     if let Some(w) = case.resolved_wave() {
