@@ -18,7 +18,7 @@
 
 use crate::plot::{FAMILY, axes, legend, register_font};
 use crate::waves::{
-    GaugeWave, Modes, WindowArgs, flume_run, modes_rows, phase_difference, two_waves,
+    Harmonic, Modes, WindowArgs, flume_run, modes_rows, phase_difference, two_waves,
 };
 use anyhow::{Context, Result, bail};
 use flume_schema::csvio::{Quantities, Table};
@@ -61,13 +61,8 @@ pub struct EnvelopeArgs {
 /// The fit at one vertical.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vertical {
-    pub x: f64,
-    pub from_inlet: f64,
-    pub amplitude: f64,
-    /// eta = mean + A cos(omega_e t - phase) + ...
-    pub phase: f64,
-    pub theory_phase: f64,
-    pub mean: f64,
+    pub at: Harmonic,
+    /// The second harmonic's amplitude [m].
     pub second: f64,
 }
 
@@ -231,12 +226,14 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
         let th: Vec<f64> = ts.iter().map(|&t| theory.eta(x, t)).collect();
         let b = fit(&th, "the linear theory")?;
         verticals.push(Vertical {
-            x,
-            from_inlet: x - x_in,
-            amplitude: a.amplitude[0],
-            phase: a.phase[0],
-            theory_phase: b.phase[0],
-            mean: a.mean,
+            at: Harmonic {
+                x,
+                from_inlet: x - x_in,
+                amplitude: a.amplitude[0],
+                phase: a.phase[0],
+                theory_phase: b.phase[0],
+                mean: a.mean,
+            },
             second: a.amplitude[1],
         });
     }
@@ -246,21 +243,8 @@ pub fn analyse_run(args: &EnvelopeArgs) -> Result<Envelope> {
             folder.display()
         );
     }
-    let as_gauges: Vec<GaugeWave> = verticals
-        .iter()
-        .map(|v| GaugeWave {
-            name: format!("x{:.3}", v.x),
-            x: v.x,
-            from_inlet: v.from_inlet,
-            amplitude: v.amplitude,
-            phase: v.phase,
-            theory_phase: v.theory_phase,
-            period: f64::NAN,
-            mean: v.mean,
-            drift: f64::NAN,
-        })
-        .collect();
-    let modes = two_waves(&case, x_in, &as_gauges, &wp);
+    let at: Vec<&Harmonic> = verticals.iter().map(|v| &v.at).collect();
+    let modes = two_waves(&case, x_in, &at, &wp);
     Ok(Envelope {
         verticals,
         dx,
@@ -282,13 +266,13 @@ pub fn run(args: &EnvelopeArgs) -> Result<()> {
         .iter()
         .map(|v| {
             vec![
-                v.x,
-                v.from_inlet,
-                v.amplitude / h2,
-                v.phase.to_degrees(),
-                v.theory_phase.to_degrees(),
-                phase_difference(v.phase, v.theory_phase).to_degrees(),
-                v.mean,
+                v.at.x,
+                v.at.from_inlet,
+                v.at.amplitude / h2,
+                v.at.phase.to_degrees(),
+                v.at.theory_phase.to_degrees(),
+                phase_difference(v.at.phase, v.at.theory_phase).to_degrees(),
+                v.at.mean,
                 v.second / h2,
             ]
         })
@@ -317,12 +301,12 @@ pub fn run(args: &EnvelopeArgs) -> Result<()> {
     let free: Vec<&Vertical> = e
         .verticals
         .iter()
-        .filter(|v| v.x >= xa - 1e-9 && v.x <= xb + 1e-9)
+        .filter(|v| v.at.x >= xa - 1e-9 && v.at.x <= xb + 1e-9)
         .collect();
     let (lo, hi) = free
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
-            (a.0.min(v.amplitude / h2), a.1.max(v.amplitude / h2))
+            (a.0.min(v.at.amplitude / h2), a.1.max(v.at.amplitude / h2))
         });
     let f = |v: f64| format!("{v}");
     let mut summary: Vec<(&str, String)> = vec![
@@ -352,13 +336,16 @@ pub fn run(args: &EnvelopeArgs) -> Result<()> {
     println!(
         "rao envelope: {} verticals every {:.4} m over {} snapshots, {} periods over [{:.3}, {:.3}] s: first harmonic {lo:.3} to {hi:.3} H/2 over x = [{xa:.3}, {:.3}] m",
         e.verticals.len(),
-        args.dx
-            .unwrap_or(e.verticals.get(1).map_or(0.0, |v| v.x - e.verticals[0].x)),
+        args.dx.unwrap_or(
+            e.verticals
+                .get(1)
+                .map_or(0.0, |v| v.at.x - e.verticals[0].at.x)
+        ),
         e.snapshots,
         e.periods,
         e.window.0,
         e.window.1,
-        free.last().map_or(xa, |v| v.x)
+        free.last().map_or(xa, |v| v.at.x)
     );
     if let Some(m) = &e.modes {
         println!(
@@ -400,7 +387,7 @@ fn draw(path: &Path, e: &Envelope, gauges: &[(f64, f64)]) -> Result<(), String> 
     let pts: Vec<(f64, f64)> = e
         .verticals
         .iter()
-        .map(|v| (v.from_inlet / e.lambda, v.amplitude / h2))
+        .map(|v| (v.at.from_inlet / e.lambda, v.at.amplitude / h2))
         .collect();
     let (xlo, xhi) = pts
         .iter()

@@ -84,21 +84,28 @@ impl WindowArgs {
     }
 }
 
-/// One gauge's wave.
+/// The surface's first harmonic at one x (a gauge's, or rao envelope's vertical's).
 #[derive(Debug, Clone, PartialEq)]
-pub struct GaugeWave {
-    pub name: String,
+pub struct Harmonic {
     pub x: f64,
     /// Distance from the inlet's plane [m].
     pub from_inlet: f64,
     pub amplitude: f64,
     /// Phase [rad] of the first harmonic: eta = mean + A cos(omega_e t - phase) + ...
     pub phase: f64,
-    /// The same of the given wave's linear theory at the gauge, over the same samples.
+    /// The same of the given wave's linear theory at x, over the same samples.
     pub theory_phase: f64,
+    pub mean: f64,
+}
+
+/// One gauge's wave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaugeWave {
+    pub name: String,
+    pub at: Harmonic,
     /// Mean time between zero up-crossings [s].
     pub period: f64,
-    pub mean: f64,
+    /// The mean of the window's second half less that of its first [m].
     pub drift: f64,
 }
 
@@ -470,13 +477,15 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         theory_series.push(inside.iter().map(|&i| (ts[i], ys_theory[i])).collect());
         out.push(GaugeWave {
             name: g.name.clone(),
-            x: g.x,
-            from_inlet: g.x - x_in,
-            amplitude: a.heave.amplitude[0],
-            phase: a.heave.phase[0],
-            theory_phase: th.heave.phase[0],
+            at: Harmonic {
+                x: g.x,
+                from_inlet: g.x - x_in,
+                amplitude: a.heave.amplitude[0],
+                phase: a.heave.phase[0],
+                theory_phase: th.heave.phase[0],
+                mean: a.heave.mean,
+            },
             period: upcrossing_period(&tw, &yw, a.heave.mean).unwrap_or(f64::NAN),
-            mean: a.heave.mean,
             drift,
         });
     }
@@ -484,13 +493,13 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
     let decay_per_wavelength = (out.len() >= 2).then(|| {
         // Least squares of ln A = a + b x.
         let n = out.len() as f64;
-        let mx = out.iter().map(|g| g.from_inlet).sum::<f64>() / n;
-        let my = out.iter().map(|g| g.amplitude.ln()).sum::<f64>() / n;
+        let mx = out.iter().map(|g| g.at.from_inlet).sum::<f64>() / n;
+        let my = out.iter().map(|g| g.at.amplitude.ln()).sum::<f64>() / n;
         let sxy: f64 = out
             .iter()
-            .map(|g| (g.from_inlet - mx) * (g.amplitude.ln() - my))
+            .map(|g| (g.at.from_inlet - mx) * (g.at.amplitude.ln() - my))
             .sum();
-        let sxx: f64 = out.iter().map(|g| (g.from_inlet - mx).powi(2)).sum();
+        let sxx: f64 = out.iter().map(|g| (g.at.from_inlet - mx).powi(2)).sum();
         1.0 - (sxy / sxx * lambda).exp()
     });
     let reflection = if out.len() < 2 {
@@ -499,10 +508,10 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
         match wp.reflected_wavenumber() {
             None => Reflection::Impossible,
             Some(k_r) => {
-                let x: Vec<f64> = out.iter().map(|g| g.x).collect();
+                let x: Vec<f64> = out.iter().map(|g| g.at.x).collect();
                 let c: Vec<Complex<f64>> = out
                     .iter()
-                    .map(|g| Complex::from_polar(g.amplitude, g.phase))
+                    .map(|g| Complex::from_polar(g.at.amplitude, g.at.phase))
                     .collect();
                 match separate(&x, &c, wp.kappa, k_r) {
                     Some(value) => Reflection::Coefficient {
@@ -514,7 +523,8 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
             }
         }
     };
-    let modes = two_waves(&case, x_in, &out, &wp);
+    let at: Vec<&Harmonic> = out.iter().map(|g| &g.at).collect();
+    let modes = two_waves(&case, x_in, &at, &wp);
     // The velocity gauges' means over the window.
     let mut currents = Vec::new();
     for g in case.gauge.iter().filter(|g| g.kind == GaugeKind::Velocity) {
@@ -556,7 +566,7 @@ pub fn analyse_run(args: &WavesArgs) -> Result<FlumeWaves> {
 /// The two waves over the gauges in free water: past the inlet's plane and every wave zone
 /// along x, inside no x zone, before the outlet's plane. None without a second wave (no
 /// current) or with under three such gauges.
-pub fn two_waves(case: &Case, x_in: f64, gauges: &[GaugeWave], wp: &WaveParams) -> Option<Modes> {
+pub fn two_waves(case: &Case, x_in: f64, at: &[&Harmonic], wp: &WaveParams) -> Option<Modes> {
     use flume_schema::case::{Axis, RelaxTarget};
     let k2 = wp.second_wavenumber()?;
     let x_zones: Vec<_> = case
@@ -570,8 +580,9 @@ pub fn two_waves(case: &Case, x_in: f64, gauges: &[GaugeWave], wp: &WaveParams) 
         .map(|z| z.to)
         .fold(x_in, f64::max);
     let x_out = case.open_water()[1];
-    let free: Vec<&GaugeWave> = gauges
+    let free: Vec<&Harmonic> = at
         .iter()
+        .copied()
         .filter(|g| {
             g.x >= released && g.x <= x_out && !x_zones.iter().any(|z| g.x >= z.from && g.x <= z.to)
         })
@@ -613,11 +624,11 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
     let xmax = w
         .gauges
         .iter()
-        .map(|g| g.from_inlet / w.lambda)
+        .map(|g| g.at.from_inlet / w.lambda)
         .fold(0.0, f64::max)
         * 1.1
         + 0.05;
-    let ratios = w.gauges.iter().map(|g| g.amplitude / h2);
+    let ratios = w.gauges.iter().map(|g| g.at.amplitude / h2);
     let (lo, hi) = ratios.fold((0.7f64, 1.2f64), |(lo, hi), r| {
         (lo.min(r - 0.05), hi.max(r + 0.05))
     });
@@ -641,7 +652,7 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
     let mut pts: Vec<(f64, f64)> = w
         .gauges
         .iter()
-        .map(|g| (g.from_inlet / w.lambda, g.amplitude / h2))
+        .map(|g| (g.at.from_inlet / w.lambda, g.at.amplitude / h2))
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     c.draw_series(LineSeries::new(pts.clone(), BLUE))
@@ -684,7 +695,7 @@ fn draw(path: &Path, w: &FlumeWaves) -> Result<(), String> {
             .label(format!(
                 "{} ({:.2} lambda)",
                 g.name,
-                g.from_inlet / w.lambda
+                g.at.from_inlet / w.lambda
             ))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
         // The linear theory at the gauge, thin and dotted in the gauge's colour.
@@ -736,18 +747,18 @@ pub fn run(args: &WavesArgs) -> Result<()> {
                 o,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 g.name,
-                f(g.x),
-                f(g.from_inlet),
-                f(g.from_inlet / w.lambda),
-                f(g.amplitude),
-                f(g.amplitude / h2),
-                f(100.0 * (g.amplitude / h2 - 1.0)),
-                f(g.phase),
-                f(g.theory_phase),
-                f(phase_difference(g.phase, g.theory_phase).to_degrees()),
+                f(g.at.x),
+                f(g.at.from_inlet),
+                f(g.at.from_inlet / w.lambda),
+                f(g.at.amplitude),
+                f(g.at.amplitude / h2),
+                f(100.0 * (g.at.amplitude / h2 - 1.0)),
+                f(g.at.phase),
+                f(g.at.theory_phase),
+                f(phase_difference(g.at.phase, g.at.theory_phase).to_degrees()),
                 f(g.period),
                 f(100.0 * (g.period / t_enc - 1.0)),
-                f(g.mean),
+                f(g.at.mean),
                 f(g.drift),
                 f(100.0 * g.drift / w.height)
             )?;
@@ -779,12 +790,12 @@ pub fn run(args: &WavesArgs) -> Result<()> {
         ("periods", w.periods.to_string()),
         (
             "worst_amplitude_error_pct",
-            f(100.0 * worst(&|g| g.amplitude / h2 - 1.0)),
+            f(100.0 * worst(&|g| g.at.amplitude / h2 - 1.0)),
         ),
         (
             "worst_phase_error_deg",
             f(worst(&|g| {
-                phase_difference(g.phase, g.theory_phase).to_degrees()
+                phase_difference(g.at.phase, g.at.theory_phase).to_degrees()
             })),
         ),
         (
@@ -836,10 +847,10 @@ pub fn run(args: &WavesArgs) -> Result<()> {
         eprintln!(
             "rao waves: {:>10} {:.3} lambda from the inlet: first harmonic {:.3} H/2, period {:+.2} %, mean {:+.1} mm, drift {:+.2} % of H",
             g.name,
-            g.from_inlet / w.lambda,
-            g.amplitude / h2,
+            g.at.from_inlet / w.lambda,
+            g.at.amplitude / h2,
             100.0 * (g.period / t_enc - 1.0),
-            1000.0 * g.mean,
+            1000.0 * g.at.mean,
             100.0 * g.drift / w.height
         );
     }
