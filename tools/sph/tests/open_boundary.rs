@@ -128,7 +128,10 @@ fn open_boundaries_with_dbc_walls_or_a_short_buffer_are_refused() {
 /// outlet's buffer, which lets the water out at U0, reaches upstream of itself as the outlet zone
 /// of the shipped flumes does (docs/validation.md, "What the outlet zone does to the wave"): the
 /// gauge one wavelength from the inlet read 0.912, 0.973 and 0.984 H/2 with the outlet 0.3, 0.5
-/// and 0.8 m beyond it at dp 0.0133 m, and 0.897, 0.947, 0.962 at dp 0.01 m (2026-12-24).
+/// and 0.8 m beyond it at dp 0.0133 m, and 0.897, 0.947, 0.962 at dp 0.01 m (2026-12-24). The
+/// finer dp's lower reading is coefh 1.0's: out of the outlet's reach (half a wavelength, the
+/// outlet 1 m beyond) dp 0.0133 and 0.01 m read 0.992 and 0.973 at coefh 1.0, dp 0.01 and 0.0075
+/// m at coefh 1.33 0.999 and 1.006 (docs/solver.md, "Waves").
 fn wave_text(dp: f64, coefh: f64, height: f64, u0: f64, end: f64, gauge_x: f64) -> String {
     let length = gauge_x + env_or("FLUME_BEYOND", 0.5) + 0.05;
     format!(
@@ -244,10 +247,11 @@ fn env_or(name: &str, default: f64) -> f64 {
 /// whole rows: here 1.054 H/2, its mean 5.7 mm under the still lattice's surface (2026-12-24).
 /// Within 2 %: the gauge's own error on a
 /// lattice (its S = 1/2 level between samples dp / 4 apart) and the buffer's column, dp / sigma
-/// apart along x, that the gauge's kernel sees as 7 to 14 particles across.
+/// apart along x, that the gauge's kernel sees as 7 to 14 particles across. FLUME_DP chooses
+/// the resolution.
 #[test]
 fn the_inlet_buffer_carries_the_fields_surface() {
-    let dp = 0.0133;
+    let dp = env_or("FLUME_DP", 0.0133);
     let (ratio, mean, rest) = wave_at(dp, 1.0, -0.025, 4.0);
     assert!(
         (ratio - 1.0).abs() < 0.02,
