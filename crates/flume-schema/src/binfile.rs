@@ -68,6 +68,35 @@ fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>, String> {
     bincode::serde::encode_to_vec(value, bincode::config::standard()).map_err(|e| e.to_string())
 }
 
+/// The payload's length in bytes, by an encoding pass that keeps nothing.
+fn encoded_len<T: Serialize>(value: &T) -> Result<usize, String> {
+    let mut size = bincode::enc::write::SizeWriter { bytes_written: 0 };
+    bincode::serde::encode_into_writer(value, &mut size, bincode::config::standard())
+        .map_err(|e| e.to_string())?;
+    Ok(size.bytes_written)
+}
+
+/// Encodes `value` straight into `out` (no payload in memory: a checkpoint or a snapshot of
+/// millions of particles is not held twice while it is written).
+fn encode_into<T: Serialize>(value: &T, out: &mut dyn std::io::Write) -> std::io::Result<usize> {
+    bincode::serde::encode_into_std_write(value, &mut { out }, bincode::config::standard()).map_err(
+        |e| match e {
+            bincode::error::EncodeError::Io { inner, .. } => inner,
+            other => std::io::Error::other(other.to_string()),
+        },
+    )
+}
+
+/// FNV-1a over the bytes written to it (the fingerprint's encoding, never held).
+struct Fnv(u64);
+
+impl bincode::enc::write::Writer for Fnv {
+    fn write(&mut self, bytes: &[u8]) -> Result<(), bincode::error::EncodeError> {
+        self.0 = fnv1a_from(self.0, bytes);
+        Ok(())
+    }
+}
+
 fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, usize), String> {
     bincode::serde::decode_from_slice(bytes, bincode::config::standard()).map_err(|e| e.to_string())
 }
@@ -145,12 +174,21 @@ pub fn from_bytes<T: DeserializeOwned>(
 /// on every machine and run, so a checkpoint can tell whether the case or the particles it was
 /// made from have changed. Not cryptographic.
 pub fn fingerprint<T: Serialize>(value: &T) -> u64 {
-    fnv1a(&encode(value).expect("serialising plain data into memory cannot fail"))
+    let mut h = Fnv(FNV_OFFSET);
+    bincode::serde::encode_into_writer(value, &mut h, bincode::config::standard())
+        .expect("serialising plain data into a hash cannot fail");
+    h.0
 }
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// FNV-1a, 64 bits.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a_from(FNV_OFFSET, bytes)
+}
+
+/// FNV-1a from the hash `h` of the bytes before.
+fn fnv1a_from(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
@@ -158,12 +196,27 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Writes `value` to `path` atomically.
+/// Writes `value` to `path` atomically, the header then the payload encoded straight into the
+/// file (its length from an encoding pass before: two passes over the value, none held).
 pub fn write<T: Serialize>(kind: Kind, path: &Path, value: &T) -> Result<(), BinError> {
-    crate::atomic::write_bytes_atomic(path, &to_bytes(kind, value)).map_err(|error| BinError::Io {
+    let io = |error| BinError::Io {
         path: path.to_path_buf(),
         error,
+    };
+    let len = encoded_len(value).map_err(|m| io(std::io::Error::other(m)))?;
+    crate::atomic::write_atomic(path, |w| {
+        w.write_all(&kind.magic)?;
+        w.write_all(&kind.version.to_le_bytes())?;
+        w.write_all(&(len as u64).to_le_bytes())?;
+        let written = encode_into(value, w)?;
+        if written != len {
+            return Err(std::io::Error::other(format!(
+                "the encoding gave {written} bytes where its sizing pass gave {len}"
+            )));
+        }
+        Ok(())
     })
+    .map_err(io)
 }
 
 /// Reads a file written by [`write`], refusing another kind, another version or a truncated file.
@@ -243,6 +296,23 @@ mod tests {
 
         let e = from_bytes::<Vec<f64>>(K, p, b"FLU").unwrap_err();
         assert!(matches!(e, BinError::Magic { .. }));
+    }
+
+    #[test]
+    fn a_file_is_streamed_as_its_bytes_and_hashed_as_its_encoding() {
+        // write() encodes straight into the file: the same bytes as to_bytes, which read back.
+        let v: Vec<(f64, u32, String)> = (0..1000)
+            .map(|i| (i as f64 / 7.0, i * 3, format!("p{i}")))
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v.bin");
+        write(K, &path, &v).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), to_bytes(K, &v));
+        assert_eq!(read::<Vec<(f64, u32, String)>>(K, &path).unwrap(), v);
+        // fingerprint() hashes the encoding as it is made: the FNV-1a of the payload, so the
+        // fingerprints in checkpoints written before it was streamed still match.
+        let payload = &to_bytes(K, &v)[HEADER_LEN..];
+        assert_eq!(fingerprint(&v), fnv1a(payload));
     }
 
     #[test]

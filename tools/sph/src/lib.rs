@@ -184,6 +184,11 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         initial,
         fingerprint,
     } = Model::load(&case, case_path, dir, args.particles.clone())?;
+    // What the run needs of the particle files; the sets themselves are not kept (the solver
+    // holds its own state), so a run's memory is the solver's.
+    let particles_initial: usize = initial.iter().map(|s| s.len()).sum();
+    let (dp0, h0) = (initial[0].dp, initial[0].h);
+    drop(initial);
     // From the initial state, where the balances start (a resume restores its rows); one a level.
     let mut checks: Vec<checks::Checks> = model
         .parts()
@@ -290,9 +295,6 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         rayon::current_num_threads(),
         names.join(", ")
     );
-    let particles_initial: usize = initial.iter().map(|s| s.len()).sum();
-    let dp0 = initial[0].dp;
-    let h0 = initial[0].h;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

@@ -12,6 +12,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use flume_schema::Case;
 use flume_schema::particles::ParticleSet;
 use gencase::refine::{Interface, buffer_depth, fine_case};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// The names of the levels of a two-level run, and the suffix of each one's files
@@ -260,7 +261,7 @@ impl Model {
     }
 
     /// Every level's state for a checkpoint, and the coupling's (the levels' and the gauges').
-    pub fn save(&self, checks: &[Checks]) -> (Vec<LevelSave>, Vec<EffectState>) {
+    pub fn save(&self, checks: &[Checks]) -> (Vec<LevelSave<'_>>, Vec<EffectState>) {
         let levels = self
             .parts()
             .iter()
@@ -269,7 +270,7 @@ impl Model {
                 dt: p.solver.dt,
                 removed: p.solver.removed,
                 ledger: p.solver.ledger,
-                state: p.solver.state.clone(),
+                state: Cow::Borrowed(&p.solver.state),
                 effects: p.effects.iter().map(|e| e.save()).collect(),
                 checks: checks.get(k).map(|c| c.save()).unwrap_or_default(),
             })
@@ -288,7 +289,7 @@ impl Model {
 
     /// Whether a checkpoint's levels fit this model (counts of levels and effects, states whole);
     /// why not in words.
-    pub fn fits(&self, levels: &[LevelSave], coupling: &[EffectState]) -> Result<(), String> {
+    pub fn fits(&self, levels: &[LevelSave<'_>], coupling: &[EffectState]) -> Result<(), String> {
         let parts = self.parts();
         if levels.len() != parts.len() {
             return Err(format!(
@@ -321,12 +322,12 @@ impl Model {
         &mut self,
         time: f64,
         step: u64,
-        levels: Vec<LevelSave>,
+        levels: Vec<LevelSave<'_>>,
         coupling: Vec<EffectState>,
         checks: &mut [Checks],
     ) -> Result<()> {
         for (k, ((solver, effects), l)) in self.parts_mut().into_iter().zip(levels).enumerate() {
-            solver.restore_state(l.state);
+            solver.restore_state(l.state.into_owned());
             solver.time = time;
             solver.step = step;
             solver.dt = l.dt;

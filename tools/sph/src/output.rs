@@ -9,6 +9,7 @@ use flume_schema::atomic::write_atomic;
 use flume_schema::binfile::{self, Kind};
 use flume_schema::particles::ParticleSet;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::path::Path;
 
 /// Version 2: density in f64, static particle data and the id counter in the state, the
@@ -148,9 +149,11 @@ pub fn next_multiple(time: f64, interval: f64) -> f64 {
     }
 }
 
-/// Everything needed to continue a run exactly where it stopped.
+/// Everything needed to continue a run exactly where it stopped. The levels' states are
+/// borrowed from the running solver for writing (no copy of every particle at each checkpoint)
+/// and owned when read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Checkpoint {
+pub struct Checkpoint<'a> {
     pub case: String,
     pub fingerprint: Fingerprint,
     pub dp: f64,
@@ -163,7 +166,7 @@ pub struct Checkpoint {
     pub snapshots: u64,
     pub next_checkpoint: f64,
     /// One level, or two (coarse, fine: `[refine]`).
-    pub levels: Vec<LevelSave>,
+    pub levels: Vec<LevelSave<'a>>,
     /// Two levels: the levels' coupling (levels.rs) and the gauges' (effects/gauges.rs); empty
     /// for one.
     pub coupling: Vec<EffectState>,
@@ -171,22 +174,22 @@ pub struct Checkpoint {
 
 /// A level's part of a checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LevelSave {
+pub struct LevelSave<'a> {
     pub dt: DtStats,
     pub removed: u64,
     pub ledger: crate::solver::Ledger,
-    pub state: State,
+    pub state: Cow<'a, State>,
     pub effects: Vec<EffectState>,
     /// The stability checks' rows and scalars (checks.rs), empty without `[checks]`.
     pub checks: EffectState,
 }
 
-impl Checkpoint {
+impl Checkpoint<'_> {
     pub fn write(&self, path: &Path) -> Result<()> {
         // The error names the file already.
         binfile::write(CHECKPOINT, path, self).map_err(|e| anyhow::anyhow!("writing {e}"))
     }
-    pub fn read(path: &Path) -> Result<Checkpoint> {
+    pub fn read(path: &Path) -> Result<Checkpoint<'static>> {
         Ok(binfile::read(CHECKPOINT, path)?)
     }
 }

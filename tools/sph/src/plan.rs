@@ -207,6 +207,8 @@ pub struct Plan {
     pub steps: f64,
     /// Expected wall time [s], where the machine's speed is known.
     pub wall_time: Option<f64>,
+    /// Expected peak memory [bytes]: the bench's bytes a particle times the particles.
+    pub memory: Option<f64>,
 }
 
 /// The plan of `case` run from `from` [s] (0, or a calm-water checkpoint's time) to its end on
@@ -278,6 +280,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
         _ => "dbc",
     };
     let mut wall_time = None;
+    let mut memory = None;
     let dim = case.dimension;
     rows.push(("threads".into(), threads.to_string()));
     // The bench's rows for this case's dimension and walls.
@@ -335,6 +338,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
                 }
                 rows.push(("expected_wall_time_s".into(), format!("{secs:.0}")));
                 rows.push(("expected_wall_time".into(), human(secs)));
+                memory = Some(bytes * n as f64);
                 rows.push((
                     "expected_memory_bytes".into(),
                     format!("{:.3e}", bytes * n as f64),
@@ -384,6 +388,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
         particles: n,
         steps,
         wall_time,
+        memory,
     })
 }
 
@@ -436,6 +441,23 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         p.rows.push(("run_steps".into(), format!("{steps:.0}")));
         p.rows
             .push(("run_simulated_time_s".into(), format!("{simulated}")));
+        // Peak resident memory: the run's against the bench's bytes a particle (a run.csv of a
+        // machine that does not report it has the column empty).
+        let rss = q
+            .f64_column("peak_rss_bytes")
+            .ok()
+            .and_then(|c| c.first().copied())
+            .filter(|r| r.is_finite());
+        if let Some(rss) = rss {
+            p.rows
+                .push(("run_peak_rss_bytes".into(), format!("{rss:.3e}")));
+            if let Some(m) = p.memory {
+                p.rows.push((
+                    "memory_estimate_error_pct".into(),
+                    format!("{:.1}", 100.0 * (m / rss - 1.0)),
+                ));
+            }
+        }
         if let Some(e) = p.wall_time {
             // The run's wall time scaled to the case's end by simulated time (a run stopped
             // early): the plan's step count is on trial too, not only its speed.

@@ -108,6 +108,7 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
             ("particle_steps_per_s", "1".into()),
             ("steps", format!("{}", 0.5 * steps)),
             ("simulated_time_s", format!("{}", 0.5 * case.time.end)),
+            ("peak_rss_bytes", "5e7".into()),
         ],
     )
     .unwrap();
@@ -136,6 +137,21 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
         .parse()
         .unwrap();
     assert!(err.abs() < 0.1, "{text}");
+    // And its peak memory against the bench's bytes a particle times the particles.
+    let row = |k: &str| -> f64 {
+        text.lines()
+            .find_map(|l| l.strip_prefix(k))
+            .unwrap_or_else(|| panic!("no {k} in {text}"))
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(row("run_peak_rss_bytes"), 5e7);
+    let expected = 100.0 * (row("expected_memory_bytes") / 5e7 - 1.0);
+    assert!(
+        (row("memory_estimate_error_pct") - expected).abs() < 0.1,
+        "{text}"
+    );
     // A calm-water start (gencase near-field --wave-start): with --from-calm a case counts
     // only its steps from the calm checkpoint (0.01 s before its wave), the calm water whole.
     let late = dir.path().join("late");
