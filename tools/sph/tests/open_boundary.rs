@@ -131,13 +131,15 @@ fn open_boundaries_with_dbc_walls_or_a_short_buffer_are_refused() {
 /// and 0.8 m beyond it at dp 0.0133 m, and 0.897, 0.947, 0.962 at dp 0.01 m (2026-12-24). The
 /// finer dp's lower reading is coefh 1.0's: out of the outlet's reach (half a wavelength, the
 /// outlet 1 m beyond) dp 0.0133 and 0.01 m read 0.992 and 0.973 at coefh 1.0, dp 0.01 and 0.0075
-/// m at coefh 1.33 0.999 and 1.006 (docs/solver.md, "Waves").
+/// m at coefh 1.33 0.999 and 1.006, and halving the CFL number (FLUME_CFL, default 0.2) does
+/// not change it (docs/solver.md, "Waves").
 fn wave_text(dp: f64, coefh: f64, height: f64, u0: f64, end: f64, gauge_x: f64) -> String {
     let length = gauge_x + env_or("FLUME_BEYOND", 0.5) + 0.05;
+    let cfl = env_or("FLUME_CFL", 0.2);
     format!(
         "version = 1\nname = \"wave2d\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = {coefh}\n\
          [fluid]\nc0 = 25.0\nalpha = 0.01\n[domain]\nx = [0.0, {length}]\nz = [-0.5, 0.15]\n\
-         [time]\nend = {end}\n[output]\ngauge_interval = 0.005\n\
+         [time]\nend = {end}\ncfl = {cfl}\n[output]\ngauge_interval = 0.005\n\
          [walls]\nsides = [\"bottom\"]\nmethod = \"mdbc\"\nfree_slip = [\"bottom\"]\n\
          [wave]\nperiod = 0.8\nheight = {height}\ndispersion = \"finite\"\n\
          [current]\nu0 = {u0}\n[inlet]\nlength = 0.05\n[outlet]\nlength = 0.05\n\
