@@ -101,13 +101,20 @@ fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, usize), String> {
     bincode::serde::decode_from_slice(bytes, bincode::config::standard()).map_err(|e| e.to_string())
 }
 
+/// The fixed header of a payload of `len` bytes: magic, version, length.
+fn header(kind: Kind, len: usize) -> [u8; HEADER_LEN] {
+    let mut h = [0u8; HEADER_LEN];
+    h[..8].copy_from_slice(&kind.magic);
+    h[8..12].copy_from_slice(&kind.version.to_le_bytes());
+    h[12..].copy_from_slice(&(len as u64).to_le_bytes());
+    h
+}
+
 /// Serialises `value` with its header into bytes.
 pub fn to_bytes<T: Serialize>(kind: Kind, value: &T) -> Vec<u8> {
     let payload = encode(value).expect("serialising plain data into memory cannot fail");
     let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
-    out.extend_from_slice(&kind.magic);
-    out.extend_from_slice(&kind.version.to_le_bytes());
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&header(kind, payload.len()));
     out.extend_from_slice(&payload);
     out
 }
@@ -205,9 +212,7 @@ pub fn write<T: Serialize>(kind: Kind, path: &Path, value: &T) -> Result<(), Bin
     };
     let len = encoded_len(value).map_err(|m| io(std::io::Error::other(m)))?;
     crate::atomic::write_atomic(path, |w| {
-        w.write_all(&kind.magic)?;
-        w.write_all(&kind.version.to_le_bytes())?;
-        w.write_all(&(len as u64).to_le_bytes())?;
+        w.write_all(&header(kind, len))?;
         let written = encode_into(value, w)?;
         if written != len {
             return Err(std::io::Error::other(format!(

@@ -443,11 +443,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
             .push(("run_simulated_time_s".into(), format!("{simulated}")));
         // Peak resident memory: the run's against the bench's bytes a particle (a run.csv of a
         // machine that does not report it has the column empty).
-        let rss = q
-            .f64_column("peak_rss_bytes")
-            .ok()
-            .and_then(|c| c.first().copied())
-            .filter(|r| r.is_finite());
+        let rss = get("peak_rss_bytes").ok().filter(|r| r.is_finite());
         if let Some(rss) = rss {
             p.rows
                 .push(("run_peak_rss_bytes".into(), format!("{rss:.3e}")));

@@ -129,15 +129,6 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let err: f64 = text
-        .lines()
-        .find_map(|l| l.strip_prefix("estimate_error_pct"))
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
-    assert!(err.abs() < 0.1, "{text}");
-    // And its peak memory against the bench's bytes a particle times the particles.
     let row = |k: &str| -> f64 {
         text.lines()
             .find_map(|l| l.strip_prefix(k))
@@ -146,6 +137,9 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
             .parse()
             .unwrap()
     };
+    let err = row("estimate_error_pct");
+    assert!(err.abs() < 0.1, "{text}");
+    // And its peak memory against the bench's bytes a particle times the particles.
     assert_eq!(row("run_peak_rss_bytes"), 5e7);
     let expected = 100.0 * (row("expected_memory_bytes") / 5e7 - 1.0);
     assert!(
