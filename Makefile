@@ -147,9 +147,12 @@ $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 # the particles; the wave at the CG comes 10-15 deg late, docs/validation.md "The near field's
 # 2D twin"; case 5 needs 1.5 to keep its bottom zone clear of the keel). BELOW_<res>_<case>
 # (the first case of a flume) before BELOW_<res>; empty: the case's [near_field] below.
+# The preview's coefh 0.8: its case 1 at 0.8, 1.0 and 1.2 gave pitch RAO +6, +29 and +60 %
+# (heave -5, -1, +5 %), the calm hull riding high by about 0.8 h (docs/validation.md, "Case 1
+# at the preview resolution with a narrower kernel").
 RES ?= default
 MISSION ?= $(SEAKEEPING)
-COEFH_preview ?= 1.0
+COEFH_preview ?= 0.8
 BELOW_preview ?= 1.0
 BELOW_preview_case5 ?= 1.5
 CALM_preview ?= 2.0

@@ -413,7 +413,8 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     let out = dir.path().join("near");
     let c1 = root().join("cases/case1.toml");
     let (dp, coefh) = (0.05, 1.0);
-    // The preview's near field of case 1 (coefh 1.0, 1/kappa deep) with a fine box at dp / 2.
+    // A near field of case 1 like the preview's (coefh 1.0 here, 1/kappa deep) with a fine box
+    // at dp / 2.
     let preview = [
         "--dp", "0.05", "--coefh", "1.0", "--below", "1.0", "--refine",
     ];
