@@ -464,7 +464,7 @@ lint:
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
 # Run alone on the machine: other work on the cores measures nothing.
-# The solver's speed, DBC and mDBC walls at coefh 1.0, 1.2 and 1.5 in 3D and mDBC in 2D (the
+# The solver's speed, DBC and mDBC walls at coefh 0.8, 1.0, 1.2 and 1.5 in 3D and mDBC in 2D (the
 # 2D flumes' walls); all kept in $(RUNS)/machine.csv for sph plan (docs/performance.md). Run alone.
 bench: build
 	$(BIN)/sph bench --save $(RUNS)/machine.csv

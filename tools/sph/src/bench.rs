@@ -24,7 +24,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 40)]
     pub steps: u64,
     /// The coefh values to run.
-    #[arg(long, value_delimiter = ',', default_value = "1.0,1.2,1.5")]
+    #[arg(long, value_delimiter = ',', default_value = "0.8,1.0,1.2,1.5")]
     pub coefh: Vec<f64>,
     /// The walls' boundary condition: dbc, or mdbc (ghost nodes, mdbc.rs).
     #[arg(long, default_value = "dbc", value_parser = ["dbc", "mdbc"])]

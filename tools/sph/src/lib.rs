@@ -119,7 +119,8 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
-    /// The solver benchmark: a 3D dam break (or its 2D section) at coefh 1.0, 1.2 and 1.5.
+    /// The solver benchmark: a 3D dam break (or its 2D section) at coefh 0.8 (the preview's),
+    /// 1.0, 1.2 and 1.5.
     Bench(bench::BenchArgs),
     /// What a case will cost before it runs: particles, memory, steps, wall time at this
     /// machine's measured speed, H/dp and the hull's draft and beam in dp, with warnings.
