@@ -9,7 +9,8 @@
 //! (`RUN_OVER_BENCH` in 3D, `RUN_OVER_BENCH_2D` in 2D) is applied, and `--calibrate RUN`
 //! measures it again from a finished run.
 //! Steps: dt = cfl h / c0 (the acoustic bound the solver's step is set by in these scenes, see
-//! solver.rs), so steps = end / dt.
+//! solver.rs), so steps = end / dt; a body held in a current steps shorter, by the measured
+//! `BODY_IN_CURRENT_DT`.
 
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
@@ -28,6 +29,15 @@ pub const RUN_OVER_BENCH: f64 = 0.64;
 /// --dimension 2 --walls mdbc` at coefh 1.5 on the same two threads (2.245e6, 2026-12-24): 0.94
 /// and 0.89 (docs/performance.md, "Planning a 2D run").
 pub const RUN_OVER_BENCH_2D: f64 = 0.9;
+
+/// A body in a current (the hull in the near field) steps at this fraction of cfl h / c0 over a
+/// run: the flow past the held body raises the viscous term of the step's bound (solver.rs,
+/// `time_step`: h / (c0 + max mu)) by about U0. Measured as the mean dt of whole runs (calm water
+/// and wave) of the preview's case 1 at dp 0.05 m, U0 3.5 m/s: 0.915, 0.905 and 0.887 at coefh
+/// 0.8, 1.0 and 1.2 (their calm water alone 0.909, 0.899, 0.889), where a body in still water
+/// (the roll decays at dp 0.03 and 0.04 m) steps at 0.971 and 0.979 and the 2D flume without a
+/// body within 0.3 % of cfl h / c0 (docs/performance.md, "Planning a run").
+pub const BODY_IN_CURRENT_DT: f64 = 0.90;
 
 /// Two levels: what a level buffer particle's coupling costs a step (its interpolation from the
 /// other level's fluid, the exchange's dry test and far-side nodes), in particle-steps of the
@@ -234,7 +244,9 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
     let dp = case.resolution.dp;
     let fine_case = gencase::refine::fine_case(case);
     let (body_dp, h) = (fine_case.resolution.dp, fine_case.h());
-    let dt = case.time.cfl * h / case.c0();
+    let in_current = !case.body.is_empty() && case.current_u0() > 0.0;
+    let flow = if in_current { BODY_IN_CURRENT_DT } else { 1.0 };
+    let dt = flow * case.time.cfl * h / case.c0();
     let simulated = ((case.time.end - from) * 1e9).round() / 1e9;
     let steps = (simulated / dt).ceil();
     // Multiple time stepping (`[refine] time_step_ratio` n): the coarse level steps once every n
@@ -268,6 +280,9 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
         rows.push(("time_step_ratio".into(), format!("{substeps}")));
     }
     rows.push(("dt_s".into(), format!("{dt:.4e}")));
+    if in_current {
+        rows.push(("dt_over_cfl_h_c0".into(), format!("{flow}")));
+    }
     if from > 0.0 {
         rows.push(("starts_at_s".into(), format!("{from}")));
     }
@@ -362,9 +377,9 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
             ));
         }
     }
-    if !case.body.is_empty() {
+    if !case.body.is_empty() && !in_current {
         warnings.push(
-            "with a body the step is also set by its flow: expect up to 15 % more steps than cfl h / c0 gives (the calm-water hull run at dp 0.04 m: dt 2.6-2.8e-4 s against 3.08e-4)".into(),
+            "with a body the step is also set by its motion: expect a few % more steps than cfl h / c0 gives (the roll decays: 2-3 %)".into(),
         );
     }
     if !case.body.is_empty() && case.dimension == 3 {

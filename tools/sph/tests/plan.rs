@@ -79,9 +79,12 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
     let n = summary.f64("particles_total").unwrap().unwrap();
     let planned: f64 = rows["particles"].parse().unwrap();
     assert_eq!(planned, n);
-    // Steps of dt = cfl h / c0 to the case's end.
+    // Steps of dt = cfl h / c0 to the case's end, shortened by the measured share a hull held in
+    // the current steps at (this near field has one).
     let case = Case::load(&case_path).unwrap();
-    let dt = case.time.cfl * case.h() / case.c0();
+    assert!(case.current_u0() > 0.0 && !case.body.is_empty());
+    let dt = sph::plan::BODY_IN_CURRENT_DT * case.time.cfl * case.h() / case.c0();
+    assert_eq!(rows["dt_over_cfl_h_c0"], "0.9");
     let steps: f64 = rows["steps"].parse().unwrap();
     assert_eq!(steps, (case.time.end / dt).ceil());
     // The wall time at the file's coefh-1.0 mDBC speed and the runs' measured share of it.
