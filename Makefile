@@ -164,7 +164,12 @@ DP_preview_case2 ?= 0.022
 DP_preview_case3 ?= 0.037
 DP_preview_case4 ?= 0.022
 DP_preview_case5 ?= 0.0155
+# The default's case 1 at coefh 1.0 (h 0.069 m, the h of the preview's best row): heave +4.9 %,
+# pitch +24.4 % (docs/validation.md, "The default's coefh"); its other cases at the paper's 1.5
+# until their 2D twins are read at 1.0. COEFH_<res>_<case> (the first case of a flume) before
+# COEFH_<res>.
 COEFH_default ?= 1.5
+COEFH_default_case1 ?= 1.0
 CALM_default ?= 2.0
 RAMP_default ?= 1.0
 PERIODS_default ?= 8
@@ -208,8 +213,9 @@ $(2:%=$(1)/%/motion.csv): $(1)/%/motion.csv: $(1)/calm/run.csv | build
 	  MOTION_ARGS="--cut-periods $(8)" $$@
 endef
 below_of = $(or $(BELOW_$(RES)_$(firstword $(1))),$(BELOW_$(RES)))
+coefh_of = $(or $(COEFH_$(RES)_$(firstword $(1))),$(COEFH_$(RES)))
 near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES)),$(call below_of,$(2))))
-$(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(COEFH_$(RES))))
+$(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(call coefh_of,$(call group_of,$(d)))))
 MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
 rao-all: $(MDIR)/rao.csv
 $(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
