@@ -212,10 +212,11 @@ $(2:%=$(1)/%/motion.csv): $(1)/%/motion.csv: $(1)/calm/run.csv | build
 	$(MAKE) --no-print-directory CASES=$(1)/cases RUNS=$(1) START_FROM=$(1)/calm/checkpoint.bin \
 	  MOTION_ARGS="--cut-periods $(8)" $$@
 endef
-below_of = $(or $(BELOW_$(RES)_$(firstword $(1))),$(BELOW_$(RES)))
-coefh_of = $(or $(COEFH_$(RES)_$(firstword $(1))),$(COEFH_$(RES)))
-near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES)),$(call below_of,$(2))))
-$(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(call coefh_of,$(call group_of,$(d)))))
+# A per-resolution setting $(1) for the flume of cases $(2): <setting>_<res>_<its first case>
+# where set, else <setting>_<res>.
+of_flume = $(or $($(1)_$(RES)_$(firstword $(2))),$($(1)_$(RES)))
+near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES)),$(call of_flume,BELOW,$(2))))
+$(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(call of_flume,COEFH,$(call group_of,$(d)))))
 MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
 rao-all: $(MDIR)/rao.csv
 $(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
