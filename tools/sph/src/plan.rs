@@ -1,6 +1,7 @@
 //! `sph plan`: what a run will cost, before it starts: the particles (built as gencase builds
 //! them), the memory, the steps and the wall time at this machine's measured speed, and the
-//! rules of thumb a resolution should keep (docs/performance.md, "Planning a run").
+//! rules of thumb a resolution should keep (docs/performance.md, "The near field and planning a
+//! run").
 //!
 //! The speed comes from `sph bench --save` (make bench writes `runs/machine.csv`): particle-steps
 //! per second of the benchmark scene for each dimension, wall method and coefh, interpolated
@@ -21,7 +22,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Real 3D runs' particle-steps/s over the bench's at the same coefh and walls: measured on the
-/// near-field flume checks (docs/performance.md, "Planning a run").
+/// near-field flume checks (docs/performance.md, "The near field and planning a run").
 pub const RUN_OVER_BENCH: f64 = 0.64;
 
 /// The same for 2D runs: the 2D wave-current flume at dp 0.01 m, coefh 1.5, on two threads alone
@@ -36,7 +37,7 @@ pub const RUN_OVER_BENCH_2D: f64 = 0.9;
 /// and wave) of the preview's case 1 at dp 0.05 m, U0 3.5 m/s: 0.915, 0.905 and 0.887 at coefh
 /// 0.8, 1.0 and 1.2 (their calm water alone 0.909, 0.899, 0.889), where a body in still water
 /// (the roll decays at dp 0.03 and 0.04 m) steps at 0.971 and 0.979 and the 2D flume without a
-/// body within 0.3 % of cfl h / c0 (docs/performance.md, "Planning a run").
+/// body within 0.3 % of cfl h / c0 (docs/performance.md, "The step of a hull in the current").
 pub const BODY_IN_CURRENT_DT: f64 = 0.90;
 
 /// Two levels: what a level buffer particle's coupling costs a step (its interpolation from the
