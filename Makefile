@@ -164,12 +164,12 @@ DP_preview_case2 ?= 0.022
 DP_preview_case3 ?= 0.037
 DP_preview_case4 ?= 0.022
 DP_preview_case5 ?= 0.0155
-# The default's case 1 at coefh 1.0 (h 0.069 m, the h of the preview's best row): heave +4.9 %,
-# pitch +24.4 % (docs/validation.md, "The default's coefh"); its other cases at the paper's 1.5
-# until their 2D twins are read at 1.0. COEFH_<res>_<case> (the first case of a flume) before
-# COEFH_<res>.
-COEFH_default ?= 1.5
-COEFH_default_case1 ?= 1.0
+# The default's coefh 1.0: its case 1 there (h 0.069 m, the h of the preview's best row) gave
+# heave +4.9 %, pitch +24.4 % (docs/validation.md, "The default's coefh"); the 2D twins of all
+# five near fields at their default dp carry the wave to the CG better at 1.0 than at the paper's
+# 1.5, at about 0.67 of its cost (docs/validation.md, "The near field's 2D twin").
+# COEFH_<res>_<case> (the first case of a flume) before COEFH_<res>.
+COEFH_default ?= 1.0
 CALM_default ?= 2.0
 RAMP_default ?= 1.0
 PERIODS_default ?= 8
