@@ -15,6 +15,7 @@
 #   make waves2d-tank              the same tank's wave through the fine box without the body
 #   make sponge2d                  what the roll decay's sponge layers reflect, old and new (12 min)
 #   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
+#   make sweep-plan CASE=case3     what each point of that sweep will cost (sph plan), before it runs
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make plan                      what rao-all will cost at RES, before it runs (sph plan)
 #   make current60                 60 s of uniform current through the open 2D flume (minutes)
@@ -72,7 +73,7 @@ OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 TIME_STEP_RATIO ?=
 SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: FORCE help build run test dambreak plan sweep portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: FORCE help build run test dambreak plan sweep sweep-plan portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -224,16 +225,26 @@ $(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
 
 # What accuracy costs (docs/mission.md): CASE at each dp:coefh of SWEEP_<case>, each its own
 # near field and calm water (RES's ramp and periods) in $(RUNS)/sweep/<case>/dp<dp>_c<coefh>/;
-# rao sweep tabulates heave and pitch RAO error against wall time.
+# rao sweep tabulates heave and pitch RAO error against wall time. A point that is RES's own run
+# of CASE (its dp and coefh, CASE alone in its flume) is that run's folder, $(MDIR)/dp<dp>/<case>/:
+# the same gencase near-field command, so it is not run twice. `make sweep-plan` prints what each
+# point will cost (sph plan) before any runs.
 CASE ?= case3
 SWEEP_case1 ?= 0.05:1.0 0.04:1.0 0.04:1.5 0.03:1.5
-SWEEP_case3 ?= 0.037:1.0 0.0295:1.0 0.0295:1.5 0.025:1.5
+SWEEP_case3 ?= 0.037:1.0 0.0322:1.0 0.0295:1.0 0.0322:1.5
 SWEEP_POINTS = $(SWEEP_$(CASE))
-point_dir = $(RUNS)/sweep/$(CASE)/dp$(word 1,$(subst :, ,$(1)))_c$(word 2,$(subst :, ,$(1)))$(REFINE_SUFFIX)
-$(foreach p,$(SWEEP_POINTS),$(call near_rules,$(call point_dir,$(p)),$(CASE),$(word 1,$(subst :, ,$(p))),$(word 2,$(subst :, ,$(p)))))
+point_dp = $(word 1,$(subst :, ,$(1)))
+point_coefh = $(word 2,$(subst :, ,$(1)))
+is_res_point = $(and $(filter $(call point_dp,$(1)),$(call dp_of,$(CASE))),$(filter $(call point_coefh,$(1)),$(call of_flume,COEFH,$(CASE))),$(filter $(CASE),$(call group_of,$(call point_dp,$(1)))),$(filter 1,$(words $(call group_of,$(call point_dp,$(1))))))
+point_dir = $(if $(call is_res_point,$(1)),$(call flume_of,$(CASE)),$(RUNS)/sweep/$(CASE)/dp$(call point_dp,$(1))_c$(call point_coefh,$(1))$(REFINE_SUFFIX))
+$(foreach p,$(SWEEP_POINTS),$(if $(call is_res_point,$(p)),,$(call near_rules,$(call point_dir,$(p)),$(CASE),$(call point_dp,$(p)),$(call point_coefh,$(p)))))
 sweep: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv) | build
 	$(BIN)/rao sweep $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)) \
 	  -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png
+sweep-plan: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/cases/calm.toml) | build
+	@for d in $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))); do echo "== $$d"; \
+	  for f in $$d/cases/calm.toml $$d/cases/$(CASE).toml; do \
+	  $(BIN)/sph plan $$f --speed $(RUNS)/machine.csv --from-calm | grep -E '^(case|particles |simulated_time_s|expected_wall_time |warning)'; done; done
 
 # What the mission will cost before it runs: sph plan of each flume's calm water and each case.
 plan: $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml)) | build
