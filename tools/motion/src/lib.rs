@@ -272,8 +272,15 @@ fn extra_columns(t: &Table, time: &[f64]) -> Result<loads::Extra> {
     })
 }
 
-/// The mean x force of a calm-water series over its last half.
-fn calm_resistance(calm: &Path, body: &Path) -> Result<f64> {
+/// The calm water's means: x force, CG z and pitch (a mean is None where its column is absent).
+struct CalmMeans {
+    fx: Option<f64>,
+    z: Option<f64>,
+    pitch: Option<f64>,
+}
+
+/// The means of a calm-water series (`--calm`, a file or a run folder) over its last half.
+fn calm_means(calm: &Path, body: &Path) -> Result<CalmMeans> {
     let file = if calm.is_dir() {
         let name = match body.file_name() {
             Some(n) if body.as_os_str() != "-" => n.to_owned(),
@@ -284,11 +291,22 @@ fn calm_resistance(calm: &Path, body: &Path) -> Result<f64> {
         calm.to_path_buf()
     };
     let t = Table::read(&file)?;
-    let (time, fx) = (t.f64_column("time_s")?, t.f64_column("fx_n")?);
-    analysis::check_series(&t.path, &time, &[("fx_n", &fx)], 2)?;
-    let (t0, t1) = (time[0], time[time.len() - 1]);
-    loads::time_mean(&time, &fx, 0.5 * (t0 + t1), t1)
-        .with_context(|| format!("{}: no time span", t.path))
+    let time = t.f64_column("time_s")?;
+    let half = |c: &'static str| -> Result<Option<f64>> {
+        let v = t.f64_column(c)?;
+        analysis::check_series(&t.path, &time, &[(c, &v)], 2)?;
+        let (t0, t1) = (time[0], time[time.len() - 1]);
+        Ok(loads::time_mean(&time, &v, 0.5 * (t0 + t1), t1))
+    };
+    let optional = |c: &'static str| match t.has_column(c) {
+        true => half(c),
+        false => Ok(None),
+    };
+    Ok(CalmMeans {
+        fx: Some(half("fx_n")?.with_context(|| format!("{}: no time span", t.path))?),
+        z: optional("z_m")?,
+        pitch: optional("pitch_rad")?,
+    })
 }
 
 /// The rows of motion.csv on the loads (loads.rs): phases against the wave at the CG,
@@ -338,14 +356,26 @@ fn loads_rows(
         .fx
         .as_ref()
         .and_then(|fx| loads::time_mean(t, fx, a.window.0, a.window.1));
+    // The calm water: --calm's series, else the series' own second half before a late wave.
     let calm = match (&args.calm, &extra.fx) {
-        (Some(c), _) => Some(calm_resistance(c, &args.body)?),
+        (Some(c), _) => Some(calm_means(c, &args.body)?),
         (None, Some(fx)) if enc.start >= 0.2 && t[0] <= 0.5 * enc.start => {
-            loads::time_mean(t, fx, 0.5 * enc.start, enc.start)
+            let mean = |v: &[f64]| loads::time_mean(t, v, 0.5 * enc.start, enc.start);
+            Some(CalmMeans {
+                fx: mean(fx),
+                z: mean(&series.z),
+                pitch: mean(&series.pitch),
+            })
         }
         _ => None,
     };
-    let added = resistance.zip(calm).map(|(r, c)| r - c);
+    let calm_fx = calm.as_ref().and_then(|c| c.fx);
+    // The calm attitude beside the wave's means (heave_mean_m, pitch_mean_rad): the added
+    // resistance of a planing hull goes with its mean trim (R ~ W tan(trim) + friction).
+    let rest = args.z_rest.unwrap_or(series.z[0]);
+    let heave_calm = calm.as_ref().and_then(|c| c.z).map(|z| z - rest);
+    let pitch_calm = calm.as_ref().and_then(|c| c.pitch);
+    let added = resistance.zip(calm_fx).map(|(r, c)| r - c);
     let table1 = |q: &str| flume_schema::reference::hull(q).expect("Table 1 is built in");
     let beam = args.beam.unwrap_or_else(|| table1("beam"));
     let length = args.length.unwrap_or_else(|| table1("length_waterline"));
@@ -354,7 +384,9 @@ fn loads_rows(
         .map(|(r, h)| loads::added_resistance_coefficient(r, enc.rho, h, beam, length));
     rows.extend([
         ("resistance_n".into(), num(resistance)),
-        ("resistance_calm_n".into(), num(calm)),
+        ("resistance_calm_n".into(), num(calm_fx)),
+        ("heave_calm_m".into(), num(heave_calm)),
+        ("pitch_calm_rad".into(), num(pitch_calm)),
         ("added_resistance_n".into(), num(added)),
         ("added_resistance_coefficient".into(), num(coefficient)),
     ]);

@@ -316,6 +316,26 @@ fn a_wave_that_starts_late_is_measured_from_its_full_height() {
         let amp = q.f64("heave_amplitude_m").unwrap().unwrap();
         // The bob is under 0.03 e^-5 = 2e-4 m at full height and decays on: within 1 %.
         assert!((amp - 0.0125).abs() < 0.01 * 0.0125, "{cut:?}: {amp}");
+        // The calm attitude from the series' own calm water, [start / 2, start]: the
+        // trapezoidal means of the samples inside (the window's ends within a sample, 2.8 ms,
+        // of the bob's 5 mm at most: 1e-5), the heave from the first sample's z.
+        let inside: Vec<&BodySample> = s
+            .iter()
+            .filter(|b| b.time >= 0.5 * start && b.time <= start)
+            .collect();
+        let mean = |f: &dyn Fn(&BodySample) -> f64| {
+            let area: f64 = inside
+                .windows(2)
+                .map(|w| 0.5 * (f(w[0]) + f(w[1])) * (w[1].time - w[0].time))
+                .sum();
+            area / (inside[inside.len() - 1].time - inside[0].time)
+        };
+        let heave = mean(&|b| b.position[2] - s[0].position[2]);
+        let got = q.f64("heave_calm_m").unwrap().unwrap();
+        assert!((got - heave).abs() < 3e-5, "{got} against {heave}");
+        let pitch = mean(&|b| b.rotation[1]);
+        let got = q.f64("pitch_calm_rad").unwrap().unwrap();
+        assert!((got - pitch).abs() < 3e-5, "{got} against {pitch}");
     }
 }
 
@@ -355,6 +375,9 @@ fn accelerations_phases_and_added_resistance_of_a_hull_in_a_regular_wave() {
         .into_iter()
         .map(|mut b| {
             b.force = [27.5 + 0.3 * (17.0 * b.time).sin(), 0.0, 205.0];
+            // The calm attitude: 4 mm above rest at 0.07 rad, with a jitter that averages out.
+            b.position[2] = Z_REST + 0.004 + 1e-4 * (13.0 * b.time).sin();
+            b.rotation[1] = 0.07 + 1e-4 * (11.0 * b.time).sin();
             b
         })
         .collect();
@@ -430,6 +453,13 @@ fn accelerations_phases_and_added_resistance_of_a_hull_in_a_regular_wave() {
             // out over the last half to 1e-3 N): R_AW 3.5 N, and its coefficient by hand.
             assert!((v("resistance_n") - 31.0).abs() < 1e-3, "{label}");
             assert!((v("resistance_calm_n") - 27.5).abs() < 2e-2, "{label}");
+            // The calm attitude over the same half, its heave from the wave series' own rest
+            // (its first sample, a cos(-kappa x - 0.6) above Z_REST): the jitter's mean over
+            // 1.5 s is under 1e-5.
+            let rest = a * (-1.7f64 * 2.1 - 0.6).cos();
+            let heave = v("heave_calm_m");
+            assert!((heave - (0.004 - rest)).abs() < 1e-5, "{label}: {heave}");
+            assert!((v("pitch_calm_rad") - 0.07).abs() < 1e-5, "{label}");
             let raw = v("added_resistance_n");
             assert!((raw - 3.5).abs() < 2e-2, "{label}: {raw}");
             let want = raw / (1000.0 * 9.81 * (0.5f64 * 0.0489).powi(2) * 0.435 * 0.435 / 1.44);
