@@ -56,11 +56,15 @@ pub struct Loads {
     pub resistance_n: Option<f64>,
     pub added_resistance_n: Option<f64>,
     pub added_resistance_coefficient: Option<f64>,
+    /// The mean trim in the wave and in the calm water before it [rad]: a planing hull's
+    /// resistance follows its trim, so the added resistance is read beside the two.
+    pub trim_rad: Option<f64>,
+    pub trim_calm_rad: Option<f64>,
 }
 
 impl Loads {
     /// The motion.csv quantity of each field, in the order of the table's columns.
-    pub const QUANTITIES: [&'static str; 9] = [
+    pub const QUANTITIES: [&'static str; 11] = [
         "heave_phase_to_wave_deg",
         "pitch_phase_to_wave_deg",
         "accel_cg_amplitude_g",
@@ -70,9 +74,11 @@ impl Loads {
         "resistance_n",
         "added_resistance_n",
         "added_resistance_coefficient",
+        "pitch_mean_rad",
+        "pitch_calm_rad",
     ];
 
-    pub fn values(&self) -> [Option<f64>; 9] {
+    pub fn values(&self) -> [Option<f64>; 11] {
         [
             self.heave_phase_deg,
             self.pitch_phase_deg,
@@ -83,11 +89,13 @@ impl Loads {
             self.resistance_n,
             self.added_resistance_n,
             self.added_resistance_coefficient,
+            self.trim_rad,
+            self.trim_calm_rad,
         ]
     }
 
     fn read(q: &Quantities) -> Result<Loads> {
-        let mut v = [None; 9];
+        let mut v = [None; 11];
         for (slot, name) in v.iter_mut().zip(Loads::QUANTITIES) {
             *slot = q.f64(name)?;
         }
@@ -101,6 +109,8 @@ impl Loads {
             resistance_n: v[6],
             added_resistance_n: v[7],
             added_resistance_coefficient: v[8],
+            trim_rad: v[9],
+            trim_calm_rad: v[10],
         })
     }
 }
@@ -376,8 +386,10 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
     s += "\nPhases of heave and pitch after the wave's crest at the CG (the linear theory's wave \
           there); vertical accelerations (gravity excluded) at the CG and the bow, first \
           harmonic and the mean of the highest tenth of the peaks; the resistance in waves and \
-          the added resistance over calm water, C_AW = R_AW / (rho g (H/2)^2 B^2 / L). The \
-          experiment's are not in the paper.\n\n";
+          the added resistance over calm water, C_AW = R_AW / (rho g (H/2)^2 B^2 / L), beside \
+          the mean trim in the wave and in the calm water before it (a planing hull's \
+          resistance follows its trim, about W tan(trim)). The experiment's are not in the \
+          paper.\n\n";
     let head = [
         "case",
         "heave lag [deg]",
@@ -389,14 +401,29 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
         "R [N]",
         "R_AW [N]",
         "C_AW",
+        "trim [deg]",
+        "calm trim [deg]",
     ];
     s += &format!("| {} |\n", head.join(" | "));
     s += &format!("|{}\n", " --- |".repeat(head.len()));
     for r in rows {
         let v = r.loads.values();
-        let digits = [1, 1, 3, 3, 3, 3, 2, 2, 3];
+        let digits = [1, 1, 3, 3, 3, 3, 2, 2, 3, 2, 2];
+        // The trims (the last two) in degrees, as the phases are.
+        let scale = |i: usize| {
+            if i >= 9 {
+                180.0 / std::f64::consts::PI
+            } else {
+                1.0
+            }
+        };
         let cells: Vec<String> = std::iter::once(r.case.clone())
-            .chain(v.iter().zip(digits).map(|(v, d)| fmt(*v, d)))
+            .chain(
+                v.iter()
+                    .zip(digits)
+                    .enumerate()
+                    .map(|(i, (v, d))| fmt(v.map(|v| v * scale(i)), d)),
+            )
             .collect();
         s += &format!("| {} |\n", cells.join(" | "));
     }
