@@ -16,6 +16,7 @@
 #   make sponge2d                  what the roll decay's sponge layers reflect, old and new (12 min)
 #   make sweep CASE=case3          a seakeeping case's RAO error against wall time over dp, coefh (hours)
 #   make sweep-plan CASE=case3     what each point of that sweep will cost (sph plan), before it runs
+#   make sweep-table CASE=case3    the sweep's table and plot of the points run so far
 #   make sweep-flume2d             case 3's wave error against wall time over dp and coefh (hours)
 #   make plan                      what rao-all will cost at RES, before it runs (sph plan)
 #   make current60                 60 s of uniform current through the open 2D flume (minutes)
@@ -73,7 +74,7 @@ OVERRIDE := $(if $(DP),--dp $(DP)) $(if $(COEFH),--coefh $(COEFH))
 TIME_STEP_RATIO ?=
 SPH_OVERRIDE := $(if $(TIME_STEP_RATIO),--time-step-ratio $(TIME_STEP_RATIO))
 
-.PHONY: FORCE help build run test dambreak plan sweep sweep-plan portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
+.PHONY: FORCE help build run test dambreak plan sweep sweep-plan sweep-table portable-check lint bench clean distclean rao-all hull roll-decay hull-rest hull-rest-refine flume2d flume2d-refine waves2d-box waves2d-tank sponge2d sweep-flume2d current60 stability fuzz bench-gencase flume-check flume-check-2d
 .SECONDARY:
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
@@ -241,6 +242,12 @@ $(foreach p,$(SWEEP_POINTS),$(if $(call is_res_point,$(p)),,$(call near_rules,$(
 sweep: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv) | build
 	$(BIN)/rao sweep $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)) \
 	  -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png
+# The table and plot of the points run so far (a sweep takes several sessions), nothing run.
+sweep_done = $(patsubst %/motion.csv,%,$(wildcard $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv)))
+sweep-table: | build
+	$(if $(sweep_done),$(BIN)/rao sweep $(sweep_done) \
+	  -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png,\
+	  @echo "make sweep-table: no point of SWEEP_$(CASE) ($(SWEEP_POINTS)) has its motion.csv yet under $(RUNS)" >&2; exit 1)
 sweep-plan: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/cases/calm.toml) | build
 	@for d in $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))); do echo "== $$d"; \
 	  for f in $$d/cases/calm.toml $$d/cases/$(CASE).toml; do \
