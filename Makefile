@@ -230,33 +230,34 @@ $(MDIR)/rao.csv: $(MISSION_DIRS:%=%/motion.csv) | build
 # of CASE (its dp and coefh, CASE alone in its flume) is that run's folder, $(MDIR)/dp<dp>/<case>/:
 # the same gencase near-field command, so it is not run twice. `make sweep-plan` prints what each
 # point will cost (sph plan) before any runs.
+# sph plan of the case file $$f (from its calm water's checkpoint), the lines that matter.
+PLAN_CASE = $(BIN)/sph plan $$f --speed $(RUNS)/machine.csv --from-calm | grep -E '^(case|particles |simulated_time_s|expected_wall_time |warning)'
 CASE ?= case3
 SWEEP_case1 ?= 0.05:1.0 0.04:1.0 0.04:1.5 0.03:1.5
 SWEEP_case3 ?= 0.037:1.0 0.0322:1.0 0.0295:1.0 0.0322:1.5
 SWEEP_POINTS = $(SWEEP_$(CASE))
+SWEEP_OUT = -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png
 point_dp = $(word 1,$(subst :, ,$(1)))
 point_coefh = $(word 2,$(subst :, ,$(1)))
-is_res_point = $(and $(filter $(call point_dp,$(1)),$(call dp_of,$(CASE))),$(filter $(call point_coefh,$(1)),$(call of_flume,COEFH,$(CASE))),$(filter $(CASE),$(call group_of,$(call point_dp,$(1)))),$(filter 1,$(words $(call group_of,$(call point_dp,$(1))))))
+is_res_point = $(and $(filter $(call point_dp,$(1)),$(call dp_of,$(CASE))),$(filter $(call point_coefh,$(1)),$(call of_flume,COEFH,$(CASE))),$(filter 1,$(words $(call group_of,$(call point_dp,$(1))))))
 point_dir = $(if $(call is_res_point,$(1)),$(call flume_of,$(CASE)),$(RUNS)/sweep/$(CASE)/dp$(call point_dp,$(1))_c$(call point_coefh,$(1))$(REFINE_SUFFIX))
 $(foreach p,$(SWEEP_POINTS),$(if $(call is_res_point,$(p)),,$(call near_rules,$(call point_dir,$(p)),$(CASE),$(call point_dp,$(p)),$(call point_coefh,$(p)))))
 sweep: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv) | build
-	$(BIN)/rao sweep $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)) \
-	  -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png
+	$(BIN)/rao sweep $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)) $(SWEEP_OUT)
 # The table and plot of the points run so far (a sweep takes several sessions), nothing run.
 sweep_done = $(patsubst %/motion.csv,%,$(wildcard $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/$(CASE)/motion.csv)))
 sweep-table: | build
-	$(if $(sweep_done),$(BIN)/rao sweep $(sweep_done) \
-	  -o $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).csv --plot $(RUNS)/sweep/$(CASE)/sweep$(REFINE_SUFFIX).png,\
+	$(if $(sweep_done),$(BIN)/rao sweep $(sweep_done) $(SWEEP_OUT),\
 	  @echo "make sweep-table: no point of SWEEP_$(CASE) ($(SWEEP_POINTS)) has its motion.csv yet under $(RUNS)" >&2; exit 1)
 sweep-plan: $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))/cases/calm.toml) | build
 	@for d in $(foreach p,$(SWEEP_POINTS),$(call point_dir,$(p))); do echo "== $$d"; \
 	  for f in $$d/cases/calm.toml $$d/cases/$(CASE).toml; do \
-	  $(BIN)/sph plan $$f --speed $(RUNS)/machine.csv --from-calm | grep -E '^(case|particles |simulated_time_s|expected_wall_time |warning)'; done; done
+	  $(PLAN_CASE); done; done
 
 # What the mission will cost before it runs: sph plan of each flume's calm water and each case.
 plan: $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml)) | build
 	@for f in $(sort $(foreach c,$(MISSION),$(call flume_of,$(c))/cases/calm.toml $(call flume_of,$(c))/cases/$(c).toml)); do \
-	  $(BIN)/sph plan $$f --speed $(RUNS)/machine.csv --from-calm | grep -E '^(case|particles |simulated_time_s|expected_wall_time |warning)'; done
+	  $(PLAN_CASE); done
 
 # Free decay of a body's roll (or another DOF): damping ratio and period, against the experiment.
 $(RUNS)/%/decay_roll.csv $(RUNS)/%/decay_roll.png: $(RUNS)/%/run.csv | build

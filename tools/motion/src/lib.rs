@@ -256,20 +256,23 @@ pub fn motion_rows(case: &str, a: &Analysis) -> Vec<(&'static str, String)> {
 /// The body series' optional columns (docs/formats.md), each checked like z and pitch against
 /// the series' `time`.
 fn extra_columns(t: &Table, time: &[f64]) -> Result<loads::Extra> {
-    let col = |c: &'static str| -> Result<Option<Vec<f64>>> {
-        if !t.has_column(c) {
-            return Ok(None);
-        }
-        let v = t.f64_column(c)?;
-        analysis::check_series(&t.path, time, &[(c, &v)], 2)?;
-        Ok(Some(v))
-    };
+    let col = |c| optional_column(t, time, c);
     Ok(loads::Extra {
         x: col("x_m")?,
         vz: col("vz_m_s")?,
         wy: col("wy_rad_s")?,
         fx: col("fx_n")?,
     })
+}
+
+/// Column `c` of a body series where it has one, checked like z and pitch against `time`.
+fn optional_column(t: &Table, time: &[f64], c: &'static str) -> Result<Option<Vec<f64>>> {
+    if !t.has_column(c) {
+        return Ok(None);
+    }
+    let v = t.f64_column(c)?;
+    analysis::check_series(&t.path, time, &[(c, &v)], 2)?;
+    Ok(Some(v))
 }
 
 /// The calm water's means: x force, CG z and pitch (a mean is None where its column is absent).
@@ -292,20 +295,17 @@ fn calm_means(calm: &Path, body: &Path) -> Result<CalmMeans> {
     };
     let t = Table::read(&file)?;
     let time = t.f64_column("time_s")?;
-    let half = |c: &'static str| -> Result<Option<f64>> {
-        let v = t.f64_column(c)?;
-        analysis::check_series(&t.path, &time, &[(c, &v)], 2)?;
-        let (t0, t1) = (time[0], time[time.len() - 1]);
-        Ok(loads::time_mean(&time, &v, 0.5 * (t0 + t1), t1))
-    };
-    let optional = |c: &'static str| match t.has_column(c) {
-        true => half(c),
-        false => Ok(None),
+    let fx = t.f64_column("fx_n")?;
+    analysis::check_series(&t.path, &time, &[("fx_n", &fx)], 2)?;
+    let (t0, t1) = (time[0], time[time.len() - 1]);
+    let last_half = |v: &[f64]| loads::time_mean(&time, v, 0.5 * (t0 + t1), t1);
+    let mean_of = |c| -> Result<Option<f64>> {
+        Ok(optional_column(&t, &time, c)?.and_then(|v| last_half(&v)))
     };
     Ok(CalmMeans {
-        fx: Some(half("fx_n")?.with_context(|| format!("{}: no time span", t.path))?),
-        z: optional("z_m")?,
-        pitch: optional("pitch_rad")?,
+        fx: Some(last_half(&fx).with_context(|| format!("{}: no time span", t.path))?),
+        z: mean_of("z_m")?,
+        pitch: mean_of("pitch_rad")?,
     })
 }
 

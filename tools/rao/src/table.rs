@@ -390,39 +390,35 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
           the mean trim in the wave and in the calm water before it (a planing hull's \
           resistance follows its trim, about W tan(trim)). The experiment's are not in the \
           paper.\n\n";
-    let head = [
-        "case",
-        "heave lag [deg]",
-        "pitch lag [deg]",
-        "a CG [g]",
-        "a CG 1/10 [g]",
-        "a bow [g]",
-        "a bow 1/10 [g]",
-        "R [N]",
-        "R_AW [N]",
-        "C_AW",
-        "trim [deg]",
-        "calm trim [deg]",
+    // Each column's title, digits and unit factor, in Loads::values order: the trims (the last
+    // two) in degrees, as the phases are.
+    let deg = 180.0 / std::f64::consts::PI;
+    let columns: [(&str, usize, f64); Loads::QUANTITIES.len()] = [
+        ("heave lag [deg]", 1, 1.0),
+        ("pitch lag [deg]", 1, 1.0),
+        ("a CG [g]", 3, 1.0),
+        ("a CG 1/10 [g]", 3, 1.0),
+        ("a bow [g]", 3, 1.0),
+        ("a bow 1/10 [g]", 3, 1.0),
+        ("R [N]", 2, 1.0),
+        ("R_AW [N]", 2, 1.0),
+        ("C_AW", 3, 1.0),
+        ("trim [deg]", 2, deg),
+        ("calm trim [deg]", 2, deg),
     ];
+    let head: Vec<&str> = std::iter::once("case")
+        .chain(columns.iter().map(|c| c.0))
+        .collect();
     s += &format!("| {} |\n", head.join(" | "));
     s += &format!("|{}\n", " --- |".repeat(head.len()));
     for r in rows {
-        let v = r.loads.values();
-        let digits = [1, 1, 3, 3, 3, 3, 2, 2, 3, 2, 2];
-        // The trims (the last two) in degrees, as the phases are.
-        let scale = |i: usize| {
-            if i >= 9 {
-                180.0 / std::f64::consts::PI
-            } else {
-                1.0
-            }
-        };
         let cells: Vec<String> = std::iter::once(r.case.clone())
             .chain(
-                v.iter()
-                    .zip(digits)
-                    .enumerate()
-                    .map(|(i, (v, d))| fmt(v.map(|v| v * scale(i)), d)),
+                r.loads
+                    .values()
+                    .iter()
+                    .zip(&columns)
+                    .map(|(v, &(_, d, unit))| fmt(v.map(|v| v * unit), d)),
             )
             .collect();
         s += &format!("| {} |\n", cells.join(" | "));
