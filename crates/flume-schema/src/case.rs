@@ -842,6 +842,33 @@ pub struct Body {
     /// serialised (existing checkpoints keep their fingerprint).
     #[serde(default, skip_serializing_if = "BodyLattice::is_flume")]
     pub lattice: BodyLattice,
+    /// How the fluid's pressure on the body is summed (sph's effects/surface_pressure.rs).
+    /// Default `pairs`, and then not serialised (existing checkpoints keep their fingerprint).
+    #[serde(default, skip_serializing_if = "BodyLoads::is_pairs")]
+    pub loads: BodyLoads,
+}
+
+/// How a body's pressure load is found. The viscous part is the pair loop's either way.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyLoads {
+    /// The pair loop's symmetric pressure term summed over the body's particles (as
+    /// DualSPHysics does): where the fluid's support is cut at the body's waterline it adds a
+    /// force of about 0.1 rho g h^2 per waterline in still water (docs/validation.md, "Buoyancy
+    /// against h / draft").
+    #[default]
+    Pairs,
+    /// The pressure of the fluid integrated over the body's mesh: at points spread over its
+    /// triangles, the density of the nearest body particle's mDBC ghost node extrapolated
+    /// linearly to the point (its first-order gradient), through the equation of state. mDBC
+    /// bodies only.
+    Surface,
+}
+
+impl BodyLoads {
+    fn is_pairs(&self) -> bool {
+        *self == BodyLoads::Pairs
+    }
 }
 
 /// The lattice a body's particles are made on.
@@ -1234,7 +1261,15 @@ impl Case {
             ));
         }
         if !self.body.is_empty() {
-            e.push(format!("bodies({})", self.body.len()));
+            e.push(format!(
+                "bodies({}{})",
+                self.body.len(),
+                if self.surface_loads() {
+                    ", surface_pressure"
+                } else {
+                    ""
+                }
+            ));
         }
         for (on, name) in [
             (self.current.is_some(), "current"),
@@ -2098,6 +2133,21 @@ impl Case {
                     ));
                 }
             }
+            if b.loads == BodyLoads::Surface && self.body_boundary(i) != BoundaryMethod::Mdbc {
+                return Err(issue(
+                    format!("{f}.loads"),
+                    "\"surface\" integrates the mDBC ghost nodes' pressure: the body needs boundary = \"mdbc\" (or mDBC walls)",
+                ));
+            }
+            if self.body[..i].iter().any(|o| o.loads != b.loads) {
+                return Err(issue(
+                    format!("{f}.loads"),
+                    format!(
+                        "{:?} against body[0]'s {:?}: every body of a case takes its loads the same way (the pair loop's body blocks are of one kind)",
+                        b.loads, self.body[0].loads
+                    ),
+                ));
+            }
             if self.dimension == 2 && b.position[1] != 0.0 {
                 return Err(issue(
                     format!("{f}.position"),
@@ -2187,6 +2237,14 @@ impl Case {
             .boundary
             .or(self.walls.as_ref().map(|w| w.method))
             .unwrap_or(BoundaryMethod::Dbc)
+    }
+
+    /// Whether the case's bodies take their pressure load from their surface (`loads =
+    /// "surface"`; every body of a case takes it the same way, `validate` checks).
+    pub fn surface_loads(&self) -> bool {
+        self.body
+            .first()
+            .is_some_and(|b| b.loads == BodyLoads::Surface)
     }
 
     /// Whether any wall or body uses mDBC.

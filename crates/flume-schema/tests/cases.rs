@@ -474,3 +474,19 @@ fn a_relaxation_zone_that_reaches_the_hull_is_refused() {
         }
     }
 }
+
+#[test]
+fn surface_loads_need_an_mdbc_body() {
+    let dof = "dof = [\"heave\", \"pitch\"]";
+    let base = std::fs::read_to_string(cases_dir().join("case4.toml")).unwrap();
+    assert!(base.contains(dof));
+    let t = base.replacen(dof, &format!("{dof}\nloads = \"surface\""), 1);
+    let c = try_text(&t).unwrap();
+    assert_eq!(c.body[0].loads, flume_schema::case::BodyLoads::Surface);
+    let t = base.replacen(
+        dof,
+        &format!("{dof}\nboundary = \"dbc\"\nloads = \"surface\""),
+        1,
+    );
+    expect_err(&t, "body[0].loads", "needs boundary = \"mdbc\"", "loads = ");
+}

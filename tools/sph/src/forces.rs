@@ -120,6 +120,8 @@ const DIFF_FOURTAKAS: u8 = 2;
 const MODE_FULL: u8 = 0;
 const MODE_FORCE: u8 = 1;
 const MODE_CONTINUITY: u8 = 2;
+/// MODE_FORCE without the pressure term (a body whose pressure load is its surface's).
+const MODE_VISCOUS: u8 = 3;
 
 /// Runs the pair loop for every particle (results in `work.out`, cell order).
 pub fn evaluate(work: &mut Work, grid: &Grid, sc: &Scheme, dim3: bool) {
@@ -165,6 +167,9 @@ fn run<const D3: bool, const DIFF: u8, const OFF: bool>(work: &mut Work, grid: &
         let (res, count) = match b.work {
             BlockWork::Full => block::<D3, DIFF, MODE_FULL, OFF>(b, w, grid, sc),
             BlockWork::ContinuityAndForce => block::<D3, DIFF, MODE_FORCE, OFF>(b, w, grid, sc),
+            BlockWork::ContinuityAndViscousForce => {
+                block::<D3, DIFF, MODE_VISCOUS, OFF>(b, w, grid, sc)
+            }
             BlockWork::Continuity => block::<D3, DIFF, MODE_CONTINUITY, OFF>(b, w, grid, sc),
             BlockWork::Nothing => ([[0.0; 5]; LANES], [0; LANES]),
         };
@@ -234,7 +239,8 @@ fn build_blocks(blocks: &mut Vec<Block>, g: &Grid, work_of: &[BlockWork; Role::C
 /// particle meets itself with r = 0 and v_ab = 0, which zero its terms too.
 ///
 /// MODE: MODE_FULL (fluid: momentum and diffusion against every candidate), MODE_FORCE (body:
-/// continuity and the pressure and viscous force against the fluid phase), MODE_CONTINUITY
+/// continuity and the pressure and viscous force against the fluid phase; MODE_VISCOUS the same
+/// without the pressure), MODE_CONTINUITY
 /// (wall: the continuity sum over the fluid phase; between two walls both velocities are zero).
 /// OFF: the viscous term adds the mDBC particles' offsets (`Work::ox`).
 #[inline(always)]
@@ -516,7 +522,12 @@ fn pair<const D3: bool, const DIFF: u8, const MODE: u8>(
     // 1 / rho_mean = 2 / (rho_a + rho_b), taken as the mean of 1/rho_a and 1/rho_b: the two differ
     // by ((rho_a - rho_b) / (rho_a + rho_b))^2, under 1e-6 in a weakly compressible flow, and it
     // saves a division per pair.
-    let pv = (pi + pj) * inv_rhoi * inv_rhoj - sc.alpha * sc.c0 * mu * 0.5 * (inv_rhoi + inv_rhoj);
+    let pressure = if MODE == MODE_VISCOUS {
+        0.0
+    } else {
+        (pi + pj) * inv_rhoi * inv_rhoj
+    };
+    let pv = pressure - sc.alpha * sc.c0 * mu * 0.5 * (inv_rhoi + inv_rhoj);
     let kf = -mj * pv * f;
     // Laminar viscosity (Lo and Shao 2002): 4 nu m_b (r_ab . grad_a W_ab) v_ab / ((rho_a + rho_b)
     // (r^2 + eta^2)), with 4 / (rho_a + rho_b) taken as 1/rho_a + 1/rho_b as above; F < 0, so it

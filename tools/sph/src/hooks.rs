@@ -9,6 +9,7 @@
 //! every change in one place between steps, together with the removal of the particles that
 //! left the grid.
 
+use crate::mdbc::GhostField;
 use crate::roles::Role;
 use crate::state::Particle;
 
@@ -43,6 +44,9 @@ pub struct StepView<'a> {
     /// A body's effect turns its particles' normals and surface points with it (mDBC uses them).
     pub normal: &'a mut [[f32; 3]],
     pub surface: &'a mut [[f64; 3]],
+    /// The body particles' mDBC ghost fields (state index, field) where the bodies' pressure
+    /// load is their surface's (effects/surface_pressure.rs); empty otherwise.
+    pub ghost_fields: &'a [(u32, GhostField)],
     /// The pair loop's results in cell order, reached through `rank`.
     pub(crate) out: &'a mut [[f32; 5]],
     pub(crate) rank: &'a [u32],

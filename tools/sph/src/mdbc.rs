@@ -109,6 +109,24 @@ struct Ghost {
     kind: GhostKind,
     rho: f64,
     v: [f32; 3],
+    /// The density at the ghost node and its gradient (zero on the Shepard and dry paths).
+    field: GhostField,
+}
+
+/// The fluid's density field about a body particle's ghost node, as mDBC found it: the node
+/// r_g (absolute), the density there and its gradient, so that rho(x) = rho + grad . (x - r_g)
+/// near the node (the surface pressure of effects/surface_pressure.rs). The gradient is zero
+/// where the ghost took the Shepard mean or found no fluid (then rho is rho0).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GhostField {
+    pub at: [f64; 3],
+    pub rho: f64,
+    pub grad: [f64; 3],
+    /// Whether the first-order interpolation was taken (not the Shepard mean, not dry).
+    pub corrected: bool,
+    /// The fluid's kernel sum at the node, sum V W: about 1 inside the fluid, 1/2 on a flat
+    /// free surface or a wall, falling to 0 as the node leaves the water.
+    pub fill: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -145,6 +163,12 @@ pub struct Mdbc {
     offsets: Vec<(u32, [f32; 3])>,
     /// The inner planes x = const of the inlet and the outlet buffer, where the case has them.
     planes: [Option<f64>; 2],
+    /// Whether the bodies' pressure load is their surface's (they then keep their ghosts'
+    /// fields).
+    surface_loads: bool,
+    /// Per body particle (state index), its ghost's field at the last fresh evaluation (with
+    /// `surface_loads`; empty otherwise).
+    fields: Vec<(u32, GhostField)>,
     pub counts: GhostCounts,
 }
 
@@ -187,6 +211,8 @@ impl Mdbc {
             ghosts: Vec::new(),
             offsets: Vec::new(),
             planes,
+            surface_loads: case.surface_loads(),
+            fields: Vec::new(),
             counts: GhostCounts::default(),
         })
     }
@@ -304,6 +330,7 @@ impl Mdbc {
         let (rho0, b, gamma) = eos;
         let mut counts = GhostCounts::default();
         self.offsets.clear();
+        self.fields.clear();
         for (blk, g) in self.blocks.iter().zip(&self.ghosts) {
             for (l, ghost) in g.iter().enumerate().take(blk.len as usize) {
                 match ghost.kind {
@@ -323,6 +350,9 @@ impl Mdbc {
                     // A buffer particle: its velocity is imposed, no offset.
                     continue;
                 }
+                if self.surface_loads && work.role[k] == Role::Body {
+                    self.fields.push((i, ghost.field));
+                }
                 let own = [work.vx[k], work.vy[k], work.vz[k]];
                 self.offsets
                     .push((i, std::array::from_fn(|a| ghost.v[a] - own[a])));
@@ -332,6 +362,13 @@ impl Mdbc {
             }
         }
         self.counts = counts;
+    }
+
+    /// The body particles' ghost fields (state index, field) at the last fresh evaluation, where
+    /// the bodies' pressure load is their surface's; empty otherwise. The corrector's
+    /// evaluation reuses them with the density (`reuse`).
+    pub fn fields(&self) -> &[(u32, GhostField)] {
+        &self.fields
     }
 
     /// The corrector's evaluation reuses the predictor's ghost values (as DualSPHysics does by
@@ -449,6 +486,13 @@ impl Mdbc {
                     kind,
                     rho: self.rho0,
                     v: own_v,
+                    field: GhostField {
+                        at: ghost,
+                        rho: self.rho0,
+                        grad: [0.0; 3],
+                        corrected: false,
+                        fill: 0.0,
+                    },
                 };
             }
             let ext: f64 = (0..3).map(|a| back[a] * grad[a]).sum();
@@ -467,7 +511,19 @@ impl Mdbc {
                 };
                 if D3 { v } else { [v[0], 0.0, v[2]] }
             };
-            Ghost { kind, rho, v }
+            let field = GhostField {
+                at: ghost,
+                rho: self.rho0 + drho,
+                grad,
+                corrected: kind == GhostKind::Corrected,
+                fill: sums[0] as f64,
+            };
+            Ghost {
+                kind,
+                rho,
+                v,
+                field,
+            }
         })
     }
 }

@@ -43,6 +43,9 @@ pub enum BlockWork {
     Full,
     /// Continuity and the fluid's force per unit mass (no gravity), against the fluid phase.
     ContinuityAndForce,
+    /// As `ContinuityAndForce` without the pressure term: the viscous force only (bodies whose
+    /// pressure load is integrated over their surface, effects/surface_pressure.rs).
+    ContinuityAndViscousForce,
     /// Continuity against the fluid phase.
     Continuity,
     /// Nothing: an effect sets the particle's fields.

@@ -212,6 +212,11 @@ impl Solver {
         if mdbc.as_ref().is_some_and(Mdbc::walls) {
             work_of[Role::Wall as usize] = BlockWork::Nothing;
         }
+        // The case's bodies take their loads one way (flume_schema checks it): with the pressure
+        // integrated over their meshes the pair loop sums only the viscous part on them.
+        if case.surface_loads() {
+            work_of[Role::Body as usize] = BlockWork::ContinuityAndViscousForce;
+        }
         let scheme = Scheme {
             h: h as f32,
             support2: (4.0 * h * h) as f32,
@@ -592,6 +597,7 @@ impl Solver {
             body: &s.body,
             normal: &mut s.normal,
             surface: &mut s.surface,
+            ghost_fields: self.mdbc.as_ref().map_or(&[], Mdbc::fields),
             out: &mut self.work.out,
             rank: &self.grid.rank,
         };

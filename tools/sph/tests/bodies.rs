@@ -307,6 +307,11 @@ fn a_floating_box_heaves_at_its_natural_period_about_its_draft() {
 /// Archimedes on the measured level, at spacing dp and coefh: the mean vertical force over
 /// [0.5, 1.5] s after the release of the still water, and h.
 fn held_box_buoyancy_error(dp: f64, coefh: f64) -> (f64, f64) {
+    held_box_error(dp, coefh, "pairs")
+}
+
+/// `held_box_buoyancy_error` with the body's loads summed as `loads` says (docs/cases.md).
+fn held_box_error(dp: f64, coefh: f64, loads: &str) -> (f64, f64) {
     let dir = tempfile::tempdir().unwrap();
     // Faces on the lattice's cell faces at both spacings (dp 0.05 and 0.025 divide 0.15, 0.1 and
     // the domain's bounds), so that the body's particles fill the mesh exactly.
@@ -317,7 +322,7 @@ fn held_box_buoyancy_error(dp: f64, coefh: f64) -> (f64, f64) {
          [time]\nend = 1.5\n[output]\ngauge_interval = 0.005\n\
          [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\nmethod = \"mdbc\"\n\
          [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 30.0\ncog = [0.0, 0.0, 0.0]\n\
-         inertia = [1.0, 1.0, 1.0]\ndof = []\nposition = [0.0, 0.0, 0.0]\n",
+         inertia = [1.0, 1.0, 1.0]\ndof = []\nposition = [0.0, 0.0, 0.0]\nloads = \"{loads}\"\n",
         stl.display(),
     );
     let case = case(&text);
@@ -342,7 +347,7 @@ fn held_box_buoyancy_error(dp: f64, coefh: f64) -> (f64, f64) {
     let archimedes = 1000.0 * G * 0.3 * (level + 0.1);
     let error = fz / archimedes - 1.0;
     eprintln!(
-        "dp {dp} coefh {coefh}: h {:.4} m, draft / h {:.2}, force {fz:.2} N/m against {archimedes:.2}: {:+.2} %",
+        "{loads}: dp {dp} coefh {coefh}: h {:.4} m, draft / h {:.2}, force {fz:.2} N/m against {archimedes:.2}: {:+.2} %",
         s.kernel.h,
         (level + 0.1) / s.kernel.h,
         100.0 * error
@@ -426,4 +431,95 @@ fn a_prescribed_motion_is_followed() {
         vacuum_case("\"heave\"", &format!("motion = \"{}\"\n", path.display()))
     });
     assert!(e.is_err(), "refused by the case check");
+}
+
+#[test]
+fn a_held_box_surface_pressure_has_no_waterline_force() {
+    // The pressure integrated over the mesh from the mDBC ghosts (effects/surface_pressure.rs)
+    // leaves out the waterline force of the pair sums, which dominates where the draft is under
+    // 2 h. Measured (2026-12-25), surface against pairs: dp 0.05 m coefh 1.5 (draft / h 0.93)
+    // +5.35 % against +13.3 %; dp 0.025 m coefh 1.5 (1.87) +2.10 against +3.9; dp 0.05 m coefh
+    // 1.0 (1.41) +2.37 against +4.0; dp 0.025 m coefh 1.0 (2.83) +1.62 against +1.0. What is
+    // left is the water's own pressure at the bottom, some 4 % of its head high by the wall.
+    let pairs = held_box_error(0.05, 1.5, "pairs").0;
+    let mut errors = Vec::new();
+    for (dp, coefh) in [(0.05, 1.5), (0.025, 1.5), (0.05, 1.0), (0.025, 1.0)] {
+        errors.push(held_box_error(dp, coefh, "surface").0);
+    }
+    // Where the waterline force dominates the pair sum (draft under h), under half of it.
+    assert!(
+        errors[0].abs() < 0.5 * pairs,
+        "surface {:+.4} against pairs {pairs:+.4} at dp 0.05 m, coefh 1.5",
+        errors[0]
+    );
+    // Within 6 % of Archimedes at every one (the pairs: 13.3 %), within 2.5 % from a draft of
+    // 1.4 h (the pairs: 4 %).
+    for (k, e) in errors.iter().enumerate() {
+        assert!(e.abs() < 0.06, "surface error {e:+.4} at configuration {k}");
+        if k > 0 {
+            assert!(
+                e.abs() < 0.025,
+                "surface error {e:+.4} at configuration {k}"
+            );
+        }
+    }
+}
+
+/// A 3D box 0.2 x 0.12 x 0.12 m held at a 0.06 m draft (3 dp, 1.7 h) in a tank 0.5 x 0.32 x
+/// 0.2 m deep (mDBC), whole or as its y >= 0 half on the symmetry plane, its loads summed as
+/// `loads` says: its mean vertical force over [0.15, 0.3] s and Archimedes' on the level
+/// measured 0.17 m or more from its centre.
+fn held_box_3d(half: bool, loads: &str) -> (f64, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let body = format!("dof = []\nposition = [0.0, 0.0, 0.0]\nloads = \"{loads}\"\n");
+    let (text, stl) = box_in_3d_tank(dir.path(), half, 0.3, &body);
+    let c = case(&text);
+    let p = particles_with_body(&c, &stl);
+    let mut s = Solver::new(&c, &p).unwrap();
+    let mut effects: Vec<Box<dyn Effect>> = vec![Box::new(RigidBodies::new(&c, &s).unwrap())];
+    let mut levels = Vec::new();
+    while s.time < 0.3 {
+        s.advance(&mut effects).unwrap_or_else(|b| panic!("{b}"));
+        if s.time > 0.15 {
+            levels.push(level_beyond(&s, 0.17));
+        }
+    }
+    let level = levels.iter().sum::<f64>() / levels.len() as f64;
+    let rows = &effects[0].tables()[0].rows;
+    let fz: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[column("time_s")] > 0.15)
+        .map(|r| r[column("fz_n")])
+        .collect();
+    let fz = fz.iter().sum::<f64>() / fz.len() as f64;
+    (fz, 1000.0 * G * 0.2 * 0.12 * (level + 0.06))
+}
+
+#[test]
+fn a_held_3d_box_s_surface_pressure_is_archimedes_whole_and_on_the_symmetry_plane() {
+    let (whole, a_whole) = held_box_3d(false, "surface");
+    let (half, a_half) = held_box_3d(true, "surface");
+    let (pairs, a_pairs) = held_box_3d(false, "pairs");
+    eprintln!(
+        "held 3D box: surface whole {whole:.3} N ({:+.2} %), half {half:.3} N ({:+.2} %), pairs whole {pairs:.3} N ({:+.2} %)",
+        100.0 * (whole / a_whole - 1.0),
+        100.0 * (half / a_half - 1.0),
+        100.0 * (pairs / a_pairs - 1.0)
+    );
+    // Measured (2026-12-25): surface +3.44 % whole and half, pairs +19.75 % (over [0.25, 0.5] s:
+    // +3.86 and +19.88 %)
+    // (in 3D the waterline runs round the box: 0.64 m of it on 0.024 m^2 of waterplane).
+    let (e, e_pairs) = (whole / a_whole - 1.0, pairs / a_pairs - 1.0);
+    // The half on the symmetry plane (its loads doubled) is the whole, to the lattice's
+    // symmetry: bound 0.5 %.
+    assert!(
+        (half - whole).abs() < 0.005 * whole,
+        "half {half} N against whole {whole} N"
+    );
+    // Within 6 % of Archimedes, and under half the pair sum's error.
+    assert!(e.abs() < 0.06, "surface error {e:+.4}");
+    assert!(
+        e.abs() < 0.5 * e_pairs,
+        "surface {e:+.4} against pairs {e_pairs:+.4}"
+    );
 }

@@ -62,6 +62,30 @@ pub fn box_stl(dir: &Path, lo: [f64; 3], hi: [f64; 3]) -> PathBuf {
     stl
 }
 
+/// A 3D case: the box 0.2 x 0.12 x 0.12 m (mass 1.44 kg: relative density 0.5) written into
+/// `dir`, in a tank 0.5 x 0.32 x 0.2 m deep (mDBC, dp 0.02 m, coefh 1.0), whole or as its y >= 0
+/// half on the symmetry plane (the half-width a whole number of dp, so that the whole's lattice
+/// is symmetric about y = 0), run to `end`; `body` adds the body's lines (dof, position, ...).
+/// The case's text and the STL's path.
+pub fn box_in_3d_tank(dir: &Path, half: bool, end: f64, body: &str) -> (String, PathBuf) {
+    let stl = box_stl(dir, [-0.1, -0.06, -0.06], [0.1, 0.06, 0.06]);
+    let (y0, ymin, sym) = if half {
+        (0.0, "", "symmetry_y0 = true\n")
+    } else {
+        (-0.16, "\"y_min\", ", "")
+    };
+    let text = format!(
+        "version = 1\nname = \"box3\"\ndimension = 3\n{sym}[resolution]\ndp = 0.02\ncoefh = 1.0\n\
+         [fluid]\nc0 = 20.0\nalpha = 0.05\n[domain]\nx = [-0.25, 0.25]\ny = [{y0}, 0.16]\nz = [-0.2, 0.1]\n\
+         [time]\nend = {end}\n[output]\ngauge_interval = 0.005\n\
+         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", {ymin}\"y_max\"]\nmethod = \"mdbc\"\n\
+         [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 1.44\ncog = [0.0, 0.0, 0.0]\n\
+         inertia = [0.01, 0.01, 0.01]\n{body}",
+        stl.display(),
+    );
+    (text, stl)
+}
+
 /// The particles of a case whose one body is the surface in `stl`.
 pub fn particles_with_body(case: &Case, stl: &Path) -> ParticleSet {
     let surface = gencase::load_surface(stl, false).unwrap();

@@ -352,21 +352,8 @@ fn a_dam_break_on_the_symmetry_plane_runs_as_the_whole() {
 /// whole or as its y >= 0 half with the whole box's mass: its CG height over 0.4 s.
 fn floating_box(half: bool) -> (Vec<f64>, Vec<f64>) {
     let dir = tempfile::tempdir().unwrap();
-    let stl = box_stl(dir.path(), [-0.1, -0.06, -0.06], [0.1, 0.06, 0.06]);
-    let (y0, ymin, sym) = if half {
-        (0.0, "", "symmetry_y0 = true\n")
-    } else {
-        (-0.16, "\"y_min\", ", "")
-    };
-    let text = format!(
-        "version = 1\nname = \"float3\"\ndimension = 3\n{sym}[resolution]\ndp = 0.02\ncoefh = 1.0\n\
-         [fluid]\nc0 = 20.0\nalpha = 0.05\n[domain]\nx = [-0.25, 0.25]\ny = [{y0}, 0.16]\nz = [-0.2, 0.1]\n\
-         [time]\nend = 1.0\n[output]\ngauge_interval = 0.005\n\
-         [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\", {ymin}\"y_max\"]\nmethod = \"mdbc\"\n\
-         [[body]]\nname = \"box\"\nstl = \"{}\"\nmass = 1.44\ncog = [0.0, 0.0, 0.0]\n\
-         inertia = [0.01, 0.01, 0.01]\ndof = [\"heave\"]\nposition = [0.0, 0.0, 0.02]\n",
-        stl.display(),
-    );
+    let body = "dof = [\"heave\"]\nposition = [0.0, 0.0, 0.02]\n";
+    let (text, stl) = box_in_3d_tank(dir.path(), half, 1.0, body);
     let c = case(&text);
     let fx = run_scene(&c, &particles_with_body(&c, &stl), dir.path(), 0.4);
     let (header, rows) = table_of(&fx, "body_box.csv");

@@ -15,6 +15,7 @@ pub mod open_boundary;
 pub mod relaxation;
 pub mod rigid_body;
 pub mod sponge;
+pub mod surface_pressure;
 
 use crate::hooks::{Changes, StepView};
 use crate::solver::Solver;

@@ -28,6 +28,7 @@
 //! Each body particle's normal and surface point turn and move with it (mDBC mirrors the fluid
 //! across them, mdbc.rs).
 
+use super::surface_pressure::SurfacePressure;
 use super::{Effect, EffectState, Table};
 use crate::hooks::{BodyLoad, Changes, StepView};
 use crate::solver::Solver;
@@ -87,6 +88,11 @@ pub struct RigidBodies {
     /// Each body's linear and angular acceleration at the last evaluation (kept: no allocation
     /// in the step).
     acc: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The bodies' pressure loads integrated over their meshes (`loads = "surface"`), added to
+    /// the pair loop's viscous part; None where the pair loop sums both.
+    surface: Option<SurfacePressure>,
+    /// Each body's CG and attitude at the last evaluation (kept, as `acc`).
+    poses: Vec<(Vector3<f64>, UnitQuaternion<f64>)>,
 }
 
 /// A body particle in its body's frame (about the CG).
@@ -165,6 +171,11 @@ impl RigidBodies {
             });
         }
         let n = bodies.len();
+        let poses: Vec<_> = bodies.iter().map(|b| (b.now.c, b.now.q)).collect();
+        let surface = case
+            .surface_loads()
+            .then(|| SurfacePressure::new(case, solver, &poses))
+            .transpose()?;
         Ok(RigidBodies {
             bodies,
             header: COLUMNS.iter().map(|c| c.to_string()).collect(),
@@ -177,6 +188,8 @@ impl RigidBodies {
             loads: Vec::with_capacity(n),
             centres: Vec::with_capacity(n),
             acc: Vec::with_capacity(n),
+            surface,
+            poses,
         })
     }
 
@@ -187,6 +200,12 @@ impl RigidBodies {
         self.centres
             .extend(self.bodies.iter().map(|b| -> [f64; 3] { b.now.c.into() }));
         v.body_loads(&self.centres, &mut self.loads);
+        if let Some(sp) = &mut self.surface {
+            self.poses.clear();
+            self.poses
+                .extend(self.bodies.iter().map(|b| (b.now.c, b.now.q)));
+            sp.add(v, &self.poses, &mut self.loads);
+        }
         let g = self.gravity;
         let f = if self.symmetric { 2.0 } else { 1.0 };
         self.acc.clear();
