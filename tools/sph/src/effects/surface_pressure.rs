@@ -68,9 +68,62 @@ pub struct SurfacePressure {
     gamma: f64,
 }
 
-/// The cell of a point in a hash of cells of size `cell`.
-fn key(p: &Vector3<f64>, cell: f64) -> [i64; 3] {
-    [0, 1, 2].map(|k| (p[k] / cell).floor() as i64)
+/// A body's particles (in its frame) hashed by cells of dp, to find each surface point's owner.
+struct Hash<'a> {
+    local: &'a [Vector3<f64>],
+    cells: HashMap<[i64; 3], Vec<u32>>,
+    dp: f64,
+}
+
+impl<'a> Hash<'a> {
+    fn new(local: &'a [Vector3<f64>], dp: f64) -> Hash<'a> {
+        let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        for (j, p) in local.iter().enumerate() {
+            cells.entry(Self::key(p, dp)).or_default().push(j as u32);
+        }
+        Hash { local, cells, dp }
+    }
+
+    fn key(p: &Vector3<f64>, cell: f64) -> [i64; 3] {
+        [0, 1, 2].map(|k| (p[k] / cell).floor() as i64)
+    }
+
+    /// The nearest particle to x within `r` cells of x's (None where there is none).
+    fn nearest_within(&self, x: &Vector3<f64>, r: i64) -> Option<usize> {
+        let c = Self::key(x, self.dp);
+        let mut best = (f64::INFINITY, None);
+        for dx in -r..=r {
+            for dy in -r..=r {
+                for dz in -r..=r {
+                    let list = self.cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz]);
+                    for &j in list.into_iter().flatten() {
+                        let d = (self.local[j as usize] - x).norm_squared();
+                        if d < best.0 {
+                            best = (d, Some(j as usize));
+                        }
+                    }
+                }
+            }
+        }
+        best.1
+    }
+
+    /// The nearest particle to x: two cells around cover every particle within 2 dp, and a
+    /// point of the surface has one of the body's within about dp (the lattice inside the mesh);
+    /// then six; then, for a part of the mesh thinner than the lattice, the nearest of all.
+    fn nearest(&self, x: &Vector3<f64>) -> usize {
+        self.nearest_within(x, 2)
+            .or_else(|| self.nearest_within(x, 6))
+            .unwrap_or_else(|| {
+                (0..self.local.len())
+                    .min_by(|&a, &b| {
+                        let da = (self.local[a] - x).norm_squared();
+                        let db = (self.local[b] - x).norm_squared();
+                        da.total_cmp(&db)
+                    })
+                    .expect("a body with particles")
+            })
+    }
 }
 
 impl SurfacePressure {
@@ -88,7 +141,7 @@ impl SurfacePressure {
         let mut points = Vec::with_capacity(case.body.len());
         for (k, b) in case.body.iter().enumerate() {
             let (c, q) = poses[k];
-            // The body's particles in its frame, hashed by cells of dp.
+            // The body's particles in its frame.
             let mut ids = Vec::new();
             let mut local = Vec::new();
             for i in 0..s.len() {
@@ -104,49 +157,7 @@ impl SurfacePressure {
                     b.name
                 );
             }
-            let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-            for (j, p) in local.iter().enumerate() {
-                cells.entry(key(p, dp)).or_default().push(j as u32);
-            }
-            let nearest = |x: &Vector3<f64>| -> u32 {
-                let c = key(x, dp);
-                let mut best = (f64::INFINITY, u32::MAX);
-                // Two cells around cover every particle within 2 dp: a point of the surface has
-                // a particle of the body within about dp (the lattice inside the mesh).
-                for r in [2i64, 6] {
-                    for dx in -r..=r {
-                        for dy in -r..=r {
-                            for dz in -r..=r {
-                                let Some(list) = cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz])
-                                else {
-                                    continue;
-                                };
-                                for &j in list {
-                                    let d = (local[j as usize] - x).norm_squared();
-                                    if d < best.0 {
-                                        best = (d, j);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    if best.1 != u32::MAX {
-                        break;
-                    }
-                }
-                if best.1 == u32::MAX {
-                    // A point far from every particle (a part of the mesh thinner than the
-                    // lattice): the nearest of all.
-                    best.1 = (0..local.len())
-                        .min_by(|&a, &b| {
-                            let da = (local[a] - x).norm_squared();
-                            let db = (local[b] - x).norm_squared();
-                            da.total_cmp(&db)
-                        })
-                        .unwrap() as u32;
-                }
-                best.1
-            };
+            let hash = Hash::new(&local, dp);
             let (mesh, _) = case.body_mesh(k, None).with_context(|| {
                 format!("reading body {:?}'s mesh for its surface pressure", b.name)
             })?;
@@ -161,7 +172,7 @@ impl SurfacePressure {
                 if case.symmetry_y0 && position.y < 0.0 {
                     continue;
                 }
-                let j = nearest(&position) as usize;
+                let j = hash.nearest(&position);
                 let id = ids[j] as usize;
                 if owner_of[id] == u32::MAX {
                     owner_of[id] = owners;
@@ -185,11 +196,6 @@ impl SurfacePressure {
             b: f.rho0 * c0 * c0 / f.gamma,
             gamma: f.gamma,
         })
-    }
-
-    /// Points per body (for the run log and the tests).
-    pub fn counts(&self) -> Vec<usize> {
-        self.points.iter().map(Vec::len).collect()
     }
 
     /// Adds each body's surface pressure load about its CG to `loads` (the pair loop's viscous
