@@ -19,9 +19,13 @@
 //! itself; Tait's equation gives the pressure, clamped at 0 from below as the boundary
 //! particle's density is clamped at rho0 (at a free surface the extrapolation dips below rho0
 //! within a smoothing length, which would pull the body into the air). The point's load is -p n
-//! dA, summed into the body's force and moment about its CG. A point whose owner found no fluid
-//! takes p = 0. The pair loop then sums only the viscous part of the body particles' force
-//! (roles.rs, `ContinuityAndViscousForce`), which stays the body's friction.
+//! dA, summed into the body's force and moment about its CG. A point whose owner found no fluid,
+//! or took the Shepard mean (a support cut beyond mdbc.rs's DET_THRESHOLD) with a kernel sum
+//! under `FILL_WET`, takes p = 0: the Shepard mean is the water's mean density within the
+//! support wherever the node stands, so a ghost in the air above a waterline would carry the
+//! pressure of the water below it onto a dry face. The pair loop then sums only the viscous
+//! part of the body particles' force (roles.rs, `ContinuityAndViscousForce`), which stays the
+//! body's friction.
 //!
 //! The fluid still feels the body through the pair loop's symmetric terms, so the exchange of
 //! momentum between the two is no longer exact pair by pair; the difference is the spurious
