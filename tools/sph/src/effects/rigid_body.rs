@@ -91,8 +91,6 @@ pub struct RigidBodies {
     /// The bodies' pressure loads integrated over their meshes (`loads = "surface"`), added to
     /// the pair loop's viscous part; None where the pair loop sums both.
     surface: Option<SurfacePressure>,
-    /// Each body's CG and attitude at the last evaluation (kept, as `acc`).
-    poses: Vec<(Vector3<f64>, UnitQuaternion<f64>)>,
 }
 
 /// A body particle in its body's frame (about the CG).
@@ -189,7 +187,6 @@ impl RigidBodies {
             centres: Vec::with_capacity(n),
             acc: Vec::with_capacity(n),
             surface,
-            poses,
         })
     }
 
@@ -201,10 +198,8 @@ impl RigidBodies {
             .extend(self.bodies.iter().map(|b| -> [f64; 3] { b.now.c.into() }));
         v.body_loads(&self.centres, &mut self.loads);
         if let Some(sp) = &mut self.surface {
-            self.poses.clear();
-            self.poses
-                .extend(self.bodies.iter().map(|b| (b.now.c, b.now.q)));
-            sp.add(v, &self.poses, &mut self.loads);
+            let poses = self.bodies.iter().map(|b| (b.now.c, b.now.q));
+            sp.add(v, poses, &mut self.loads);
         }
         let g = self.gravity;
         let f = if self.symmetric { 2.0 } else { 1.0 };

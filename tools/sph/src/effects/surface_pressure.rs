@@ -36,7 +36,7 @@
 
 use crate::hooks::{BodyLoad, StepView};
 use crate::mdbc::GhostField;
-use crate::solver::Solver;
+use crate::solver::{Solver, tait};
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::mesh::Mesh;
@@ -67,9 +67,8 @@ pub struct SurfacePressure {
     owner_of: Vec<u32>,
     /// Per owner, its ghost's field at the last evaluation (None: no ghost found).
     now: Vec<Option<GhostField>>,
-    rho0: f64,
-    b: f64,
-    gamma: f64,
+    /// The solver's equation of state (rho0, b, gamma), as `solver::tait` takes it.
+    eos: (f32, f32, f32),
 }
 
 /// A body's particles (in its frame) hashed by cells of dp, to find each surface point's owner.
@@ -190,15 +189,11 @@ impl SurfacePressure {
             }
             points.push(mine);
         }
-        let f = &case.fluid;
-        let c0 = case.c0();
         Ok(SurfacePressure {
             points,
             owner_of,
             now: vec![None; owners as usize],
-            rho0: f.rho0,
-            b: f.rho0 * c0 * c0 / f.gamma,
-            gamma: f.gamma,
+            eos: (solver.rho0, solver.b, solver.gamma),
         })
     }
 
@@ -208,7 +203,7 @@ impl SurfacePressure {
     pub fn add(
         &mut self,
         v: &StepView<'_>,
-        poses: &[(Vector3<f64>, UnitQuaternion<f64>)],
+        poses: impl IntoIterator<Item = (Vector3<f64>, UnitQuaternion<f64>)>,
         loads: &mut [BodyLoad],
     ) {
         self.now.fill(None);
@@ -220,7 +215,8 @@ impl SurfacePressure {
                 self.now[o as usize] = Some(f);
             }
         }
-        for ((points, &(c, q)), load) in self.points.iter().zip(poses).zip(loads.iter_mut()) {
+        let (rho0, b, gamma) = self.eos;
+        for ((points, (c, q)), load) in self.points.iter().zip(poses).zip(loads.iter_mut()) {
             let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
             for p in points {
                 let Some(f) = self.now[p.owner as usize] else {
@@ -232,7 +228,7 @@ impl SurfacePressure {
                 let arm = q.transform_vector(&p.position);
                 let x = c + arm;
                 let rho = f.rho + (0..3).map(|a| f.grad[a] * (x[a] - f.at[a])).sum::<f64>();
-                let pressure = self.b * ((rho / self.rho0).powf(self.gamma) - 1.0);
+                let pressure = tait(rho as f32, rho0, b, gamma) as f64;
                 if pressure <= 0.0 {
                     continue;
                 }
