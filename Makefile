@@ -140,7 +140,11 @@ $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 # dp<dp>/<case>/ and rao.csv, rao.md, rao.png. make -j runs the cases of a flume side by side.
 # Per resolution: coefh; the calm water [s] (the hull settles in about 0.7 s at dp 0.04 m);
 # the wave's ramp [s]; the encounter periods run after its front has passed the transom and
-# those of them motion cuts; each case's dp: H/dp about 2, 2.3 and 4 (the default's 2.3 was where
+# those of them motion cuts (default and fine: 4 and 1, since 2026-12-25; the 8 and 3 of case 1
+# and case 3's three runs, cut to 4 and 1, moved no RAO by more than 0.13 %: their hull repeats
+# each period's first harmonic within 0.5 % from one period after the wave's full height,
+# docs/mission.md "How long a case runs"; motion warns where a period departs by --settle-tol);
+# each case's dp: H/dp about 2, 2.3 and 4 (the default's 2.3 was where
 # the inlet's rows, then at the lattice's heights, made the wave's height within 0.3 %; since
 # they are stretched over the depth any H/dp enters right, docs/solver.md; case 1 keeps 0.04 m,
 # since at coefh 1.5 its 0.045 m would put the mirror plane within two kernel supports of the
@@ -174,8 +178,8 @@ DP_preview_case5 ?= 0.0155
 COEFH_default ?= 1.0
 CALM_default ?= 2.0
 RAMP_default ?= 1.0
-PERIODS_default ?= 8
-CUT_default ?= 3
+PERIODS_default ?= 4
+CUT_default ?= 1
 DP_default_case1 ?= 0.04
 DP_default_case2 ?= 0.0191
 DP_default_case3 ?= 0.0322
@@ -184,8 +188,8 @@ DP_default_case5 ?= 0.0136
 COEFH_fine ?= 1.5
 CALM_fine ?= 2.0
 RAMP_fine ?= 1.0
-PERIODS_fine ?= 10
-CUT_fine ?= 3
+PERIODS_fine ?= 4
+CUT_fine ?= 1
 DP_fine_case1 ?= 0.025
 DP_fine_case2 ?= 0.011
 DP_fine_case3 ?= 0.0185

@@ -78,6 +78,9 @@ pub struct Stats {
     pub half_peak_to_trough: f64,
     /// RMS of the residual of the three-harmonic fit.
     pub fit_rms: f64,
+    /// The largest relative departure of one period's first harmonic (fitted over that period
+    /// alone) from the window's: how settled the window is (0 for a periodic signal).
+    pub period_spread: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -239,6 +242,29 @@ fn half_ptt_per_period(t: &[f64], y: &[f64], start: f64, period: f64, n: usize) 
     lo.iter().zip(&hi).map(|(l, h)| 0.5 * (h - l)).collect()
 }
 
+/// The largest |A_k - A| / A over the `n` whole periods [start + k T, start + (k+1) T), A_k the
+/// first harmonic of the window's three-harmonic fit over period k alone and `a` the window's
+/// (0 where `a` is 0): the sampling check gives a period 8 samples or more for its 7 unknowns,
+/// and fitting the higher harmonics too keeps them out of A_k on uneven samples (a first
+/// harmonic alone took 5e-4 of it from a second harmonic of an eighth of its size).
+fn period_spread(t: &[f64], y: &[f64], start: f64, period: f64, n: usize, a: f64) -> f64 {
+    if a <= 0.0 {
+        return 0.0;
+    }
+    let omega = 2.0 * PI / period;
+    (0..n)
+        .filter_map(|k| {
+            let (lo, hi) = (start + k as f64 * period, start + (k + 1) as f64 * period);
+            let sel: Vec<usize> = (0..t.len())
+                .filter(|&i| t[i] >= lo - 1e-12 * period && t[i] < hi - 1e-12 * period)
+                .collect();
+            let ts: Vec<f64> = sel.iter().map(|&i| t[i]).collect();
+            let ys: Vec<f64> = sel.iter().map(|&i| y[i]).collect();
+            harmonics(&ts, &ys, omega, 3).map(|h| (h.amplitude[0] - a).abs() / a)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// First period index from which every later per-period amplitude lies within `tol` of the
 /// mean of those periods (relative, with a floor so a motionless signal counts as settled).
 fn settled_from(h: &[f64], tol: f64) -> usize {
@@ -337,6 +363,7 @@ pub fn analyse(
             });
         }
         s.half_peak_to_trough = h.iter().sum::<f64>() / h.len() as f64;
+        s.period_spread = period_spread(&ts, &ys, window.0, period, periods, s.amplitude[0]);
         Ok(s)
     };
     Ok(Analysis {

@@ -25,7 +25,9 @@ use std::path::{Path, PathBuf};
 /// The transient: --cut-time, --cut-periods, or by default detected as the first period from
 /// which every period's half peak-to-trough lies within --settle-tol of their mean. A case
 /// whose wave starts late (a calm-water start: [wave] start and ramp) counts the periods of
-/// either from the wave's full height.
+/// either from the wave's full height. Each period of the window is also fitted alone: where
+/// one departs from the window's first harmonic by more than --settle-tol, a warning says the
+/// response had not settled (motion.csv: heave_period_spread, pitch_period_spread).
 ///
 /// Example:
 ///   motion runs/case4/body_hull.csv --wave runs/case4/wave.csv -o runs/case4/motion.csv
@@ -53,7 +55,8 @@ pub struct Args {
     /// gives a wave that starts late).
     #[arg(long)]
     pub cut_periods: Option<f64>,
-    /// Relative tolerance of the automatic transient detection.
+    /// Relative tolerance of the automatic transient detection, and of the check that every
+    /// period of the window has the window's first harmonic (a warning above it).
     #[arg(long, default_value_t = 0.05)]
     pub settle_tol: f64,
     /// Height of the CG at rest [m]; default: the first sample of the series.
@@ -192,7 +195,7 @@ pub fn analyse_series(
     )?)
 }
 
-fn stats_rows(rows: &mut Vec<(&'static str, String)>, names: [&'static str; 9], s: &Stats) {
+fn stats_rows(rows: &mut Vec<(&'static str, String)>, names: [&'static str; 10], s: &Stats) {
     let v = [
         s.mean,
         s.amplitude[0],
@@ -203,6 +206,7 @@ fn stats_rows(rows: &mut Vec<(&'static str, String)>, names: [&'static str; 9], 
         s.phase[2],
         s.half_peak_to_trough,
         s.fit_rms,
+        s.period_spread,
     ];
     rows.extend(names.iter().zip(v).map(|(n, v)| (*n, format!("{v}"))));
 }
@@ -232,6 +236,7 @@ pub fn motion_rows(case: &str, a: &Analysis) -> Vec<(&'static str, String)> {
             "heave_phase_3_rad",
             "heave_half_peak_to_trough_m",
             "heave_fit_rms_m",
+            "heave_period_spread",
         ],
         &a.heave,
     );
@@ -247,10 +252,34 @@ pub fn motion_rows(case: &str, a: &Analysis) -> Vec<(&'static str, String)> {
             "pitch_phase_3_rad",
             "pitch_half_peak_to_trough_rad",
             "pitch_fit_rms_rad",
+            "pitch_period_spread",
         ],
         &a.pitch,
     );
     rows
+}
+
+/// A warning where one period of the window departs from the window's first harmonic by more
+/// than `tol` (relative) in heave or pitch: the transient had not died out, or the response is
+/// not periodic, and the amplitudes are a mean over what changed.
+pub fn unsettled_warning(a: &Analysis, tol: f64) -> Option<String> {
+    let worst = [
+        ("heave", a.heave.period_spread),
+        ("pitch", a.pitch.period_spread),
+    ]
+    .into_iter()
+    .filter(|&(_, s)| s > tol)
+    .map(|(n, s)| format!("{n} {:.1} %", 100.0 * s))
+    .collect::<Vec<_>>();
+    (!worst.is_empty()).then(|| {
+        format!(
+            "one encounter period of the window [{:.4}, {:.4}] s departs from the window's first harmonic by up to {} (more than --settle-tol {} %): the response had not settled; cut more periods or run longer",
+            a.window.0,
+            a.window.1,
+            worst.join(", "),
+            100.0 * tol
+        )
+    })
 }
 
 /// The body series' optional columns (docs/formats.md), each checked like z and pitch against
@@ -420,6 +449,9 @@ pub fn run(args: &Args) -> Result<()> {
         a.pitch.amplitude[0].to_degrees(),
         a.pitch.mean
     );
+    if let Some(w) = unsettled_warning(&a, args.settle_tol) {
+        eprintln!("motion: warning: {}: {w}", series.path);
+    }
     let mut rows: Vec<(String, String)> = motion_rows(&case, &a)
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))

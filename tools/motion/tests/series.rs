@@ -87,6 +87,12 @@ fn recovers_amplitudes_phases_means_and_harmonics() {
     let (lo, hi) = dense.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
     // Samples every ~2 ms miss the extremum by at most (w dt)^2 / 2 of the amplitude.
     assert!((a.heave.half_peak_to_trough - 0.5 * (hi - lo)).abs() < 2e-4 * 0.0125 * 4.0);
+    // Every period alone has the window's first harmonic: pitch to rounding; heave's fourth
+    // harmonic (a quarter of the first), which the fit lacks, leaks into one period's fit on
+    // these uneven samples by 1.0e-4 of the first (measured): 1e-3 against the 5 % of a warning.
+    assert!(a.pitch.period_spread < 1e-9, "{}", a.pitch.period_spread);
+    assert!(a.heave.period_spread < 1e-3, "{}", a.heave.period_spread);
+    assert_eq!(motion::unsettled_warning(&a, 0.05), None);
 }
 
 #[test]
@@ -120,6 +126,24 @@ fn automatic_transient_cut_finds_the_settled_part() {
     // Without the cut the transient would bias the mean half peak-to-trough.
     let early = motion::analyse_series(&s, F, Transient::Time(0.0), Some(Z_REST)).unwrap();
     assert!(early.heave.half_peak_to_trough > a.heave.half_peak_to_trough);
+    // ... and the per-period fits say so: the first period (0 to 0.45 s) carries a transient of
+    // 0.02 e^{-t/0.6}, 0.02 to 0.009 m, beside the 0.0125 m response. From 3 s its remnant is
+    // under 0.02 e^{-5} = 1.3e-4 m, 1.1 % of the response, and a period's first harmonic takes
+    // part of that.
+    assert!(
+        early.heave.period_spread > 0.2,
+        "{}",
+        early.heave.period_spread
+    );
+    let w = motion::unsettled_warning(&early, 0.05).expect("a warning");
+    assert!(w.contains("heave") && w.contains("had not settled"), "{w}");
+    let late = motion::analyse_series(&s, F, Transient::Time(3.0), Some(Z_REST)).unwrap();
+    assert!(
+        late.heave.period_spread < 0.011,
+        "{}",
+        late.heave.period_spread
+    );
+    assert_eq!(motion::unsettled_warning(&late, 0.05), None);
 }
 
 fn refused(s: &HeavePitch, needle: &str) {
