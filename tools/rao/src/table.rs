@@ -60,11 +60,15 @@ pub struct Loads {
     /// resistance follows its trim, so the added resistance is read beside the two.
     pub trim_rad: Option<f64>,
     pub trim_calm_rad: Option<f64>,
+    /// How settled the window was: the largest relative departure of one period's first
+    /// harmonic from the window's, heave and pitch (motion's period spread).
+    pub heave_period_spread: Option<f64>,
+    pub pitch_period_spread: Option<f64>,
 }
 
 impl Loads {
     /// The motion.csv quantity of each field, in the order of the table's columns.
-    pub const QUANTITIES: [&'static str; 11] = [
+    pub const QUANTITIES: [&'static str; 13] = [
         "heave_phase_to_wave_deg",
         "pitch_phase_to_wave_deg",
         "accel_cg_amplitude_g",
@@ -76,9 +80,11 @@ impl Loads {
         "added_resistance_coefficient",
         "pitch_mean_rad",
         "pitch_calm_rad",
+        "heave_period_spread",
+        "pitch_period_spread",
     ];
 
-    pub fn values(&self) -> [Option<f64>; 11] {
+    pub fn values(&self) -> [Option<f64>; 13] {
         [
             self.heave_phase_deg,
             self.pitch_phase_deg,
@@ -91,11 +97,13 @@ impl Loads {
             self.added_resistance_coefficient,
             self.trim_rad,
             self.trim_calm_rad,
+            self.heave_period_spread,
+            self.pitch_period_spread,
         ]
     }
 
     fn read(q: &Quantities) -> Result<Loads> {
-        let mut v = [None; 11];
+        let mut v = [None; 13];
         for (slot, name) in v.iter_mut().zip(Loads::QUANTITIES) {
             *slot = q.f64(name)?;
         }
@@ -111,6 +119,8 @@ impl Loads {
             added_resistance_coefficient: v[8],
             trim_rad: v[9],
             trim_calm_rad: v[10],
+            heave_period_spread: v[11],
+            pitch_period_spread: v[12],
         })
     }
 }
@@ -388,10 +398,11 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
           harmonic and the mean of the highest tenth of the peaks; the resistance in waves and \
           the added resistance over calm water, C_AW = R_AW / (rho g (H/2)^2 B^2 / L), beside \
           the mean trim in the wave and in the calm water before it (a planing hull's \
-          resistance follows its trim, about W tan(trim)). The experiment's are not in the \
-          paper.\n\n";
-    // Each column's title, digits and unit factor, in Loads::values order: the trims (the last
-    // two) in degrees, as the phases are.
+          resistance follows its trim, about W tan(trim)); how settled each fit was, the largest \
+          departure of one encounter period's first harmonic from the window's (motion warns \
+          above its --settle-tol, 5 %). The experiment's are not in the paper.\n\n";
+    // Each column's title, digits and unit factor, in Loads::values order: the trims in
+    // degrees, as the phases are, the spreads in %.
     let deg = 180.0 / std::f64::consts::PI;
     let columns: [(&str, usize, f64); Loads::QUANTITIES.len()] = [
         ("heave lag [deg]", 1, 1.0),
@@ -405,6 +416,8 @@ pub fn markdown(rows: &[Row], amplitude: Amplitude, cost: bool) -> String {
         ("C_AW", 3, 1.0),
         ("trim [deg]", 2, deg),
         ("calm trim [deg]", 2, deg),
+        ("heave spread [%]", 2, 100.0),
+        ("pitch spread [%]", 2, 100.0),
     ];
     let head: Vec<&str> = std::iter::once("case")
         .chain(columns.iter().map(|c| c.0))

@@ -46,6 +46,9 @@ fn run_folder(root: &Path, n: u32, e_h: f64, e_p: f64, cost: bool) {
         // The mean trims: 0.01 n rad in the wave, 0.07 rad in calm water.
         ("pitch_mean_rad", format!("{}", 0.01 * n as f64)),
         ("pitch_calm_rad", "0.07".to_string()),
+        // How settled motion found the window: 0.1 n % and 0.3 %.
+        ("heave_period_spread", format!("{}", 0.001 * n as f64)),
+        ("pitch_period_spread", "0.003".to_string()),
     ];
     let mut buf = Vec::new();
     Quantities::write(&rows, &mut buf).unwrap();
@@ -135,7 +138,7 @@ fn rao_errors_missing_cases_markdown_and_plot() {
     );
     assert!(
         text.contains(
-            "| case4 | -80.0 | 40.0 | 0.400 | 0.600 | 0.800 | 1.400 | 34.00 | 4.00 | 2.000 | 2.29 | 4.01 |"
+            "| case4 | -80.0 | 40.0 | 0.400 | 0.600 | 0.800 | 1.400 | 34.00 | 4.00 | 2.000 | 2.29 | 4.01 | 0.40 | 0.30 |"
         ),
         "{text}"
     );
