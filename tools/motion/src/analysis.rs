@@ -227,14 +227,18 @@ pub fn harmonics(t: &[f64], y: &[f64], omega: f64, harmonics: usize) -> Option<H
     })
 }
 
+/// Which of the `n` periods [start + k T, start + (k+1) T) holds time t (None: none of them).
+fn period_index(t: f64, start: f64, period: f64, n: usize) -> Option<usize> {
+    let k = ((t - start) / period).floor();
+    (k >= 0.0 && (k as usize) < n).then_some(k as usize)
+}
+
 /// Half peak-to-trough of each complete period [start + k T, start + (k+1) T), k < n.
 fn half_ptt_per_period(t: &[f64], y: &[f64], start: f64, period: f64, n: usize) -> Vec<f64> {
     let mut lo = vec![f64::INFINITY; n];
     let mut hi = vec![f64::NEG_INFINITY; n];
     for (&ti, &yi) in t.iter().zip(y) {
-        let k = ((ti - start) / period).floor();
-        if k >= 0.0 && (k as usize) < n {
-            let k = k as usize;
+        if let Some(k) = period_index(ti, start, period, n) {
             lo[k] = lo[k].min(yi);
             hi[k] = hi[k].max(yi);
         }
@@ -251,17 +255,18 @@ fn period_spread(t: &[f64], y: &[f64], start: f64, period: f64, n: usize, a: f64
     if a <= 0.0 {
         return 0.0;
     }
+    // The periods binned as the half peak-to-trough bins them, in one pass over the samples.
+    let mut bins: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); n];
+    for (&ti, &yi) in t.iter().zip(y) {
+        if let Some(k) = period_index(ti, start, period, n) {
+            bins[k].0.push(ti);
+            bins[k].1.push(yi);
+        }
+    }
     let omega = 2.0 * PI / period;
-    (0..n)
-        .filter_map(|k| {
-            let (lo, hi) = (start + k as f64 * period, start + (k + 1) as f64 * period);
-            let sel: Vec<usize> = (0..t.len())
-                .filter(|&i| t[i] >= lo - 1e-12 * period && t[i] < hi - 1e-12 * period)
-                .collect();
-            let ts: Vec<f64> = sel.iter().map(|&i| t[i]).collect();
-            let ys: Vec<f64> = sel.iter().map(|&i| y[i]).collect();
-            harmonics(&ts, &ys, omega, 3).map(|h| (h.amplitude[0] - a).abs() / a)
-        })
+    bins.iter()
+        .filter_map(|(ts, ys)| harmonics(ts, ys, omega, 3))
+        .map(|h| (h.amplitude[0] - a).abs() / a)
         .fold(0.0, f64::max)
 }
 
