@@ -196,9 +196,70 @@ pub struct Time {
     pub end: f64,
     #[serde(default = "d_cfl")]
     pub cfl: f64,
+    /// The time integrator (sph's solver.rs): "symplectic" (the default, two force evaluations
+    /// a step) or "verlet" (one). Written only where not the default, so that a case written
+    /// back (gencase near-field) keeps the text, and the run folder, it had before the choice.
+    #[serde(default, skip_serializing_if = "Integrator::is_default")]
+    pub integrator: Integrator,
+    /// Verlet only: every this many steps one first-order step (v+ = v + dt a), which ties the
+    /// leapfrog's two interleaved chains of steps back together (DualSPHysics's VerletSteps).
+    #[serde(
+        default = "d_verlet_steps",
+        skip_serializing_if = "is_default_verlet_steps"
+    )]
+    pub verlet_steps: u32,
 }
 fn d_cfl() -> f64 {
     0.2
+}
+fn d_verlet_steps() -> u32 {
+    40
+}
+fn is_default_verlet_steps(n: &u32) -> bool {
+    *n == d_verlet_steps()
+}
+
+/// How the solver advances a step (sph's solver.rs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Symplectic position Verlet: a predictor and a corrector, two force evaluations a step.
+    #[default]
+    Symplectic,
+    /// Verlet (Monaghan 1989, as DualSPHysics): one force evaluation a step, v+ = v- + 2 dt a.
+    Verlet,
+}
+
+impl Integrator {
+    fn is_default(&self) -> bool {
+        *self == Integrator::default()
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Symplectic => "symplectic",
+            Integrator::Verlet => "verlet",
+        }
+    }
+
+    /// Force evaluations a step.
+    pub fn evaluations(self) -> u32 {
+        match self {
+            Integrator::Symplectic => 2,
+            Integrator::Verlet => 1,
+        }
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "symplectic" => Ok(Integrator::Symplectic),
+            "verlet" => Ok(Integrator::Verlet),
+            _ => Err(format!("{s:?}: the integrators are symplectic and verlet")),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -1382,6 +1443,18 @@ impl Case {
 
         finite_positive("time.end", self.time.end)?;
         in_range("time.cfl", self.time.cfl, 1e-3, 1.0)?;
+        if !(1..=10_000).contains(&self.time.verlet_steps) {
+            return Err(issue(
+                "time.verlet_steps",
+                format!("= {}: allowed range is [1, 10000]", self.time.verlet_steps),
+            ));
+        }
+        if self.time.integrator == Integrator::Verlet && self.refine.is_some() {
+            return Err(issue(
+                "time.integrator",
+                "= \"verlet\" with [refine]: two levels step together through the Symplectic's predictor and corrector (sph's levels.rs); use \"symplectic\"",
+            ));
+        }
         let o = &self.output;
         in_range(
             "output.snapshot_interval",

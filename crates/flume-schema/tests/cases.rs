@@ -276,6 +276,26 @@ fn other_physically_unusable_input_is_refused() {
     let t = replaced("x = [0.0, ", "x = [9.0, ");
     let e = try_text(&t).unwrap_err();
     assert_eq!(e.field.as_deref(), Some("domain.x"), "{e}");
+    // The integrators: two names, a first-order step at least every 10 000, and Verlet not with
+    // two levels (which step through the Symplectic's stages).
+    let t = replaced("end = 11.0", "end = 11.0\nintegrator = \"leapfrog\"");
+    expect_err(&t, "time.integrator", "unknown variant", "integrator");
+    let t = replaced(
+        "end = 11.0",
+        "end = 11.0\nintegrator = \"verlet\"\nverlet_steps = 0",
+    );
+    expect_err(&t, "time.verlet_steps", "[1, 10000]", "verlet_steps");
+    assert!(
+        try_text(&replaced(
+            "end = 11.0",
+            "end = 11.0\nintegrator = \"verlet\""
+        ))
+        .is_ok()
+    );
+    let t = std::fs::read_to_string(cases_dir().join("flume2d_case3_refine.toml"))
+        .unwrap()
+        .replacen("end = 6.0", "end = 6.0\nintegrator = \"verlet\"", 1);
+    expect_err(&t, "time.integrator", "two levels", "integrator");
 }
 
 /// A closed ASCII STL box, written by the test.

@@ -23,6 +23,7 @@ pub mod y_images;
 
 use anyhow::{Context, Result, anyhow, bail};
 use flume_schema::Case;
+use flume_schema::case::Integrator;
 use indicatif::{ProgressBar, ProgressStyle};
 use model::Model;
 use output::{Checkpoint, RunLog};
@@ -91,6 +92,10 @@ pub struct Args {
     /// Override the case's time.cfl (halve it to test that a result does not hang on dt).
     #[arg(long)]
     pub cfl: Option<f64>,
+    /// Override the case's time.integrator: symplectic (two force evaluations a step) or verlet
+    /// (one).
+    #[arg(long, value_name = "NAME")]
+    pub integrator: Option<Integrator>,
     /// Override the case's [refine] time_step_ratio: the fine level's steps per coarse step
     /// (1: one dt for both levels; 2 up to the dp ratio: multiple time stepping).
     #[arg(long, value_name = "N")]
@@ -160,6 +165,11 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let mut case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     if let Some(cfl) = args.cfl {
         case.time.cfl = cfl;
+        case.validate()
+            .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
+    }
+    if let Some(i) = args.integrator {
+        case.time.integrator = i;
         case.validate()
             .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
     }
@@ -284,7 +294,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         })
         .collect();
     eprintln!(
-        "sph: {}: {}{}, c0 {} m/s, {} threads; effects: {}",
+        "sph: {}: {}{}, c0 {} m/s, {}, {} threads; effects: {}",
         case.name,
         if levels.len() > 1 {
             "two levels: coarse "
@@ -293,6 +303,13 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
         },
         levels.join(", fine "),
         case.c0(),
+        match case.time.integrator {
+            Integrator::Verlet => format!(
+                "verlet (first-order every {} steps)",
+                case.time.verlet_steps
+            ),
+            i => i.name().to_string(),
+        },
         rayon::current_num_threads(),
         names.join(", ")
     );

@@ -1,4 +1,4 @@
-//! The solver core: state, neighbour grid, the Symplectic step with a variable dt, the
+//! The solver core: state, neighbour grid, the Symplectic (or Verlet) step with a variable dt, the
 //! integration of each particle role, DBC walls, the one place where particles are added and
 //! removed (between steps), and the blow-up checks. Scene effects plug in through
 //! `effects::Effect` at the step's hooks (hooks.rs).
@@ -7,12 +7,15 @@
 //!   predictor  r' = r + dt/2 v,  v' = v + dt/2 a(n),  rho' = rho + dt/2 Drho(n)
 //!   corrector  v+ = v + dt a('),  r+ = r + dt (v + v+) / 2,
 //!              rho+ = rho (2 - e) / (2 + e),  e = -Drho(') / rho' dt   (in f64)
+//! Verlet (solver/verlet.rs), `time.integrator = "verlet"`: one force evaluation a step.
 //! dt = CFL min(min_a sqrt(h / |a_a|), h / (max(c0, 10 max_a |v_a|) + max_a mu_a)) from the
 //! forces at n: the speed guard (as DualSPHysics) keeps a particle faster than c0 / 10 (spray,
 //! a slamming hull, a c0 chosen too low) from crossing more than CFL h / 10 a step.
 //! Roles (roles.rs): fluid is integrated in full; walls and bodies only in density (DBC: from
 //! the continuity equation, clamped at rho0 from below, so a wall never pulls the fluid), a
 //! body's effect moves its particles; buffers move with their velocity, which their effect sets.
+
+mod verlet;
 
 use crate::effects::Effect;
 use crate::forces::{self, Scheme, Work};
@@ -25,6 +28,7 @@ use crate::state::{Scratch, State};
 use crate::timing::Timers;
 use crate::y_images::YBoundary;
 use flume_schema::Case;
+use flume_schema::case::Integrator;
 use flume_schema::particles::ParticleSet;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -133,6 +137,9 @@ pub struct Solver {
     pub rho0: f32,
     pub c0: f32,
     pub cfl: f64,
+    pub integrator: Integrator,
+    /// Verlet: every this many steps a first-order step.
+    pub verlet_steps: u32,
     pub kernel: Wendland,
     pub scheme: Scheme,
     /// Tait: p = b ((rho / rho0)^gamma - 1).
@@ -294,6 +301,8 @@ impl Solver {
             rho0: f.rho0 as f32,
             c0: c0 as f32,
             cfl: case.time.cfl,
+            integrator: case.time.integrator,
+            verlet_steps: case.time.verlet_steps,
             kernel,
             scheme,
             b: (f.rho0 * c0 * c0 / f.gamma) as f32,
@@ -477,15 +486,28 @@ impl Solver {
         (self.cfl * dt_f.min(dt_cv)).min(dt_nu)
     }
 
-    /// One Symplectic step with the effects' hooks (hooks.rs), then the changes they asked for
-    /// and the removal of the particles that left the grid (`apply_changes`). Returns dt. Call
-    /// it from the thread pool (`crate::on_pool`) where speed matters: from outside, each of its
-    /// parallel loops hands its work over to the pool and sleeps until it is done.
+    /// One step of the case's integrator with the effects' hooks (hooks.rs), then the changes
+    /// they asked for and the removal of the particles that left the grid (`apply_changes`).
+    /// Returns dt. Call it from the thread pool (`crate::on_pool`) where speed matters: from
+    /// outside, each of its parallel loops hands its work over to the pool and sleeps until it
+    /// is done.
     pub fn advance(&mut self, effects: &mut [Box<dyn Effect>]) -> Result<f64, BlowUp> {
         let dt = self.begin_step(effects)?;
-        self.predict(effects, dt);
-        self.evaluate_predicted();
-        self.correct(effects, dt)?;
+        match self.integrator {
+            Integrator::Symplectic => {
+                self.predict(effects, dt);
+                self.evaluate_predicted();
+                self.correct(effects, dt)?;
+            }
+            Integrator::Verlet => {
+                let first_order = self.verlet_prepare();
+                self.hook(effects, None, dt);
+                let t = self.timers.start();
+                self.verlet(dt, first_order);
+                self.timers.integration += t.elapsed();
+                self.finish_step(effects, dt)?;
+            }
+        }
         Ok(dt)
     }
 
@@ -521,7 +543,7 @@ impl Solver {
 
     /// The effects' predictor hooks and the predictor's half step.
     pub fn predict(&mut self, effects: &mut [Box<dyn Effect>], dt: f64) {
-        self.hook(effects, Stage::Predictor, dt);
+        self.hook(effects, Some(Stage::Predictor), dt);
         let t = self.timers.start();
         self.predictor(dt);
         self.timers.integration += t.elapsed();
@@ -535,9 +557,17 @@ impl Solver {
     /// The effects' corrector hooks, the corrector, the checks, the effects' after-step hooks and
     /// the changes they asked for.
     pub fn correct(&mut self, effects: &mut [Box<dyn Effect>], dt: f64) -> Result<(), BlowUp> {
-        self.hook(effects, Stage::Corrector, dt);
+        self.hook(effects, Some(Stage::Corrector), dt);
         let t = self.timers.start();
         self.corrector(dt);
+        self.timers.integration += t.elapsed();
+        self.finish_step(effects, dt)
+    }
+
+    /// The step's end under either integrator: the particles that crossed a y side put back,
+    /// the clock, the checks, the effects' after-step hooks and the changes they asked for.
+    fn finish_step(&mut self, effects: &mut [Box<dyn Effect>], dt: f64) -> Result<(), BlowUp> {
+        let t = self.timers.start();
         self.put_back_y();
         self.timers.integration += t.elapsed();
         self.time += dt;
@@ -572,8 +602,9 @@ impl Solver {
             .collect();
     }
 
-    /// Runs every effect's hook for `stage` on a view of the arrays.
-    fn hook(&mut self, effects: &mut [Box<dyn Effect>], stage: Stage, dt: f64) {
+    /// Runs every effect's hook for `stage` on a view of the arrays; `None`: the Verlet's one
+    /// hook (`Effect::before_step`).
+    fn hook(&mut self, effects: &mut [Box<dyn Effect>], stage: Option<Stage>, dt: f64) {
         if effects.is_empty() {
             return;
         }
@@ -582,7 +613,7 @@ impl Solver {
         let mut view = StepView {
             time,
             dt,
-            stage,
+            stage: stage.unwrap_or(Stage::Predictor),
             dim3,
             x: &mut s.x,
             y: &mut s.y,
@@ -604,8 +635,9 @@ impl Solver {
         for (k, e) in effects.iter_mut().enumerate() {
             let t = Instant::now();
             match stage {
-                Stage::Predictor => e.before_predictor(&mut view),
-                Stage::Corrector => e.before_corrector(&mut view),
+                Some(Stage::Predictor) => e.before_predictor(&mut view),
+                Some(Stage::Corrector) => e.before_corrector(&mut view),
+                None => e.before_step(&mut view),
             }
             self.timers.effects[k].1 += t.elapsed();
         }
@@ -688,13 +720,28 @@ impl Solver {
             return;
         }
         let s = &mut self.state;
+        if s.prev.is_empty() {
+            s.y.par_iter_mut()
+                .zip(s.vy.par_iter_mut())
+                .zip(s.role.par_iter())
+                .with_min_len(4096)
+                .for_each(|((y, vy), role)| {
+                    if role.fluid_phase() {
+                        yb.put_back(y, vy);
+                    }
+                });
+            return;
+        }
+        // Verlet: a particle mirrored back has its vy turned, and its step before turns with
+        // it, or its next step would leapfrog from the unmirrored side.
         s.y.par_iter_mut()
             .zip(s.vy.par_iter_mut())
+            .zip(s.prev.vy.par_iter_mut())
             .zip(s.role.par_iter())
             .with_min_len(4096)
-            .for_each(|((y, vy), role)| {
-                if role.fluid_phase() {
-                    yb.put_back(y, vy);
+            .for_each(|(((y, vy), prev_vy), role)| {
+                if role.fluid_phase() && yb.put_back(y, vy) {
+                    *prev_vy = -*prev_vy;
                 }
             });
     }

@@ -42,6 +42,37 @@ pub struct State {
     pub surface: Vec<[f64; 3]>,
     /// The id the next created particle gets.
     pub next_id: u32,
+    /// The Verlet integrator's step before (solver.rs), indexed like the state; empty under
+    /// the Symplectic. A checkpoint leaves it out: a resumed Verlet run's first step is one of
+    /// its first-order steps.
+    #[serde(skip)]
+    pub prev: Previous,
+}
+
+/// Velocity and density one step back (Verlet's v- and rho-).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Previous {
+    pub vx: Vec<f32>,
+    pub vy: Vec<f32>,
+    pub vz: Vec<f32>,
+    pub rho: Vec<f64>,
+}
+
+impl Previous {
+    pub fn len(&self) -> usize {
+        self.vx.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vx.is_empty()
+    }
+
+    pub fn clear(&mut self) {
+        self.vx.clear();
+        self.vy.clear();
+        self.vz.clear();
+        self.rho.clear();
+    }
 }
 
 /// One particle, for creation (`Changes::add`) and for reading a particle whole.
@@ -94,6 +125,7 @@ impl State {
             normal: p.normal.iter().map(|n| n.map(|c| c as f32)).collect(),
             surface: p.surface.clone(),
             next_id: p.len() as u32,
+            prev: Previous::default(),
         }
     }
 
@@ -203,6 +235,13 @@ impl State {
         apply(&mut self.body, perm, &mut scratch.u16a);
         apply(&mut self.normal, perm, &mut scratch.f32x3);
         apply(&mut self.surface, perm, &mut scratch.f64x3);
+        let p = &mut self.prev;
+        if !p.is_empty() {
+            apply(&mut p.vx, perm, &mut scratch.f32a);
+            apply(&mut p.vy, perm, &mut scratch.f32a);
+            apply(&mut p.vz, perm, &mut scratch.f32a);
+            apply(&mut p.rho, perm, &mut scratch.f64a);
+        }
     }
 
     /// Removes the particles for which `gone` is true, keeping the order of the others. Only
@@ -232,6 +271,13 @@ impl State {
         keep(&mut self.body, gone);
         keep(&mut self.normal, gone);
         keep(&mut self.surface, gone);
+        let p = &mut self.prev;
+        if !p.is_empty() {
+            keep(&mut p.vx, gone);
+            keep(&mut p.vy, gone);
+            keep(&mut p.vz, gone);
+            keep(&mut p.rho, gone);
+        }
         before - self.len()
     }
 
@@ -255,6 +301,15 @@ impl State {
         self.body.push(p.body);
         self.normal.push(p.normal);
         self.surface.push(p.surface);
+        // A new particle's step before is its own state (its first Verlet step leapfrogs from
+        // where it was created).
+        let q = &mut self.prev;
+        if !q.is_empty() {
+            q.vx.push(p.velocity[0]);
+            q.vy.push(p.velocity[1]);
+            q.vz.push(p.velocity[2]);
+            q.rho.push(p.rho);
+        }
         id
     }
 
@@ -277,6 +332,15 @@ impl State {
         ]
         .iter()
         .all(|&l| l == n)
+            && (self.prev.is_empty()
+                || [
+                    self.prev.vx.len(),
+                    self.prev.vy.len(),
+                    self.prev.vz.len(),
+                    self.prev.rho.len(),
+                ]
+                .iter()
+                .all(|&l| l == n))
     }
 }
 

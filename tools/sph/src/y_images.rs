@@ -118,11 +118,12 @@ impl YBoundary {
         }
     }
 
-    /// Puts a fluid-phase particle that crossed back: (y, vy) after the step.
+    /// Puts a fluid-phase particle that crossed back: (y, vy) after the step. True where it
+    /// was mirrored (its vy turned).
     #[inline]
-    pub fn put_back(self, y: &mut f64, vy: &mut f32) {
+    pub fn put_back(self, y: &mut f64, vy: &mut f32) -> bool {
         match self {
-            YBoundary::None => {}
+            YBoundary::None => false,
             YBoundary::Periodic { y0, y1 } => {
                 let l = y1 - y0;
                 if *y < y0 || *y >= y1 {
@@ -132,14 +133,19 @@ impl YBoundary {
                         *y = y0;
                     }
                 }
+                false
             }
             YBoundary::Mirror { lo, hi } => {
                 if *y < lo {
                     *y = 2.0 * lo - *y;
                     *vy = -*vy;
+                    true
                 } else if *y > hi {
                     *y = 2.0 * hi - *y;
                     *vy = -*vy;
+                    true
+                } else {
+                    false
                 }
             }
         }

@@ -440,3 +440,67 @@ fn a_sponge_damps_the_velocity_at_its_rate() {
     assert!((sq.rate(1.25, 0.0, 0.0) - 1.25).abs() < 1e-12);
     assert_eq!(sq.rate(2.5, 0.0, 0.0), 5.0);
 }
+
+/// The Verlet integrator (one force evaluation a step) is exact for a constant acceleration at a
+/// constant dt, through its first-order steps and its leapfrog ones: a lone fluid particle in
+/// free fall ends where z0 + w0 t - g t^2 / 2 says. Crossing the symmetry plane it comes back
+/// mirrored, its vy turned and its step before with it, so that it keeps moving away from the
+/// plane (with the step before unturned, its next leapfrog step would send it back).
+#[test]
+fn verlet_carries_a_free_fall_exactly_and_mirrors_it_at_the_symmetry_plane() {
+    // c0 45 m/s keeps the speed guard (10 |v| < 45 m/s) off: dt is the acoustic one throughout.
+    let text = "version = 1\nname = \"fall\"\ndimension = 3\nsymmetry_y0 = true\n\
+                [resolution]\ndp = 0.01\ncoefh = 1.0\n[fluid]\nc0 = 45.0\nalpha = 0.0\n\
+                [domain]\nx = [0.0, 0.5]\ny = [0.0, 0.5]\nz = [-0.4, 0.1]\nstill_water = false\n\
+                [[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.02]\n\
+                [time]\nend = 1.0\nintegrator = \"verlet\"\n";
+    let case = case(text);
+    let g = 9.81;
+    let fall = |at: [f64; 3], v: [f64; 3]| {
+        let mut p = lone(&case, ParticleKind::Fluid, at, v);
+        p.dimension = 3;
+        // So light that its mirror image, met as it crosses the plane, does not push it.
+        p.mass[0] = 1e-9;
+        let mut s = Solver::new(&case, &p).unwrap();
+        for _ in 0..3000 {
+            s.advance(&mut []).unwrap_or_else(|b| panic!("{b}"));
+        }
+        assert!(s.time > 0.2, "{}", s.time);
+        assert_eq!(s.state.x[0], at[0]);
+        assert_eq!(s.timers.evaluations, s.step, "one force evaluation a step");
+        s
+    };
+    // Away from the plane: dt stays the acoustic one, and the fall is exact.
+    let (at, v) = ([0.25, 0.25, 0.0], [0.0, 0.0, 0.3]);
+    let s = fall(at, v);
+    let t = s.time;
+    assert!(s.dt.max - s.dt.min < 1e-12 * s.dt.max, "{:?}", s.dt);
+    let z = at[2] + v[2] as f32 as f64 * t - 0.5 * g * t * t;
+    // f32 velocities: 1e-7 relative of 3 m/s over 0.3 s.
+    assert!(
+        (s.state.z[0] - z).abs() < 1e-6,
+        "z {} against {z}",
+        s.state.z[0]
+    );
+    // The f32 velocity's 3000 additions, each rounded by up to half an ulp (1.2e-7 near 2 m/s):
+    // up to 3.6e-4 m/s in all, a few 1e-5 as they fall (1.4e-5 on 2026-12-25).
+    let w = v[2] as f32 - (g * t) as f32;
+    assert!(
+        (s.state.vz[0] - w).abs() < 1e-4,
+        "w {} against {w}",
+        s.state.vz[0]
+    );
+    // Across the plane (where meeting its image shortens dt for a while): mirrored once.
+    let (at, v) = ([0.25, 0.003, 0.0], [0.0, -0.5, 0.3]);
+    let s = fall(at, v);
+    let y = (at[1] + v[1] as f32 as f64 * s.time).abs();
+    assert!(
+        (s.state.y[0] - y).abs() < 1e-9,
+        "y {} against {y}",
+        s.state.y[0]
+    );
+    assert_eq!(
+        s.state.vy[0], 0.5,
+        "mirrored once, away from the plane since"
+    );
+}

@@ -65,20 +65,34 @@ fn hydrostatic_tank_3d() {
     hydrostatic(3, 0.2, 0.1, 0.01, 1.0, 0.5);
 }
 
-fn dambreak_text(dp: f64) -> String {
+fn dambreak_text(dp: f64, integrator: &str) -> String {
     format!(
         "version = 1\nname = \"db\"\ndimension = 2\n[resolution]\ndp = {dp}\ncoefh = 1.0\n\
          [fluid]\nc0 = 30.0\nalpha = 0.02\n[domain]\nx = [0.0, 1.6]\nz = [0.0, 0.4]\nstill_water = false\n\
-         [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.2]\n[time]\nend = 1.0\n\
+         [[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.2]\n[time]\nend = 1.0\nintegrator = \"{integrator}\"\n\
          [walls]\nsides = [\"bottom\", \"x_min\", \"x_max\"]\n"
     )
 }
 
 #[test]
 fn dam_break_front_matches_martin_and_moyce() {
+    dam_break("symplectic");
+}
+
+/// The same bounds under the Verlet integrator (one force evaluation a step), which must also
+/// take about half the evaluations for the same simulated time.
+#[test]
+fn dam_break_front_matches_martin_and_moyce_under_verlet() {
+    let (steps, evaluations) = dam_break("verlet");
+    assert_eq!(evaluations, steps, "one force evaluation a step");
+}
+
+/// Runs the dam break until the front reaches the far wall; returns the steps and the force
+/// evaluations it took.
+fn dam_break(integrator: &str) -> (u64, u64) {
     // a = 0.1 m at dp = a / 25.
     let (a, dp) = (0.1, 0.004);
-    let case = case(&dambreak_text(dp));
+    let case = case(&dambreak_text(dp, integrator));
     let mut s = Solver::new(&case, &particles(&case)).unwrap();
     let m0 = s.state.total_mass();
     let scale = (2.0 * G / a).sqrt();
@@ -153,6 +167,16 @@ fn dam_break_front_matches_martin_and_moyce() {
         "no particle leaves before the front reaches the wall"
     );
     assert_eq!(s.state.total_mass(), m0, "mass is conserved exactly");
+    eprintln!(
+        "{integrator}: worst front error {:.1} % (t* {:.2}) late, {:.1} % (t* {:.2}) from t* = 1; {} steps, {} evaluations",
+        100.0 * worst_late.0,
+        worst_late.1,
+        100.0 * worst_all.0,
+        worst_all.1,
+        s.step,
+        s.timers.evaluations
+    );
+    (s.step, s.timers.evaluations)
 }
 
 #[test]

@@ -91,3 +91,61 @@ fn a_users_wave_field_must_cover_every_wave_zone() {
         "{err}"
     );
 }
+
+/// Under the Verlet integrator a zone relaxes at the rate it has under the Symplectic: what the
+/// zone does to v at t reaches both of the leapfrog's interleaved chains of steps (reaching the
+/// step's own only, every velocity would be relaxed every other step: half the rate). A lone,
+/// light fluid particle at rest in a zone relaxing to a 0.5 m/s current: its vx step by step.
+#[test]
+fn a_zone_relaxes_at_its_rate_under_verlet_too() {
+    let vx = |integrator: &str| {
+        let text = format!(
+            "version = 1\nname = \"relax\"\ndimension = 2\n[resolution]\ndp = 0.01\ncoefh = 1.0\n\
+             [fluid]\nc0 = 20.0\nalpha = 0.0\n[domain]\nx = [0.0, 1.0]\nz = [-0.3, 0.1]\n\
+             still_water = false\n[[fluid_block]]\nmin = [0.0, -0.3]\nmax = [0.02, -0.28]\n\
+             [time]\nend = 1.0\nintegrator = \"{integrator}\"\n[current]\nu0 = 0.5\n\
+             [[relaxation]]\nfrom = 0.2\nto = 0.8\nrate = 2000.0\n"
+        );
+        let c = case(&text);
+        let mut p = flume_schema::particles::ParticleSet {
+            dimension: 2,
+            dp: c.resolution.dp,
+            h: c.h(),
+            ..Default::default()
+        };
+        let at = [0.5, 0.0, 0.0];
+        p.push(
+            at,
+            [0.0; 3],
+            1000.0,
+            1e-9,
+            flume_schema::particles::ParticleKind::Fluid,
+            flume_schema::particles::NO_BODY,
+            [0.0; 3],
+            at,
+        );
+        let mut s = Solver::new(&c, &p).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let mut fx = sph::effects::assemble(&c, &s, dir.path()).unwrap();
+        (0..400)
+            .map(|_| {
+                s.advance(&mut fx).unwrap_or_else(|b| panic!("{b}"));
+                s.state.vx[0] as f64
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (a, b) = (vx("symplectic"), vx("verlet"));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "relaxed to {:.4} / {:.4} m/s after 400 steps, worst difference {worst:.2e} m/s",
+        a[399], b[399]
+    );
+    // Most of the way to the current (0.412 m/s on 2026-12-25) and the same to f32 rounding
+    // (the same bits: with no force along x, both carry the relaxed velocity alone).
+    assert!(a[399] > 0.25, "{}", a[399]);
+    assert!(worst < 1e-5, "{worst}");
+}

@@ -17,7 +17,7 @@ pub mod rigid_body;
 pub mod sponge;
 pub mod surface_pressure;
 
-use crate::hooks::{Changes, StepView};
+use crate::hooks::{Changes, Stage, StepView};
 use crate::solver::Solver;
 use anyhow::Result;
 use flume_schema::Case;
@@ -65,6 +65,16 @@ pub trait Effect: Send {
     fn before_predictor(&mut self, _step: &mut StepView<'_>) {}
     /// After the force evaluation at the predicted state, before the corrector.
     fn before_corrector(&mut self, _step: &mut StepView<'_>) {}
+    /// The Verlet integrator's one hook, after its one force evaluation (at t): the predictor's
+    /// hook, then the corrector's on the same forces at the corrector's stage time t + dt/2, so
+    /// a body takes its whole step on the forces at t and a buffer moves with its velocity at
+    /// t + dt/2. An effect whose two hooks each add to the forces (sponges) acts once instead.
+    fn before_step(&mut self, step: &mut StepView<'_>) {
+        step.stage = Stage::Predictor;
+        self.before_predictor(step);
+        step.stage = Stage::Corrector;
+        self.before_corrector(step);
+    }
     /// After each complete step (and its checks): sample the state, ask for changes.
     fn after_step(&mut self, _solver: &Solver, _changes: &mut Changes) {}
     /// Totals for the run log (name, value).

@@ -66,4 +66,7 @@ impl Effect for Sponges {
     fn before_corrector(&mut self, v: &mut StepView<'_>) {
         self.damp(v);
     }
+    fn before_step(&mut self, v: &mut StepView<'_>) {
+        self.damp(v);
+    }
 }
