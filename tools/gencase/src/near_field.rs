@@ -23,8 +23,8 @@
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
 use flume_schema::case::{
-    Axis, BoundaryMethod, Checks, Gauge, GaugeKind, Inlet, NearField, Outlet, Refine, RelaxTarget,
-    Relaxation, Side, Walls, ZoneEnd,
+    Axis, BoundaryMethod, Checks, Gauge, GaugeKind, Inlet, Integrator, NearField, Outlet, Refine,
+    RelaxTarget, Relaxation, Side, Walls, ZoneEnd,
 };
 use flume_schema::mesh::Mesh;
 use std::path::{Component, Path, PathBuf};
@@ -425,6 +425,16 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
     c.domain.z = [-lay.depth, lay.top];
     c.domain.still_water = true;
     c.refine = lay.refine.clone();
+    if c.refine.is_some() && c.time.integrator != Integrator::Symplectic {
+        // Two levels step together through the Symplectic's predictor and corrector (sph's
+        // levels.rs): the fine box's near field takes the Symplectic whatever its source says.
+        eprintln!(
+            "gencase: {}: two levels (--refine) run the Symplectic integrator, not the source's {}",
+            c.name,
+            c.time.integrator.name()
+        );
+        c.time.integrator = Integrator::Symplectic;
+    }
     c.fluid_block.clear();
     c.sponge.clear();
     c.walls = Some(Walls {

@@ -2,6 +2,7 @@
 //! written cases valid and particleised, and the refusals of a flume that cannot hold its hull.
 
 use flume_schema::Case;
+use flume_schema::case::Integrator;
 use gencase::near_field::HullAtRest;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -424,6 +425,12 @@ fn a_fine_box_holds_the_hull_with_its_margin_on_the_coarse_lattice() {
     let n = Case::load(&out.join("case1.toml")).unwrap();
     let r = n.refine.clone().expect("a [refine] box");
     assert_eq!(r.ratio, 2);
+    // Two levels step through the Symplectic's stages, whatever the source's integrator, which
+    // gencase says it replaced.
+    assert_eq!(n.time.integrator, Integrator::Symplectic);
+    if Case::load(&c1).unwrap().time.integrator != Integrator::Symplectic {
+        assert!(err.contains("run the Symplectic"), "{err}");
+    }
     // The sides on the coarse lattice's cell faces: gencase will not move them.
     let (b, given) = (n.refine_box().unwrap(), n.refine_box_given().unwrap());
     for k in 0..3 {

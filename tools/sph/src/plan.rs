@@ -15,7 +15,7 @@
 
 use anyhow::{Context, Result, bail};
 use flume_schema::Case;
-use flume_schema::case::BoundaryMethod;
+use flume_schema::case::{BoundaryMethod, Integrator};
 use flume_schema::csvio::Table;
 use flume_schema::particles::ParticleKind;
 use std::io::Write;
@@ -24,6 +24,17 @@ use std::path::{Path, PathBuf};
 /// Real 3D runs' particle-steps/s over the bench's at the same coefh and walls: measured on the
 /// near-field flume checks (docs/performance.md, "The near field and planning a run").
 pub const RUN_OVER_BENCH: f64 = 0.64;
+
+/// A 3D Verlet run's particle-steps/s over the Symplectic's on the same case and machine (one
+/// force evaluation a step instead of two, and one pass of the effects and of the integration):
+/// case 3's near field at dp 0.037 m, 0.1 s of its wave from calm water, interleaved S V S V
+/// alone on two threads, 121.0 / 76.3 s against 39.3 / 40.2 s (the full runs' calm water: 3.91e5
+/// against 7.98e5, 2.04): 1.9 (docs/performance.md, "The Verlet integrator").
+pub const VERLET_OVER_SYMPLECTIC: f64 = 1.9;
+
+/// The same in 2D, where the pair loop is less of the step: case 5's 2D twin at dp 0.0156 m,
+/// 1 s from rest, 42.1 / 43.9 s against 28.3 / 26.5 s: 1.55.
+pub const VERLET_OVER_SYMPLECTIC_2D: f64 = 1.55;
 
 /// The same for 2D runs: the 2D wave-current flume at dp 0.01 m, coefh 1.5, on two threads alone
 /// (case 4, 105 000 particles: 2.11e6 particle-steps/s; case 3, 156 000: 2.00e6) over `sph bench
@@ -89,6 +100,9 @@ pub struct PlanArgs {
     /// water itself) is counted whole.
     #[arg(long)]
     pub from_calm: bool,
+    /// Override the case's time.integrator, as sph --integrator does.
+    #[arg(long, value_name = "NAME")]
+    pub integrator: Option<flume_schema::case::Integrator>,
 }
 
 /// One row of machine.csv.
@@ -280,6 +294,7 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
         rows.push(("particles_fine".into(), f.len().to_string()));
         rows.push(("time_step_ratio".into(), format!("{substeps}")));
     }
+    rows.push(("integrator".into(), case.time.integrator.name().into()));
     rows.push(("dt_s".into(), format!("{dt:.4e}")));
     if in_current {
         rows.push(("dt_over_cfl_h_c0".into(), format!("{flow}")));
@@ -338,6 +353,10 @@ pub fn plan(case: &Case, speeds: Option<&[Speed]>, from: f64, threads: usize) ->
                     RUN_OVER_BENCH_2D
                 } else {
                     RUN_OVER_BENCH
+                } * match (case.time.integrator, dim) {
+                    (Integrator::Symplectic, _) => 1.0,
+                    (Integrator::Verlet, 2) => VERLET_OVER_SYMPLECTIC_2D,
+                    (Integrator::Verlet, _) => VERLET_OVER_SYMPLECTIC,
                 };
                 let rate = ps * over;
                 let buffers = set.count(ParticleKind::LevelBuffer) as f64;
@@ -419,7 +438,12 @@ fn human(secs: f64) -> String {
 }
 
 pub fn run(args: &PlanArgs) -> Result<()> {
-    let case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
+    let mut case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
+    if let Some(i) = args.integrator {
+        case.time.integrator = i;
+        case.validate()
+            .map_err(|e| anyhow::anyhow!("{e} (the value given on the command line)"))?;
+    }
     let speeds = if args.speed.exists() {
         Some(read_speeds(&args.speed)?)
     } else {

@@ -2,6 +2,7 @@
 //! time step, the wall time at a given machine speed, and the rules of thumb it warns about.
 
 use flume_schema::Case;
+use flume_schema::case::Integrator;
 use flume_schema::csvio::Quantities;
 use std::collections::HashMap;
 use std::path::Path;
@@ -87,9 +88,13 @@ fn the_plan_of_a_hull_case_counts_its_particles_and_steps_and_warns_of_a_thin_dr
     assert_eq!(rows["dt_over_cfl_h_c0"], "0.9");
     let steps: f64 = rows["steps"].parse().unwrap();
     assert_eq!(steps, (case.time.end / dt).ceil());
-    // The wall time at the file's coefh-1.0 mDBC speed and the runs' measured share of it.
+    // The wall time at the file's coefh-1.0 mDBC speed, the runs' measured share of it, and the
+    // Verlet integrator's measured speed over the Symplectic's (the bench's).
     let wall: f64 = rows["expected_wall_time_s"].parse().unwrap();
-    let expected = n * steps / (5.0e5 * sph::plan::RUN_OVER_BENCH);
+    assert_eq!(case.time.integrator, Integrator::Verlet);
+    assert_eq!(rows["integrator"], "verlet");
+    let expected =
+        n * steps / (5.0e5 * sph::plan::RUN_OVER_BENCH * sph::plan::VERLET_OVER_SYMPLECTIC);
     assert!((wall - expected).abs() <= 0.5, "{wall} vs {expected}");
     // dp 0.03 m: H/dp 2.5 and the 0.079 m draft 2.6 dp, both warned of.
     assert!(
@@ -273,5 +278,20 @@ fn a_2d_case_is_planned_at_the_2d_benchs_speed_and_the_runs_threads() {
     assert!(
         warnings.iter().any(|w| w.contains("scaled linearly")),
         "{warnings:?}"
+    );
+    // The Verlet integrator: the same steps at its measured speed over the Symplectic's.
+    let (ok, rows, _) = plan_with(
+        &case_path,
+        &speed,
+        &["--dp", "0.024", "--threads", "2", "--integrator", "verlet"],
+    );
+    assert!(ok, "{rows:?}");
+    assert_eq!(rows["integrator"], "verlet");
+    assert_eq!(rows["particle_steps"].parse::<f64>().unwrap(), work);
+    let verlet: f64 = rows["expected_wall_time_s"].parse().unwrap();
+    let ratio = wall / verlet;
+    assert!(
+        (ratio - sph::plan::VERLET_OVER_SYMPLECTIC_2D).abs() < 1e-2,
+        "{wall} / {verlet}"
     );
 }
