@@ -241,14 +241,6 @@ impl Integrator {
             Integrator::Verlet => "verlet",
         }
     }
-
-    /// Force evaluations a step.
-    pub fn evaluations(self) -> u32 {
-        match self {
-            Integrator::Symplectic => 2,
-            Integrator::Verlet => 1,
-        }
-    }
 }
 
 impl std::str::FromStr for Integrator {
