@@ -246,11 +246,10 @@ impl Integrator {
 impl std::str::FromStr for Integrator {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "symplectic" => Ok(Integrator::Symplectic),
-            "verlet" => Ok(Integrator::Verlet),
-            _ => Err(format!("{s:?}: the integrators are symplectic and verlet")),
-        }
+        [Integrator::Symplectic, Integrator::Verlet]
+            .into_iter()
+            .find(|i| i.name() == s)
+            .ok_or_else(|| format!("{s:?}: the integrators are symplectic and verlet"))
     }
 }
 
@@ -1435,12 +1434,12 @@ impl Case {
 
         finite_positive("time.end", self.time.end)?;
         in_range("time.cfl", self.time.cfl, 1e-3, 1.0)?;
-        if !(1..=10_000).contains(&self.time.verlet_steps) {
-            return Err(issue(
-                "time.verlet_steps",
-                format!("= {}: allowed range is [1, 10000]", self.time.verlet_steps),
-            ));
-        }
+        in_range(
+            "time.verlet_steps",
+            self.time.verlet_steps as f64,
+            1.0,
+            10_000.0,
+        )?;
         if self.time.integrator == Integrator::Verlet && self.refine.is_some() {
             return Err(issue(
                 "time.integrator",

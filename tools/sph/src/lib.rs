@@ -159,19 +159,23 @@ pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
     result.expect("rayon::scope runs its closure")
 }
 
+/// Checks a case after a command-line override, naming the command line as the value's source.
+pub fn validate_override(case: &Case) -> Result<()> {
+    case.validate()
+        .map_err(|e| anyhow!("{e} (the value given on the command line)"))
+}
+
 /// Runs a case into `dir`. The caller maps the outcome to an exit code.
 pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
     let case_path = args.case.as_ref().expect("clap requires a case");
     let mut case = Case::load(case_path)?.with_resolution(args.dp, args.coefh)?;
     if let Some(cfl) = args.cfl {
         case.time.cfl = cfl;
-        case.validate()
-            .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
+        validate_override(&case)?;
     }
     if let Some(i) = args.integrator {
         case.time.integrator = i;
-        case.validate()
-            .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
+        validate_override(&case)?;
     }
     if let Some(n) = args.time_step_ratio {
         let Some(r) = case.refine.as_mut() else {
@@ -181,8 +185,7 @@ pub fn simulate(args: &Args, stop: Arc<AtomicBool>) -> Result<Outcome> {
             );
         };
         r.time_step_ratio = n;
-        case.validate()
-            .map_err(|e| anyhow!("{e} (the value given on the command line)"))?;
+        validate_override(&case)?;
     }
     let dir = &args.output;
     // The run folder exists before the run starts, not only at the first snapshot.

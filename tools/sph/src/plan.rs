@@ -441,8 +441,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let mut case = Case::load(&args.case)?.with_resolution(args.dp, args.coefh)?;
     if let Some(i) = args.integrator {
         case.time.integrator = i;
-        case.validate()
-            .map_err(|e| anyhow::anyhow!("{e} (the value given on the command line)"))?;
+        crate::validate_override(&case)?;
     }
     let speeds = if args.speed.exists() {
         Some(read_speeds(&args.speed)?)

@@ -30,7 +30,8 @@ impl Solver {
     pub(super) fn verlet_prepare(&mut self) -> bool {
         let s = &mut self.state;
         let n = s.len();
-        let known = s.prev.len() == n && s.prev.rho.len() == n;
+        // `State::consistent`: the step before's arrays are all empty or all of the state's length.
+        let known = s.prev.len() == n;
         if !known {
             let p = &mut s.prev;
             p.clear();
@@ -61,12 +62,9 @@ impl Solver {
         let dim3 = self.dim3;
         let mdbc = self.mdbc.as_ref();
         // The velocity's and density's step: dt from v and rho now, 2 dt from the step before.
-        let (kv, from_prev) = if first_order {
-            (dt as f32, false)
-        } else {
-            (2.0 * dt as f32, true)
-        };
+        let from_prev = !first_order;
         let kr = if first_order { dt } else { 2.0 * dt };
+        let kv = kr as f32;
         let escaped = AtomicUsize::new(0);
         let s = &mut self.state;
         let p = &mut s.prev;
