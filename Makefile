@@ -180,11 +180,14 @@ CALM_default ?= 2.0
 RAMP_default ?= 1.0
 PERIODS_default ?= 4
 CUT_default ?= 1
+# Cases 2, 4 and 5 at H/dp 2.0 since 2026-12-25 (0.0191, 0.0213 and 0.0136 m at 2.3 until
+# then): their 2D twins carry the same wave to the CG at 2.0 as at 2.3, within 0.1 % of H/2 and
+# 0.1 deg, for 0.57 of the particle-steps (docs/validation.md, "The near field's 2D twin").
 DP_default_case1 ?= 0.04
-DP_default_case2 ?= 0.0191
+DP_default_case2 ?= 0.022
 DP_default_case3 ?= 0.0322
-DP_default_case4 ?= 0.0213
-DP_default_case5 ?= 0.0136
+DP_default_case4 ?= 0.0244
+DP_default_case5 ?= 0.0156
 COEFH_fine ?= 1.5
 CALM_fine ?= 2.0
 RAMP_fine ?= 1.0
@@ -384,17 +387,17 @@ sponge2d: build
 	  "$$(grep '^wall_time_s,' $$f | cut -d, -f2)"; done
 
 # The undisturbed near-field flume (docs/near_field.md): each seakeeping case's near field
-# without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>,
-# H/dp 2.3, where the inlet's rows made the wave's height to 0.3 % before they were stretched over
-# the depth: docs/validation.md, "The near field's 2D twin"), the wave and current at the hull's CG against what it was given (rao
+# without its hull (gencase near-field --no-hull, each case sized alone at its CHECK_DP_<case>:
+# the default's dp, H/dp 2.0 for cases 2, 4, 5 and 2.3 for case 3 (case 1 at 0.045 m, 2.3): docs/validation.md,
+# "The near field's 2D twin"), the wave and current at the hull's CG against what it was given (rao
 # flume-check: 3 % of H/2, 5 deg, 2 % of U0). FLUME_CHECK picks the cases.
 FLUME_CHECK ?= case1 case3
 CHECK_COEFH ?= 1.0
 CHECK_DP_case1 ?= 0.045
-CHECK_DP_case2 ?= 0.0191
+CHECK_DP_case2 ?= 0.022
 CHECK_DP_case3 ?= 0.0322
-CHECK_DP_case4 ?= 0.0213
-CHECK_DP_case5 ?= 0.0136
+CHECK_DP_case4 ?= 0.0244
+CHECK_DP_case5 ?= 0.0156
 NEAR_CHECK := $(RUNS)/flume_check
 $(NEAR_CHECK)/cases/%_nohull.toml: cases/%.toml | build
 	$(BIN)/gencase near-field $< --no-hull --dp $(CHECK_DP_$*) --coefh $(CHECK_COEFH) -o $(@D)

@@ -314,12 +314,14 @@ fn near_field_cases(
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let first = calm.then_some(&cases[0]);
-    for (src, is_calm) in first
+    let mut near = first
         .into_iter()
         .map(|c| (c, true))
         .chain(cases.iter().map(|c| (c, false)))
-    {
-        let mut c = near_field::near_case(src, &lay, opts, out)?;
+        .map(|(src, is_calm)| Ok((src, is_calm, near_field::near_case(src, &lay, opts, out)?)))
+        .collect::<Result<Vec<_>>>()?;
+    near_field::share_c0(near.iter_mut().map(|(src, _, c)| (*src, c)));
+    for (src, is_calm, mut c) in near {
         if is_calm {
             c.name = "calm".into();
             c.description = format!(

@@ -573,6 +573,26 @@ pub fn near_case(src: &Case, layout: &Layout, opts: &Options, out_dir: &Path) ->
     Ok(c)
 }
 
+/// The speed of sound of a flume's cases that leave c0 to its default: the largest
+/// [`Case::c0_min`] among them, each of the near field's own depth and its own wave. One speed
+/// for all, since a case's wave starts from the calm water's checkpoint only on the same flume
+/// (sph's `calm_case` keeps c0), and the near field's depth (1 to 2 / kappa, not the towing
+/// tank's 2 m) sets 10 sqrt(g d) where the case's own default would. A case that names its c0
+/// keeps it, as the paper's cases do: the artificial viscosity (alpha h c0) and the density
+/// diffusion (delta h c0) go with c0, and case 3's near field at 36.5 m/s instead of 45 moved
+/// its pitch RAO by +6.8 % (docs/validation.md, "c0 from the near field's depth").
+pub fn share_c0<'a>(cases: impl Iterator<Item = (&'a Case, &'a mut Case)>) {
+    let open: Vec<&mut Case> = cases
+        .filter(|(src, _)| src.fluid.c0.is_none())
+        .map(|(_, c)| c)
+        .collect();
+    let c0 = open.iter().map(|c| c.c0_min()).fold(0.0, f64::max);
+    for c in open {
+        // To 0.01 m/s above, so that the written case reads back with the same speed.
+        c.fluid.c0 = Some((c0 * 100.0).ceil() / 100.0);
+    }
+}
+
 /// Makes the hull-less near field `c` its 2D twin: the x-z section of the same box, zones and
 /// depth, without the y planes and the side zone, at the coefh that gives the 3D kernel's h
 /// (h = coefh sqrt(D) dp), with a gauge every 0.1 L_WL from the inlet's plane to the current
@@ -745,6 +765,44 @@ mod tests {
             p.l_wl,
             x1 - x0
         );
+    }
+
+    #[test]
+    fn cases_that_leave_c0_to_its_default_share_the_near_field_s_own() {
+        // Cases 1 and 3 of the paper without their c0 = 45: one flume, one speed for both (a
+        // case's wave starts from the calm water's checkpoint only at the same c0), 10 times the
+        // fastest of the current plus either wave's orbital speed and sqrt(g d) at the near
+        // field's depth, to 0.01 m/s above; a case that names its c0 keeps it.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+        let load = |n: &str| {
+            let mut c = Case::load(&root.join(n)).unwrap();
+            c.fluid.c0 = None;
+            c
+        };
+        let src = [load("case1.toml"), load("case3.toml")];
+        let lay = size(&src, 0.05, 1.0).unwrap();
+        let dir = std::env::temp_dir();
+        let opts = Options {
+            periods: 4.0,
+            ..Options::default()
+        };
+        let near = |s: &Case| near_case(s, &lay, &opts, &dir).unwrap();
+        let mut cases: Vec<Case> = src.iter().map(near).collect();
+        share_c0(src.iter().zip(cases.iter_mut()));
+        let g = src[0].fluid.gravity;
+        let fastest = src
+            .iter()
+            .map(|c| c.current_u0() + c.resolved_wave().unwrap().orbital_speed())
+            .fold((g * lay.depth).sqrt(), f64::max);
+        let c0 = (10.0 * fastest * 100.0).ceil() / 100.0;
+        assert_eq!((cases[0].fluid.c0, cases[1].fluid.c0), (Some(c0), Some(c0)));
+        // Shallower than the towing tank's 2 m, so slower than its 10 sqrt(g 2 m) = 44.3 m/s.
+        assert!(c0 < 10.0 * (g * 2.0).sqrt() && lay.depth < 2.0, "{c0}");
+        let mut named = src[1].clone();
+        named.fluid.c0 = Some(45.0);
+        let mut kept = near(&named);
+        share_c0(std::iter::once((&named, &mut kept)));
+        assert_eq!(kept.fluid.c0, Some(45.0));
     }
 
     #[test]

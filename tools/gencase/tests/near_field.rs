@@ -125,6 +125,9 @@ fn the_near_field_of_two_paper_cases_is_one_flume_laid_out_as_documented() {
             "{v} is not whole dp"
         );
     }
+    // The speed of sound: the paper's cases name theirs (45 m/s), which each near field keeps
+    // (a source that leaves it to its default gets the flume's own: near_field::share_c0).
+    assert_eq!((n1.fluid.c0, n3.fluid.c0), (Some(45.0), Some(45.0)));
     // What was written makes particles, the hull's half among them.
     let (ok, err) = gencase(&[
         s(&out.join("case3.toml")),
