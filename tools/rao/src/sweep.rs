@@ -17,9 +17,10 @@ use std::path::{Path, PathBuf};
 ///     error at the gauge nearest one wavelength from the inlet and the worst over all gauges,
 ///     the worst period error and drift;
 ///   a seakeeping case (runs with motion.csv, wave.csv and run.csv, as `rao` reads them): the
-///     heave and pitch RAO and their error against the experiment (Table 4). The wall time of a
-///     run started from calm water (sph --start-from) counts the calm water's too: the cost of
-///     that case alone.
+///     heave and pitch RAO and their error against the experiment (Table 4), the encounter
+///     periods motion fitted and the simulated time (run.csv). The wall time of a run started
+///     from calm water (sph --start-from) counts the calm water's too: the cost of that case
+///     alone.
 /// With --plot, the two errors against wall time, each point named by its dp and coefh: what
 /// accuracy costs.
 ///
@@ -75,7 +76,9 @@ impl Kind {
             Kind::Waves => {
                 "one_wavelength_error_pct,worst_amplitude_error_pct,worst_period_error_pct,worst_drift_pct_of_h"
             }
-            Kind::Rao => "case,heave_rao,heave_err_pct,pitch_rao,pitch_err_pct",
+            Kind::Rao => {
+                "case,heave_rao,heave_err_pct,pitch_rao,pitch_err_pct,periods_fitted,simulated_time_s"
+            }
         }
     }
 }
@@ -147,6 +150,19 @@ fn rao_point(run: &Path, s: &Quantities) -> Result<Point> {
     );
     let dp = num(s, "dp_m")?;
     let get = |v: Option<f64>, what: &str| v.with_context(|| missing(what));
+    // How long each run ran and how many periods its RAO is over: wall times of runs of
+    // another length are not on one footing. Empty where an older file has none.
+    let periods = Quantities::read(&run.join("motion.csv"))?.f64("periods_used")?;
+    let runs = Table::read(&run.join("run.csv"))?;
+    let simulated = if runs.has_column("simulated_time_s") {
+        runs.f64_column_opt("simulated_time_s")?
+            .last()
+            .copied()
+            .flatten()
+    } else {
+        None
+    };
+    let cell = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
     Ok(Point {
         run: run.display().to_string(),
         dp,
@@ -158,10 +174,12 @@ fn rao_point(run: &Path, s: &Quantities) -> Result<Point> {
         errors: [he.abs(), pe.abs()],
         cells: vec![
             row.case.clone(),
-            row.heave_rao().map(|v| v.to_string()).unwrap_or_default(),
+            cell(row.heave_rao()),
             he.to_string(),
-            row.pitch_rao().map(|v| v.to_string()).unwrap_or_default(),
+            cell(row.pitch_rao()),
             pe.to_string(),
+            cell(periods),
+            cell(simulated),
         ],
     })
 }

@@ -505,11 +505,19 @@ fn a_sweep_of_a_seakeeping_case_gives_its_rao_errors_against_wall_time() {
             format!("quantity,value\ndp_m,{dp}\ncoefh,{coefh}\n"),
         )
         .unwrap();
+        // The run's simulated time, and the periods motion fitted (but for the last point, as
+        // a motion.csv from before it wrote them).
+        let simulated = 4.0 + k as f64;
         std::fs::write(
             dir.join("run.csv"),
-            format!("particles,steps,wall_time_s,particle_steps_per_s\n80000,30000,{wall},3e5\n"),
+            format!("particles,steps,wall_time_s,particle_steps_per_s,simulated_time_s\n80000,30000,{wall},3e5,{simulated}\n"),
         )
         .unwrap();
+        if k < 2 {
+            let mut m = std::fs::read_to_string(dir.join("motion.csv")).unwrap();
+            m.push_str(&format!("periods_used,{}\n", 3 + 2 * k));
+            std::fs::write(dir.join("motion.csv"), m).unwrap();
+        }
         dirs.push((dir, dp, coefh, e_h, e_p, wall));
     }
     let csv = root.path().join("sweep.csv");
@@ -540,6 +548,8 @@ fn a_sweep_of_a_seakeeping_case_gives_its_rao_errors_against_wall_time() {
         assert_eq!(t.f64_column("particle_steps").unwrap()[k], 3e5 * wall);
     }
     assert_eq!(t.str_column("case").unwrap(), ["case3"; 3]);
+    assert_eq!(t.str_column("periods_fitted").unwrap(), ["3", "5", ""]);
+    assert_eq!(t.f64_column("simulated_time_s").unwrap(), [4.0, 5.0, 6.0]);
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
     // A flume run (no motion.csv) in a seakeeping sweep: refused, saying why.
     let flume = root.path().join("flume");
