@@ -222,9 +222,10 @@ $(2:%=$(1)/%/motion.csv): $(1)/%/motion.csv: $(1)/calm/run.csv | build
 	  MOTION_ARGS="--cut-periods $(8)" $$@
 endef
 # A per-resolution setting $(1) for the flume of cases $(2): <setting>_<res>_<its first case>
-# where set, else <setting>_<res>.
+# where set, else <setting>_<res> (COEFH, BELOW, CALM, RAMP, PERIODS, CUT: e.g.
+# CALM_default_case5=1.2 shortens that flume's calm water alone).
 of_flume = $(or $($(1)_$(RES)_$(firstword $(2))),$($(1)_$(RES)))
-near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(CALM_$(RES)),$(RAMP_$(RES)),$(PERIODS_$(RES)),$(CUT_$(RES)),$(call of_flume,BELOW,$(2))))
+near_rules = $(eval $(call NEAR_RULES,$(1),$(2),$(3),$(4),$(call of_flume,CALM,$(2)),$(call of_flume,RAMP,$(2)),$(call of_flume,PERIODS,$(2)),$(call of_flume,CUT,$(2)),$(call of_flume,BELOW,$(2))))
 $(foreach d,$(sort $(foreach c,$(SEAKEEPING),$(call dp_of,$(c)))),$(call near_rules,$(MDIR)/dp$(d),$(call group_of,$(d)),$(d),$(call of_flume,COEFH,$(call group_of,$(d)))))
 MISSION_DIRS := $(foreach c,$(MISSION),$(call flume_of,$(c))/$(c))
 rao-all: $(MDIR)/rao.csv
