@@ -588,7 +588,8 @@ pub fn share_c0<'a>(cases: impl Iterator<Item = (&'a Case, &'a mut Case)>) {
         .collect();
     let c0 = open.iter().map(|c| c.c0_min()).fold(0.0, f64::max);
     for c in open {
-        // To 0.01 m/s above, so that the written case reads back with the same speed.
+        // Up to the next 0.01 m/s: a short number in the written case, never under the Mach
+        // limit that the case check holds it to.
         c.fluid.c0 = Some((c0 * 100.0).ceil() / 100.0);
     }
 }
