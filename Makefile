@@ -144,7 +144,7 @@ $(RUNS)/%/rao.csv: $(RUNS)/%/motion.csv | build
 # and case 3's three runs, cut to 4 and 1, moved no RAO by more than 0.13 %: their hull repeats
 # each period's first harmonic within 0.5 % from one period after the wave's full height,
 # docs/mission.md "How long a case runs"; motion warns where a period departs by --settle-tol);
-# each case's dp: H/dp about 2, 2.3 and 4 (the default's 2.3 was where
+# each case's dp: H/dp about 2, 2 to 2.3 (below) and 4 (the default's 2.3 was where
 # the inlet's rows, then at the lattice's heights, made the wave's height within 0.3 %; since
 # they are stretched over the depth any H/dp enters right, docs/solver.md; case 1 keeps 0.04 m,
 # since at coefh 1.5 its 0.045 m would put the mirror plane within two kernel supports of the
