@@ -150,18 +150,8 @@ fn rao_point(run: &Path, s: &Quantities) -> Result<Point> {
     );
     let dp = num(s, "dp_m")?;
     let get = |v: Option<f64>, what: &str| v.with_context(|| missing(what));
-    // How long each run ran and how many periods its RAO is over: wall times of runs of
-    // another length are not on one footing. Empty where an older file has none.
-    let periods = Quantities::read(&run.join("motion.csv"))?.f64("periods_used")?;
-    let runs = Table::read(&run.join("run.csv"))?;
-    let simulated = if runs.has_column("simulated_time_s") {
-        runs.f64_column_opt("simulated_time_s")?
-            .last()
-            .copied()
-            .flatten()
-    } else {
-        None
-    };
+    // How long each run ran and how many periods its RAO is over (wall times of runs of
+    // another length are not on one footing): empty where an older file has none.
     let cell = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
     Ok(Point {
         run: run.display().to_string(),
@@ -178,8 +168,8 @@ fn rao_point(run: &Path, s: &Quantities) -> Result<Point> {
             he.to_string(),
             cell(row.pitch_rao()),
             pe.to_string(),
-            cell(periods),
-            cell(simulated),
+            cell(row.periods),
+            cell(cost.simulated_time_s),
         ],
     })
 }

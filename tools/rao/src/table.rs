@@ -40,6 +40,7 @@ pub struct Cost {
     pub steps: Option<f64>,
     pub wall_time_s: Option<f64>,
     pub particle_steps_per_s: Option<f64>,
+    pub simulated_time_s: Option<f64>,
 }
 
 /// What motion reports beside the amplitudes (motion's loads.rs): phases against the wave
@@ -136,6 +137,8 @@ pub struct Row {
     pub kappa: Option<f64>,
     pub heave_amplitude: Option<f64>,
     pub pitch_amplitude: Option<f64>,
+    /// The encounter periods motion fitted the amplitudes over.
+    pub periods: Option<f64>,
     pub paper: Option<RaoRow>,
     pub cost: Option<Cost>,
     pub loads: Loads,
@@ -215,6 +218,7 @@ pub fn read_run(dir: &Path, amplitude: Amplitude, cost: bool) -> Result<Row> {
         let (h, p) = amplitude.suffix();
         row.heave_amplitude = q.f64(h)?;
         row.pitch_amplitude = q.f64(p)?;
+        row.periods = q.f64("periods_used")?;
         row.loads = Loads::read(&q)?;
     }
     let run_path = dir.join("run.csv");
@@ -225,6 +229,7 @@ pub fn read_run(dir: &Path, amplitude: Amplitude, cost: bool) -> Result<Row> {
             steps: first_f64(&t, "steps"),
             wall_time_s: first_f64(&t, "wall_time_s"),
             particle_steps_per_s: first_f64(&t, "particle_steps_per_s"),
+            simulated_time_s: first_f64(&t, "simulated_time_s"),
         });
     }
     Ok(row)
